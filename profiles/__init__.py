@@ -1,0 +1,1 @@
+"""Built-in printer and material profiles (TOML data files)."""
