@@ -1,0 +1,55 @@
+"""Built-in models, addressed on the command line as ``gallery:NAME``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from frep.primitives import box, sphere, torus
+from frep.shape import Shape
+
+__all__ = ["GalleryModel", "get", "names"]
+
+
+@dataclass(frozen=True)
+class GalleryModel:
+    """A named model factory with a one-line description."""
+
+    name: str
+    description: str
+    build: Callable[[], Shape]
+
+
+def _sphere() -> Shape:
+    """A ball of radius 10 mm."""
+    return sphere(10.0)
+
+
+def _torus() -> Shape:
+    """A torus lying flat: major radius 15 mm, tube radius 5 mm."""
+    return torus(15.0, 5.0)
+
+
+def _csg() -> Shape:
+    """A 20 mm cube minus a ball of radius 13 mm at its centre: a cube with round windows."""
+    return box((20.0, 20.0, 20.0)) - sphere(13.0)
+
+
+_MODELS = {
+    m.name: m
+    for m in (
+        GalleryModel("sphere", "ball of radius 10 mm", _sphere),
+        GalleryModel("torus", "torus, major radius 15 mm, tube radius 5 mm", _torus),
+        GalleryModel("csg", "20 mm cube minus a ball of radius 13 mm", _csg),
+    )
+}
+
+
+def names() -> list[str]:
+    """Names of the built-in models, sorted."""
+    return sorted(_MODELS)
+
+
+def get(name: str) -> GalleryModel:
+    """The built-in model ``name``; KeyError if there is none."""
+    return _MODELS[name]
