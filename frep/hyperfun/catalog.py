@@ -1,0 +1,49 @@
+"""Names and argument kinds of HyperFun's built-in and library functions.
+
+Kinds: ``R`` a real expression, ``A`` an array name. Names are lower-case (the
+language is case-insensitive). The table follows the reference interpreter's
+registration list, so unregistered library sources (``hfFMapBlob``) and
+commented-out ones (``hfCubicBSpline``, ``hfVoxel``) are unknown functions.
+"""
+
+from __future__ import annotations
+
+__all__ = ["BUILTINS", "LIBRARY", "signature"]
+
+BUILTINS: dict[str, str] = {
+    **{name: "R" for name in (
+        "sqrt exp log logd sin cos tan asin acos atan abs sinh cosh tanh sign "
+        "ceil floor int frac").split()},
+    **{name: "RR" for name in ("mod", "max", "min", "atan2")},
+}
+
+_LIB = """
+hfsphere AAR; hfellipsoid AARRR; hftorusx AARR; hftorusy AARR; hftorusz AARR;
+hfellcylx AARR; hfellcyly AARR; hfellcylz AARR; hfcylinderx AAR; hfcylindery AAR;
+hfcylinderz AAR; hfblock AARRR; hfblobby AAAAAAR; hfmetaball AAAAAAR; hfsoft AAAAAR;
+hfscale3d ARRR; hfshift3d ARRR; hfrotate3dx AR; hfrotate3dy AR; hfrotate3dz AR;
+hfblenduni RRRRR; hfblendint RRRRR; hftwistx ARRRR; hftwisty ARRRR; hftwistz ARRRR;
+hfstretch3d AARRR; hftaperx ARRRR; hftapery ARRRR; hftaperz ARRRR;
+hfconvpoint AAAR; hfconvline AAAAR; hfconvarc AAAAAAAR; hfconvtriangle AAAR;
+hfbeziervolume ARRRAA; hfconvliner AAAR; hfconvcurve AAAR; hfconvmesh AAAAR;
+hfnoiseg ARRR; hfsuperell AARRRRR; hfconex AAR; hfconey AAR; hfconez AAR;
+hfellconex AARR; hfellconey AARR; hfellconez AARR; hfspacemapcubic AAAA;
+hfspacemapexp AAAA;
+hfa_wave RRRR; hfa_checkerboard AAAAAA; hfa_union RRAAAR; hfa_crackles AARAA;
+hfa_circles AAAA; hfa_noiseg ARR; hfa_noisep A; hfa_turbulence AR; hfa_setcolor RARRR;
+hfa_setattributes RAA; hfa_lerp AAARRR; hfa_cerp AAARRR; hfa_clamp RRR; hfa_floor R;
+hfa_pulse RRR; hfa_lookuptable RAAA; hfa_smoothlookuptable RAAA; hfa_step RR;
+hfa_smoothstep RRR; hfa_modulo RR; hfa_spline AARRR; hfa_rgbtohsv AA; hfa_hsvtorgb AA;
+hfdconex AAR; hfdconey AAR; hfdconez AAR; hfdcylinder AAAR; hfdellipsoid AARRR;
+hfdtorusx AARR; hfdtorusy AARR; hfdtorusz AARR; hfduni RRRR; hfdint RRRR; hfdsub RRRR;
+hfdblenduni RRR; hfdblendint RRR; hfsawtooth RRRR
+"""
+
+LIBRARY: dict[str, str] = dict(
+    item.split() for item in _LIB.replace("\n", " ").split(";") if item.strip()
+)
+
+
+def signature(name: str) -> str | None:
+    """Argument kinds of function ``name`` (lower-case), or None if unknown."""
+    return BUILTINS.get(name) or LIBRARY.get(name)

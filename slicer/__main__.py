@@ -1,0 +1,7 @@
+"""``python -m slicer``: the same as the ``frepslice`` command."""
+
+import sys
+
+from slicer.cli import main
+
+sys.exit(main())

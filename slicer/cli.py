@@ -1,0 +1,169 @@
+"""The ``frepslice`` command line: a thin layer over the pipeline."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from frep import gallery
+from frep.errors import FrepError
+from slicer.errors import SlicingError
+from slicer.gcode import format_duration
+from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
+from slicer.pipeline import slice_model
+from slicer.settings import ProfileError, apply_overrides, builtin_profiles, load_profile
+
+__all__ = ["main"]
+
+#: Errors caused by the user's input: shown in one line, exit status 1.
+USER_ERRORS: tuple[type[Exception], ...] = (ProfileError, SlicingError, ModelError, FrepError,
+                                            OSError)
+
+
+class ProgressBar:
+    """A one-line progress bar on a terminal; silent when stderr is not a terminal."""
+
+    def __init__(self, stream=sys.stderr) -> None:  # type: ignore[no-untyped-def]
+        self.stream = stream
+        self.enabled = stream.isatty()
+        self.last = 0.0
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if done < total and now - self.last < 0.05:
+            return
+        self.last = now
+        width = 30
+        filled = int(width * done / max(total, 1))
+        self.stream.write(f"\r{stage:>10} [{'#' * filled}{'.' * (width - filled)}] "
+                          f"{done}/{total}")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file, so no half file is left."""
+    path = path.resolve()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _hf_options(args: argparse.Namespace) -> HyperFunOptions:
+    params = tuple(parse_floats(args.param, None, "--param")) if args.param else None
+    bbox = tuple(parse_floats(args.bbox, 6, "--bbox")) if args.bbox else None
+    if args.units <= 0:
+        raise ModelError(f"--units: must be positive (got {args.units:g})")
+    return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
+                           units=args.units)
+
+
+def cmd_slice(args: argparse.Namespace) -> int:
+    """Slice a model to a G-code file."""
+    started = time.monotonic()
+    profile = apply_overrides(load_profile(args.profile), args.set)
+    shape, name = load_model(args.model, _hf_options(args))
+    out = Path(args.output) if args.output else Path(_default_output(args.model))
+    if out.parent and not out.parent.exists():
+        raise ModelError(f"{out}: the output folder does not exist")
+    result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
+                         progress=ProgressBar())
+    write_atomic(out, result.gcode.text())
+    st = result.gcode.stats
+    print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
+          f"({st.filament_g:.1f} g), estimated print time {format_duration(st.time_s)}, "
+          f"sliced in {time.monotonic() - started:.1f} s")
+    return 0
+
+
+def _default_output(model: str) -> str:
+    stem = model.split(":", 1)[1] if model.startswith("gallery:") else Path(model).stem
+    return f"{stem}.gcode"
+
+
+def cmd_profiles(args: argparse.Namespace) -> int:
+    """List the built-in profiles."""
+    for name, machine in builtin_profiles().items():
+        print(f"{name:16} {machine}")
+    return 0
+
+
+def cmd_gallery(args: argparse.Namespace) -> int:
+    """List the built-in models."""
+    for name in gallery.names():
+        print(f"gallery:{name:22} {gallery.get(name).description}")
+    return 0
+
+
+def _add_slice(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("slice", help="slice a model to G-code",
+                       description="Slice MODEL (gallery:NAME, a .py file defining 'model', "
+                                   "or a HyperFun .hf file) for a printer profile.")
+    p.add_argument("model", help="gallery:NAME, model.py or model.hf")
+    p.add_argument("-p", "--profile", default="prusa-mk3s",
+                   help="built-in profile name or TOML file (default: prusa-mk3s)")
+    p.add_argument("-o", "--output", help="output G-code file (default: MODEL.gcode)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a profile setting, e.g. --set infill_density=0.3")
+    p.add_argument("--keep-position", action="store_true",
+                   help="keep the model's coordinates instead of centring it on the bed")
+    hf = p.add_argument_group("HyperFun models")
+    hf.add_argument("--object", help="object of the .hf file to slice (default: the last)")
+    hf.add_argument("--param", help="the parameter array a, as a1,a2,...")
+    hf.add_argument("--bbox", help="bounding box x0,y0,z0,x1,y1,z1 in model units "
+                                   "(default -10..10 on each axis)")
+    hf.add_argument("--units", type=float, default=1.0,
+                    help="millimetres per model unit (default 1)")
+    p.set_defaults(func=cmd_slice)
+
+
+def build_parser(extra: Sequence[Callable[[argparse._SubParsersAction], None]] = ()
+                 ) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="frepslice", description="Slice solids defined by functions, straight to printers.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_slice(sub)
+    sub.add_parser("profiles", help="list the built-in printer profiles").set_defaults(
+        func=cmd_profiles)
+    sub.add_parser("gallery", help="list the built-in models").set_defaults(func=cmd_gallery)
+    for add in extra:
+        add(sub)
+    return parser
+
+
+def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
+    from slicer import commands
+
+    return commands.registered()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser(_extra_commands())
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except USER_ERRORS as exc:
+        print(f"frepslice: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("frepslice: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""Resolve a MODEL argument (gallery name, Python file or HyperFun file) to a shape."""
+
+from __future__ import annotations
+
+import runpy
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from frep import gallery
+from frep.box import Box
+from frep.shape import Shape
+
+__all__ = ["HyperFunOptions", "ModelError", "load_model"]
+
+
+class ModelError(Exception):
+    """The model argument cannot be turned into a shape."""
+
+
+@dataclass(frozen=True)
+class HyperFunOptions:
+    """Options that apply to ``.hf`` models.
+
+    ``units`` is millimetres per model unit; ``bbox`` is in model units.
+    """
+
+    object: str | None = None
+    params: tuple[float, ...] | None = None
+    bbox: tuple[float, float, float, float, float, float] | None = None
+    units: float = 1.0
+
+
+def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shape, str]:
+    """The shape named by ``spec`` and a display name for it."""
+    if spec.startswith("gallery:"):
+        name = spec.split(":", 1)[1]
+        try:
+            entry = gallery.get(name)
+        except KeyError:
+            raise ModelError(f"unknown gallery model {name!r} "
+                             f"(available: {', '.join(gallery.names())})") from None
+        return entry.build(), spec
+    path = Path(spec)
+    if not path.is_file():
+        raise ModelError(f"{spec}: no such model file (or use gallery:NAME; "
+                         "see 'frepslice gallery')")
+    if path.suffix.lower() == ".py":
+        return _load_python(path), path.name
+    if path.suffix.lower() == ".hf":
+        return _load_hyperfun(path, hf), path.name
+    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py or .hf)")
+
+
+def _load_python(path: Path) -> Shape:
+    # A Python model is the user's own program, run like a script; untrusted
+    # model files belong in HyperFun, which is parsed and never executed.
+    try:
+        namespace = runpy.run_path(str(path), run_name="__frepslice_model__")
+    except SystemExit as exc:
+        raise ModelError(f"{path}: the model file exited (code {exc.code})") from None
+    except Exception as exc:  # the user's code may raise anything: report it in one line
+        raise ModelError(f"{path}: the model file raised {type(exc).__name__}: {exc}") from None
+    model = namespace.get("model")
+    if model is None:
+        raise ModelError(f"{path}: defines no 'model' (assign a frep shape to 'model')")
+    if not isinstance(model, Shape):
+        raise ModelError(f"{path}: 'model' is a {type(model).__name__}, not a frep shape")
+    return model
+
+
+def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
+    from frep import hyperfun
+
+    bbox = None
+    if opts.bbox is not None:
+        bbox = Box.of(opts.bbox[:3], opts.bbox[3:])
+    shape = hyperfun.load(str(path), object=opts.object,
+                          a=list(opts.params) if opts.params is not None else None, bbox=bbox)
+    if opts.units != 1.0:
+        shape = shape.scale(opts.units)
+    return shape
+
+
+def parse_floats(text: str, count: int | None, what: str) -> Sequence[float]:
+    """Comma-separated numbers, ``count`` of them if given; ModelError otherwise."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ModelError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+    if count is not None and len(values) != count:
+        raise ModelError(f"{what}: expected {count} numbers, got {len(values)}")
+    return values

@@ -1,0 +1,48 @@
+"""The slicing pipeline: model -> layer regions -> toolpaths -> G-code."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from frep.shape import Shape
+from slicer.gcode import GcodeProgram, emit_gcode
+from slicer.layers import LayerStack, slice_layers
+from slicer.plan import plan_layers
+from slicer.settings import Profile
+from slicer.toolpaths import ToolpathStack
+
+__all__ = ["SliceResult", "slice_model"]
+
+#: ``progress(stage, done, total)``; stage is "sampling", "toolpaths" or "gcode".
+StageProgress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class SliceResult:
+    """Every artifact of one slicing run."""
+
+    layers: LayerStack
+    toolpaths: ToolpathStack
+    gcode: GcodeProgram
+
+
+def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
+                name: str = "model", progress: StageProgress | None = None) -> SliceResult:
+    """Slice ``shape`` for the printer in ``profile``.
+
+    Reads like the stages it chains: sample the layers, plan toolpaths, write G-code.
+    """
+
+    def stage(label: str) -> Callable[[int, int], None] | None:
+        if progress is None:
+            return None
+        return lambda done, total: progress(label, done, total)
+
+    m = profile.machine
+    layers = slice_layers(shape, layer_height=profile.print.layer_height,
+                          pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
+                          keep_position=keep_position, progress=stage("sampling"))
+    toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"))
+    gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"))
+    return SliceResult(layers, toolpaths, gcode)

@@ -1,0 +1,70 @@
+"""Toolpath artifacts: extrusion paths by feature type, grouped by island and layer."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import Polygon
+
+__all__ = ["Feature", "Island", "LayerPlan", "Path", "ToolpathStack"]
+
+
+class Feature(enum.Enum):
+    """What a path prints; the value is the ``;TYPE:`` annotation G-code viewers read."""
+
+    EXTERNAL_PERIMETER = "External perimeter"
+    PERIMETER = "Perimeter"
+    INTERNAL_INFILL = "Internal infill"
+    SOLID_INFILL = "Solid infill"
+    TOP_SOLID_INFILL = "Top solid infill"
+    SKIRT = "Skirt/Brim"
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """One extrusion polyline.
+
+    ``points`` is (n, 2) float in bed millimetres; a closed path returns to its first
+    point after the last. ``width`` is the extrusion width, mm.
+    """
+
+    feature: Feature
+    points: np.ndarray
+    closed: bool
+    width: float
+
+    @property
+    def length(self) -> float:
+        """Extruded length in mm, closing segment included."""
+        pts = self.points
+        if self.closed:
+            pts = np.vstack((pts, pts[:1]))
+        return float(np.hypot(*np.diff(pts, axis=0).T).sum())
+
+
+@dataclass(frozen=True, eq=False)
+class Island:
+    """A connected solid region of a layer and its paths in print order."""
+
+    outline: Polygon
+    paths: tuple[Path, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class LayerPlan:
+    """Everything printed on one layer: skirt first, then the islands in order."""
+
+    index: int
+    z: float
+    height: float
+    skirt: tuple[Path, ...]
+    islands: tuple[Island, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class ToolpathStack:
+    """The toolpaths of every layer, bottom up."""
+
+    layers: tuple[LayerPlan, ...]
