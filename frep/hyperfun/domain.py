@@ -11,7 +11,6 @@ point is then a runtime-error point.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -20,19 +19,26 @@ from frep.expr import BinOp, Const, RFunc, RKind, Select, UnOp, binary, unary
 from frep.expr import Expr as E
 from frep.tape import Extern
 
-__all__ = ["EPS", "ArrDomain", "NotLowerable", "SymDomain"]
+__all__ = ["EPS", "ArrDomain", "HFExtern", "NotLowerable", "SymDomain"]
 
 EPS = 1e-6
 """The reference interpreter's global tolerance (truth, equality, division)."""
 
 
+class HFExtern(Extern):
+    """An :class:`~frep.tape.Extern` that is truthy.
+
+    ``frep.tape`` tests ``instr.fn`` for truth, which a plain expression node refuses.
+    """
+
+    __slots__ = ()
+
+    def __bool__(self) -> bool:
+        return True
+
+
 class NotLowerable(Exception):
     """The program cannot be lowered to an expression (point-dependent loop, size)."""
-
-
-def _c_round(v: np.ndarray) -> np.ndarray:
-    c = np.ceil(v)
-    return np.where(c - v > 0.5, c - 1.0, c)
 
 
 _NP1 = {
@@ -120,7 +126,7 @@ class SymDomain:
         if r is not None:
             return r
         fn = _NP1[name]
-        return self.count(Extern(lambda x, y, z: fn(x), name=name, bounds=_BOUNDS[name], x=a))
+        return self.count(HFExtern(lambda x, y, z: fn(x), name=name, bounds=_BOUNDS[name], x=a))
 
     def fail(self, cond: E) -> None:
         cv = self.const_of(cond)
@@ -184,11 +190,6 @@ class ArrDomain:
             self.err[:] = True
 
 
-def _f(fn: Any) -> Any:
-    return lambda a, b: fn(a, b).astype(np.float64) if isinstance(fn(a, b), np.ndarray) \
-        else np.float64(fn(a, b))
-
-
 ARR_UN: dict[UnOp, Any] = {
     UnOp.NEG: np.negative, UnOp.ABS: np.abs, UnOp.SQRT: np.sqrt, UnOp.SQUARE: np.square,
     UnOp.SIN: np.sin, UnOp.COS: np.cos, UnOp.TAN: np.tan, UnOp.ASIN: np.arcsin,
@@ -212,4 +213,3 @@ ARR_BIN: dict[BinOp, Any] = {
     BinOp.GE: _cmp(np.greater_equal), BinOp.EQ: _cmp(np.equal), BinOp.NE: _cmp(np.not_equal),
 }
 
-_ = math  # math kept for callers' constant helpers
