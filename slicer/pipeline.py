@@ -6,6 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from frep.shape import Shape
+from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode
 from slicer.layers import LayerStack, slice_layers
 from slicer.plan import plan_layers
@@ -44,5 +45,15 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                           keep_position=keep_position, progress=stage("sampling"))
     toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"))
+    _check_skirt(toolpaths, m.bed_x, m.bed_y)
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"))
     return SliceResult(layers, toolpaths, gcode)
+
+
+def _check_skirt(toolpaths: ToolpathStack, bed_x: float, bed_y: float) -> None:
+    for layer in toolpaths.layers[:1]:
+        for path in layer.skirt:
+            lo, hi = path.points.min(axis=0), path.points.max(axis=0)
+            if lo[0] < 0 or lo[1] < 0 or hi[0] > bed_x or hi[1] > bed_y:
+                raise SlicingError("the skirt does not fit the bed: reduce skirt_distance or "
+                                   "skirt_loops (--set skirt_loops=0)")

@@ -1,0 +1,73 @@
+"""Layer sampling against analytic sections; placement on the bed; model errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import frep
+from slicer.errors import SlicingError
+from slicer.layers import section, slice_layers
+
+BED = (250.0, 210.0, 210.0)
+
+
+@pytest.mark.parametrize("z", [-9.5, -5.0, 0.0, 3.3, 9.0])
+def test_sphere_section_is_the_analytic_circle(z):
+    s = frep.sphere(10)
+    polys = section(s, s.bbox, z, 0.05)
+    assert len(polys) == 1 and not polys[0].interiors
+    pts = np.asarray(polys[0].exterior.coords)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    assert np.max(np.abs(r - math.sqrt(100 - z * z))) < 0.01
+    assert polys[0].exterior.is_ccw
+
+
+def test_torus_section_has_a_hole_and_the_right_area():
+    s = frep.torus(15, 5)
+    polys = section(s, s.bbox, 0.0, 0.05)
+    assert len(polys) == 1 and len(polys[0].interiors) == 1
+    assert polys[0].area == pytest.approx(math.pi * (20 ** 2 - 10 ** 2), rel=1e-4)
+    assert not polys[0].interiors[0].is_ccw
+
+
+def test_nested_islands():
+    # A ball inside a hollow ball: island, hole, island.
+    s = (frep.sphere(10) - frep.sphere(8)) | frep.sphere(5)
+    polys = sorted(section(s, s.bbox, 0.0, 0.05), key=lambda p: p.area)
+    assert len(polys) == 2
+    assert polys[0].area == pytest.approx(math.pi * 25, rel=1e-3)
+    assert polys[1].area == pytest.approx(math.pi * (100 - 64), rel=1e-3)
+
+
+def test_model_is_centred_and_dropped():
+    s = frep.box((10, 6, 4), (-40, 30, 17))
+    stack = slice_layers(s, layer_height=0.2, pitch=0.05, bed=BED)
+    assert len(stack.layers) == 20
+    x0, y0, x1, y1 = stack.bounds
+    assert (x0 + x1) / 2 == pytest.approx(125, abs=1e-6)
+    assert (y0 + y1) / 2 == pytest.approx(105, abs=1e-6)
+    assert x1 - x0 == pytest.approx(10, abs=0.01)
+    assert stack.layers[0].z == pytest.approx(0.2)
+
+
+def test_keep_position_keeps_coordinates():
+    s = frep.box((10, 6, 4), (40, 30, 2))
+    stack = slice_layers(s, layer_height=0.2, pitch=0.05, bed=BED, keep_position=True)
+    assert stack.bounds[0] == pytest.approx(35, abs=0.01)
+    with pytest.raises(SlicingError, match="below the bed"):
+        slice_layers(frep.sphere(3), layer_height=0.2, pitch=0.05, bed=BED, keep_position=True)
+
+
+@pytest.mark.parametrize(("shape", "message"), [
+    (frep.sphere(10).bounded(((-5, -5, -5), (5, 5, 5))), "reaches its bounding box"),
+    (frep.half_space((0, 0, 1)), "unbounded"),
+    (frep.box((10, 10, 300)), "the build volume is 210 mm"),
+    (frep.box((10, 10, 212)), "tall"),
+    (frep.sphere(5) - frep.sphere(6), "empty"),
+])
+def test_model_errors_say_which(shape, message):
+    with pytest.raises(SlicingError, match=message):
+        slice_layers(shape, layer_height=0.2, pitch=0.1, bed=BED)

@@ -1,0 +1,169 @@
+"""End-to-end checks of the sliced sphere against analytic geometry, read back from G-code."""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, Polygon
+
+import frep
+from slicer.gcode import extrusion_per_mm
+from slicer.pipeline import slice_model
+from slicer.settings import apply_overrides, load_profile
+from tests.gcode_reader import read_gcode
+
+R = 10.0
+
+
+@pytest.fixture(scope="module", params=["prusa-mk3s", "ender3-v2"])
+def sliced(request):
+    profile = load_profile(request.param)
+    result = slice_model(frep.sphere(R), profile, name="sphere")
+    return profile, result, read_gcode(result.gcode.text())
+
+
+def _centre(profile):
+    return profile.machine.bed_x / 2, profile.machine.bed_y / 2
+
+
+def test_external_perimeter_lies_at_radius_minus_half_width(sliced):
+    profile, _, prog = sliced
+    cx, cy = _centre(profile)
+    w, h = profile.print.extrusion_width, profile.print.layer_height
+    layers_checked = 0
+    by_layer = defaultdict(list)
+    for m in prog.moves:
+        if m.feature == "External perimeter" and m.de > 0:
+            by_layer[m.layer].append(math.hypot(m.x - cx, m.y - cy))
+    for layer, radii in by_layer.items():
+        z_mid = (layer + 0.5) * h - R
+        expected = math.sqrt(R * R - z_mid * z_mid) - w / 2
+        assert np.max(np.abs(np.array(radii) - expected)) < 0.02, layer
+        layers_checked += 1
+    # Every layer whose section is wider than one extrusion has a perimeter.
+    wide = [i for i in range(int(round(2 * R / h)))
+            if math.sqrt(R * R - ((i + 0.5) * h - R) ** 2) > w]
+    assert set(wide) <= set(by_layer)
+    assert layers_checked >= 90
+
+
+def test_layer_count_is_height_over_layer_height(sliced):
+    profile, result, prog = sliced
+    expected = round(2 * R / profile.print.layer_height)
+    assert len(result.layers.layers) == expected
+    layer_marks = [c for c in prog.comments if c.startswith("LAYER:")]
+    assert [int(c[6:]) for c in layer_marks] == list(range(expected))
+    zs = [float(c[2:]) for c in prog.comments if c.startswith("Z:")]
+    assert zs == pytest.approx([(i + 1) * profile.print.layer_height for i in range(expected)])
+
+
+def test_perimeter_count(sliced):
+    profile, result, _ = sliced
+    for plan in result.toolpaths.layers:
+        for island in plan.islands:
+            region = island.outline
+            if region.buffer(-profile.print.extrusion_width * 2.5).is_empty:
+                continue  # too small for all loops
+            ext = [p for p in island.paths if p.feature.value == "External perimeter"]
+            inner = [p for p in island.paths if p.feature.value == "Perimeter"]
+            assert len(ext) == 1 and len(inner) == profile.print.perimeters - 1
+
+
+def test_infill_inside_innermost_perimeter(sliced):
+    profile, _, prog = sliced
+    cx, cy = _centre(profile)
+    w, h = profile.print.extrusion_width, profile.print.layer_height
+    n = profile.print.perimeters
+    for m in prog.moves:
+        if m.feature and "infill" in m.feature and m.de > 0:
+            z_mid = (m.layer + 0.5) * h - R
+            innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * w
+            for px, py in ((m.x0, m.y0), (m.x, m.y)):
+                assert math.hypot(px - cx, py - cy) <= innermost - w / 2 + 0.02
+
+
+def test_every_move_inside_the_bed(sliced):
+    profile, _, prog = sliced
+    for m in prog.moves:
+        if m.layer >= 0 and (m.x, m.y) != (m.x0, m.y0):
+            assert 0 <= m.x <= profile.machine.bed_x and 0 <= m.y <= profile.machine.bed_y
+            assert 0 <= m.z <= profile.machine.max_z
+
+
+def test_extrusion_follows_the_flow_model(sliced):
+    profile, _, prog = sliced
+    k = extrusion_per_mm(profile.print.extrusion_width, profile.print.layer_height,
+                         profile.filament.diameter)
+    for m in prog.moves:
+        length = math.hypot(m.x - m.x0, m.y - m.y0)
+        if m.de > 0 and length > 0.05 and m.layer >= 0:
+            assert m.de / length == pytest.approx(k, rel=0.02)
+
+
+@pytest.mark.parametrize("retract", [0.0, 5.0])
+def test_e_monotone_when_absolute(retract):
+    profile = apply_overrides(load_profile("ender3-v2"), [f"retraction.length={retract}"])
+    text = slice_model(frep.sphere(R), profile).gcode.text()
+    prog = read_gcode(text.split("M73 P100")[0])  # the layers, without the end block
+    assert prog.absolute_e
+    es = [m.e for m in prog.moves if m.layer >= 0]
+    drops = 0
+    for a, b in zip(es, es[1:]):
+        if b < a - 1e-9:
+            assert a - b == pytest.approx(retract, abs=1e-4)  # only retractions go back
+            drops += 1
+    # Net of retractions, E never decreases.
+    unretracted = [m.e for m in prog.moves if m.layer >= 0 and m.de > 0]
+    assert all(b >= a - 1e-9 for a, b in zip(unretracted, unretracted[1:]))
+    assert (drops > 0) == (retract > 0)
+
+
+def test_retracts_only_when_leaving_the_island():
+    profile = load_profile("prusa-mk3s")
+    two = frep.sphere(5).translate(-10, 0, 0) | frep.sphere(5).translate(10, 0, 0)
+    result = slice_model(two, profile)
+    prog = read_gcode(result.gcode.text())
+    regions = {plan.index: [isl.outline for isl in plan.islands]
+               for plan in result.toolpaths.layers}
+    retracted = False
+    for m in prog.moves:
+        if m.de < 0 and m.x == m.x0 and m.y == m.y0:
+            retracted = True
+        elif m.de == 0 and (m.x, m.y) != (m.x0, m.y0) and m.layer >= 1:
+            a, b = Point(m.x0, m.y0), Point(m.x, m.y)
+            same = any(r.buffer(0.3).covers(a) and r.buffer(0.3).covers(b)
+                       for r in regions[m.layer])
+            if not same:
+                assert retracted, "travel between islands without retraction"
+        elif m.de > 0:
+            retracted = False
+    assert result.gcode.stats.retractions >= 2 * len(result.layers.layers) - 2
+
+
+def test_annotations_and_summary(sliced):
+    _, result, prog = sliced
+    text = result.gcode.text()
+    for mark in (";LAYER_CHANGE", ";Z:", ";HEIGHT:", ";TYPE:External perimeter",
+                 ";TYPE:Perimeter", ";TYPE:Internal infill", ";TYPE:Solid infill",
+                 ";TYPE:Top solid infill", ";TYPE:Skirt/Brim",
+                 "; filament used [mm] =", "; filament used [g] =",
+                 "; estimated printing time (normal mode) ="):
+        assert mark in text
+    m73 = [c for c in prog.commands if c.startswith("M73")]
+    pct = [int(c.split()[1][1:]) for c in m73]
+    assert pct == sorted(pct) and pct[-1] == 100
+    used = float(text.split("; filament used [mm] = ")[1].split()[0])
+    extruded = sum(m.de for m in prog.moves
+                   if m.de > 0 and m.layer >= 0 and (m.x, m.y) != (m.x0, m.y0))
+    assert used == pytest.approx(extruded, rel=1e-3)
+
+
+def test_skirt_surrounds_the_first_layer(sliced):
+    profile, result, prog = sliced
+    first = Polygon(result.layers.layers[0].regions[0].exterior)
+    for m in prog.moves:
+        if m.feature == "Skirt/Brim" and m.de > 0:
+            assert first.exterior.distance(Point(m.x, m.y)) >= profile.print.skirt_distance
