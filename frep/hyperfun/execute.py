@@ -155,7 +155,8 @@ class Executor:
             (et, errt), (ee, erre) = branches
             d.err = saved
             if errt is not None or erre is not None:
-                d.fail(d.select(c, errt or d.const(0.0), erre or d.const(0.0)))
+                zero = d.const(0.0)
+                d.fail(d.select(c, zero if errt is None else errt, zero if erre is None else erre))
             _merge_env(d, c, et, ee, env)
             return
         mask = c != 0
