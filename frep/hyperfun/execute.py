@@ -16,8 +16,8 @@ import numpy as np
 from frep.hyperfun import ast
 from frep.hyperfun.catalog import BUILTINS
 from frep.hyperfun.domain import ArrDomain, NotLowerable
-from frep.hyperfun.errors import HyperFunLimitError
-from frep.hyperfun.library import LIBRARY_IMPL
+from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
+from frep.hyperfun.library import LIBRARY_IMPL, _Degenerate
 from frep.hyperfun.ops import binop, builtin, hf_round, truth, unop
 
 __all__ = ["MAX_LOOP_ITERATIONS", "Env", "Executor"]
@@ -282,7 +282,15 @@ class Executor:
                 args.append(self.expr(arg, env))  # type: ignore[arg-type]
         if e.name in BUILTINS:
             return builtin(d, e.name, args)
-        result = LIBRARY_IMPL[e.name](d, *args)
+        impl = LIBRARY_IMPL.get(e.name)
+        if impl is None:
+            raise HyperFunError(f"library function {e.name} is not implemented in frepslice",
+                                self.path, e.line, e.col)
+        try:
+            result = impl(d, *args)
+        except (IndexError, _Degenerate) as exc:
+            detail = str(exc) if isinstance(exc, _Degenerate) else "an array argument is too short"
+            raise HyperFunError(f"{e.name}: {detail}", self.path, e.line, e.col) from None
         for items, values in arrays:  # arrays are passed by reference
             for i, v in enumerate(values):
                 if v is not items[i][0]:

@@ -302,3 +302,189 @@ for _ax in "xyz":
     LIBRARY_IMPL[f"hftaper{_ax}"] = _taper(_ax)
 
 _ = ops
+
+
+# -- noise, blobby and convolution families ------------------------------------------------
+@_register("hfnoiseg")
+def hf_noise_g(d: Any, x: list[V], amp: V, freq: V, phase: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    arg = [o.mul(freq, t) for t in x3]
+    s = [o.un(UnOp.SIN, t) for t in arg]
+    a1d = o.div(amp, o.c(1.17))
+    ser = []
+    for i in range(3):  # cyclic: x uses z, y uses x, z uses y
+        s2 = o.mul(a1d, o.un(UnOp.SIN, o.add(o.div(arg[i], o.c(1.35)),
+                                             o.mul(phase, s[(i + 2) % 3]))))
+        ser.append(o.add(o.mul(amp, s[i]), s2))
+    return o.mul(ser[0], ser[1], ser[2])
+
+
+def _r2(o: _Ops, x3: list[V], cx: V, cy: V, cz: V) -> V:
+    return o.add(o.sq(o.sub(x3[0], cx)), o.sq(o.sub(x3[1], cy)), o.sq(o.sub(x3[2], cz)))
+
+
+@_register("hfblobby")
+def hf_blobby(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], a: list[V],
+              b: list[V], t: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    acc = o.c(0.0)
+    for i in range(len(x0)):
+        r2 = _r2(o, x3, x0[i], y0[i], z0[i])
+        acc = o.add(acc, o.mul(b[i], o.un(UnOp.EXP, o.neg(o.mul(a[i], r2)))))
+    return o.sub(acc, t)
+
+
+@_register("hfmetaball")
+def hf_metaball(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], b: list[V],
+                dd: list[V], t: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    acc = o.c(0.0)
+    for i in range(len(x0)):
+        r = o.sqrt(_r2(o, x3, x0[i], y0[i], z0[i]))
+        di = dd[i]
+        near = o.mul(b[i], o.sub(o.c(1.0), o.div(o.mul(o.c(3.0), o.sq(r)), o.sq(di))))
+        mid = o.mul(o.c(1.5), b[i], o.sq(o.sub(o.c(1.0), o.div(r, di))))
+        term = o.sel(o.le(r, o.div(di, o.c(3.0))), near,
+                     o.sel(o.lt(r, di), mid, o.c(0.0)))
+        acc = o.add(acc, o.sel(o.le(di, o.c(0.0)), o.c(0.0), term))
+    return o.sub(acc, t)
+
+
+@_register("hfsoft")
+def hf_soft(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], dd: list[V],
+            t: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    acc = o.c(0.0)
+    for i in range(len(x0)):
+        r2 = _r2(o, x3, x0[i], y0[i], z0[i])
+        d2 = o.sq(dd[i])
+        q = o.div(r2, d2)
+        term = o.add(o.sub(o.c(1.0), o.mul(o.c(22.0 / 9.0), q)),
+                     o.mul(o.c(17.0 / 9.0), o.sq(q)))
+        term = o.sub(term, o.mul(o.c(4.0 / 9.0), o.sq(q), q))
+        acc = o.add(acc, o.sel(o.le(r2, d2), term, o.c(0.0)))
+    return o.sub(acc, t)
+
+
+@_register("hfconvpoint")
+def hf_conv_point(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    acc = o.c(0.0)
+    for n in range(len(s)):
+        r2 = _r2(o, x3, vect[3 * n], vect[3 * n + 1], vect[3 * n + 2])
+        acc = o.add(acc, o.div(o.c(1.0), o.sq(o.add(o.c(1.0), o.mul(s[n], s[n], r2)))))
+    return o.sub(acc, t)
+
+
+def _conv_segment(d: Any, x3: list[V], b: list[V], e: list[V], s: V) -> V:
+    o = _Ops(d)
+    diff = [o.sub(e[k], b[k]) for k in range(3)]
+    length = o.sqrt(o.add(*(o.sq(v) for v in diff)))
+    d.fail(d.bin(BinOp.EQ, length, o.c(0.0)))  # the reference aborts on a zero-length segment
+    ax = [o.div(v, length) for v in diff]
+    dv = [o.sub(x3[k], b[k]) for k in range(3)]
+    xx = o.add(o.mul(dv[0], ax[0]), o.mul(dv[1], ax[1]), o.mul(dv[2], ax[2]))
+    dd = o.add(*(o.mul(v, v) for v in dv))
+    ss = o.mul(s, s)
+    p = o.sqrt(o.add(o.c(1.0), o.mul(ss, o.sub(dd, o.mul(xx, xx)))))
+    q = o.sqrt(o.add(o.c(1.0), o.mul(ss, o.sub(o.add(dd, o.mul(length, length)),
+                                              o.mul(o.c(2.0), length, xx)))))
+    pp = o.mul(p, p)
+    t1 = o.div(xx, o.mul(o.c(2.0), pp, o.add(pp, o.mul(ss, xx, xx))))
+    t2 = o.div(o.sub(length, xx), o.mul(o.c(2.0), pp, o.mul(q, q)))
+    at = o.add(o.un(UnOp.ATAN, o.div(o.mul(s, xx), p)),
+               o.un(UnOp.ATAN, o.div(o.mul(s, o.sub(length, xx)), p)))
+    t3 = o.div(at, o.mul(o.c(2.0), s, pp, p))
+    return o.add(o.add(t1, t2), t3)
+
+
+@_register("hfconvline")
+def hf_conv_line(d: Any, x: list[V], begin: list[V], end: list[V], s: list[V], t: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    acc = o.c(0.0)
+    for n in range(len(s)):
+        acc = o.add(acc, _conv_segment(d, x3, begin[3 * n:3 * n + 3], end[3 * n:3 * n + 3], s[n]))
+    return o.sub(acc, t)
+
+
+@_register("hfconvcurve")
+def hf_conv_curve(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    acc = o.c(0.0)
+    for n in range(len(s)):
+        seg = _conv_segment(d, x3, vect[3 * n:3 * n + 3], vect[3 * n + 3:3 * n + 6], s[n])
+        acc = o.add(acc, seg)
+    return o.sub(acc, t)
+
+
+# -- distance primitives ----------------------------------------------------------------
+def _dtorus(axis: str) -> Callable[..., V]:
+    def fn(d: Any, x: list[V], c: list[V], big: V, small: V) -> V:
+        o = _Ops(d)
+        k, u, v = _centered(o, x, c, axis)
+        ring = o.sub(o.sqrt(o.add(o.sq(u), o.sq(v))), big)
+        return o.sub(small, o.sqrt(o.add(o.sq(ring), o.sq(k))))
+    return fn
+
+
+def _dcone(axis: str) -> Callable[..., V]:
+    def fn(d: Any, x: list[V], c: list[V], r: V) -> V:
+        o = _Ops(d)
+        k, u, v = _centered(o, x, c, axis)
+        t = o.un(UnOp.ATAN, r)
+        return o.sub(o.mul(o.un(UnOp.ABS, k), o.un(UnOp.SIN, t)),
+                     o.mul(o.sqrt(o.add(o.sq(u), o.sq(v))), o.un(UnOp.COS, t)))
+    return fn
+
+
+for _ax in "xyz":
+    LIBRARY_IMPL[f"hfdtorus{_ax}"] = _dtorus(_ax)
+    LIBRARY_IMPL[f"hfdcone{_ax}"] = _dcone(_ax)
+
+
+@_register("hfdcylinder")
+def hf_dcylinder(d: Any, x: list[V], c: list[V], u: list[V], r: V) -> V:
+    o = _Ops(d)
+    x3 = _x3(x)
+    w = [o.sub(x3[k], c[k]) for k in range(3)]
+    norm = o.sqrt(o.add(*(o.sq(v) for v in u[:3])))
+    uh = [o.div(v, norm) for v in u[:3]]
+    along = o.add(*(o.mul(w[k], uh[k]) for k in range(3)))
+    perp = [o.sub(w[k], o.mul(along, uh[k])) for k in range(3)]
+    return o.sub(r, o.sqrt(o.add(*(o.sq(v) for v in perp))))
+
+
+@_register("hfsawtooth")
+def hf_sawtooth(d: Any, t: V, n: V, a: V, f: V) -> V:
+    o = _Ops(d)
+    nc = d.const_of(n)
+    if nc is None:
+        raise _Degenerate("hfSawtooth needs a constant number of terms")
+    acc = o.c(0.0)
+    for i in range(1, int(nc)):
+        acc = o.add(acc, o.div(o.un(UnOp.SIN, o.mul(o.c(2.0 * 3.141592653589793 * i), f, t)),
+                               o.c(float(i))))
+    return o.mul(o.div(o.c(2.0), o.mul(a, o.c(3.141592653589793))), o.sub(o.c(0.5), acc))
+
+
+# -- attribute functions: colour and material only --------------------------------------
+ATTRIBUTE_FUNCTIONS = frozenset(
+    "hfa_wave hfa_checkerboard hfa_union hfa_crackles hfa_circles hfa_noiseg hfa_noisep "
+    "hfa_turbulence hfa_setcolor hfa_setattributes hfa_lerp hfa_cerp hfa_clamp hfa_floor "
+    "hfa_pulse hfa_lookuptable hfa_smoothlookuptable hfa_step hfa_smoothstep hfa_modulo "
+    "hfa_spline hfa_rgbtohsv hfa_hsvtorgb".split())
+
+
+def _attribute_stub(d: Any, *args: V) -> V:
+    return d.const(1.0)
+
+
+for _name in ATTRIBUTE_FUNCTIONS:
+    LIBRARY_IMPL[_name] = _attribute_stub

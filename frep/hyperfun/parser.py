@@ -37,12 +37,13 @@ def parse(src: str, path: str = "<string>", warnings: list[str] | None = None) -
         raise HyperFunLimitError(
             f"source has {len(src)} characters, more than the limit {MAX_SOURCE_CHARS}", path, 1, 1)
     warn = warnings if warnings is not None else []
-    return _Parser(tokenize(src, path, warn), path).program()
+    return _Parser(tokenize(src, path, warn), path, warn).program()
 
 
 class _Parser:
-    def __init__(self, toks: list[Token], path: str) -> None:
+    def __init__(self, toks: list[Token], path: str, warnings: list[str]) -> None:
         self.toks, self.pos, self.path = toks, 0, path
+        self.warnings = warnings
         self.nodes = 0
         self.depth = 0
         self.bodies: dict[str, ast.Object] = {}
@@ -396,6 +397,9 @@ class _Parser:
         kinds = signature(t.text)
         if kinds is None:
             raise self.error(f"Unknown function {t.text!r}", t)
+        if t.text.startswith("hfa_"):
+            self.warnings.append(f"{self.path}:{t.line}:{t.col}: attribute function {t.text} "
+                                 f"is not modelled (returns 1, arrays unchanged)")
         args: list[ast.Expr | ast.ArrayArg | ast.Str] = []
         for i, kind in enumerate(kinds):
             if i:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -10,8 +12,10 @@ from hypothesis import strategies as st
 from frep.errors import ModelFileError
 from frep.hyperfun import (
     ERROR_VALUE,
+    HyperFunError,
     HyperFunLimitError,
     HyperFunSyntaxError,
+    load,
     loads,
     runtime_error_count,
 )
@@ -38,13 +42,11 @@ PROBES = [
     ("m = 1/x[1];", (2e-6, 0, 0), 500000.0),
     ("m = x[1]^2.5;", (4, 0, 0), 32.0),
     ("q = 0; if (2 <= x[1] < 5.5) then q = 1; endif; m = q;", (7, 0, 0), 1.0),
-    ("array xt[3]; xt[1]=x[1]; xt[2]=x[2]; xt[3]=x[3]; array_c = 0;"
-     " d = hfShift3D(xt, 1, 0, 0); m = hfSphere(xt, c0, 1);", None, None),
 ]
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
-@pytest.mark.parametrize(("text", "point", "expected"), [p for p in PROBES if p[1]])
+@pytest.mark.parametrize(("text", "point", "expected"), PROBES)
 def test_probe_values(text: str, point: tuple, expected: float, strategy: str) -> None:
     v, errors = value_at(body(text), point, strategy)
     assert v == pytest.approx(expected, rel=1e-12)
@@ -188,3 +190,31 @@ def test_lowered_and_interpreted_agree(points: list[tuple[float, float, float]])
     low, interp = loads(PROGRAM, strategy="lower"), loads(PROGRAM, strategy="interpret")
     np.testing.assert_array_equal(low.runtime_errors(pts), interp.runtime_errors(pts))
     np.testing.assert_allclose(low.evaluate(pts), interp.evaluate(pts), rtol=1e-12, atol=0)
+
+
+DATA = Path(__file__).parent / "data" / "hyperfun"
+
+
+@pytest.mark.parametrize("name", ["library_mix.hf", "twisted_block.hf"])
+def test_library_models_lower_and_interpret_alike(name: str) -> None:
+    low = load(DATA / name, strategy="lower")
+    interp = load(DATA / name, strategy="interpret")
+    pts = np.random.default_rng(7).uniform(-6, 6, (300, 3))
+    np.testing.assert_array_equal(low.runtime_errors(pts), interp.runtime_errors(pts))
+    np.testing.assert_allclose(low.evaluate(pts), interp.evaluate(pts), rtol=1e-12, atol=1e-12)
+
+
+def test_library_reference_formulas() -> None:
+    src = body("array c[3]; c = [1, 0, 0]; m = hfTorusZ(x, c, 2, 1) + 10*hfBlock(x, c, 1, 1, 1);")
+    shape = loads(src)
+    p = np.array([[3.5, 0.0, 0.0]])
+    torus = 1 - 2.5**2 - 4 + 2 * 2 * 2.5
+    sx, sy, sz = (3.5 - 1) * (2 - 3.5), 0 * 1.0, 0 * 1.0
+    i1 = sx + sy - np.hypot(sx, sy)
+    block = i1 + sz - np.hypot(i1, sz)
+    assert shape.evaluate(p)[0] == pytest.approx(torus + 10 * block, rel=1e-12)
+
+
+def test_short_library_array_is_load_error() -> None:
+    with pytest.raises(HyperFunError, match="too short"):
+        loads(body("array v[2], s1[1]; v = [0, 0]; s1 = [1]; m = hfConvPoint(x, v, s1, 1);"))

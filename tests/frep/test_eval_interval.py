@@ -1,0 +1,160 @@
+"""Interval evaluator: bounds contain every dense sample, for every opcode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import frep
+from frep.eval_array import evaluate_xyz
+from frep.eval_interval import evaluate_interval, interval_sign
+from frep.expr import X, Y, Z, BinOp, Expr, RFunc, RKind, Select, UnOp, binary, unary
+from frep.tape import Extern, compile_expr
+
+
+
+class _Extern(Extern):
+    """Truthy, as ``frep.tape`` tests ``instr.fn`` for truth (see HFExtern)."""
+
+    __slots__ = ()
+
+    def __bool__(self) -> bool:
+        return True
+
+
+U = UnOp
+B = BinOp
+
+# One expression per node kind; arguments chosen to reach every branch of its rule
+# (zero-crossing intervals, poles, branch cuts, domains).
+NODES: dict[str, Expr] = {
+    **{f"un_{op.value}": unary(op, X * 3.0 - Y) for op in UnOp},
+    **{f"bin_{op.value}": binary(op, X * 2.0 + Z, Y - 0.5) for op in BinOp},
+    "pow_int2": binary(B.POW, X - Y, 2.0),
+    "pow_int3": binary(B.POW, X - Y, 3.0),
+    "pow_int_neg": binary(B.POW, X + 0.5, -2.0),
+    "pow_int_neg_odd": binary(B.POW, X - Y, -3.0),
+    "pow_real": binary(B.POW, X, 0.5),
+    "pow_real_neg": binary(B.POW, X * X + 0.1, -1.5),
+    "pow_zero": binary(B.POW, X, 0.0),
+    "mod_const": binary(B.MOD, X * 7.0, 1.5),
+    "mod_neg_const": binary(B.MOD, X * 7.0, -2.0),
+    "div_const": (X + Y) / 3.0,
+    "sin_big": unary(U.SIN, X * 40.0),
+    "cos_big": unary(U.COS, X * 40.0 + Y),
+    "tan_small": unary(U.TAN, X * 0.5),
+    "sqrt_near_zero": unary(U.SQRT, X * X + Y * Y - 0.01),
+    "atan2_xy": binary(B.ATAN2, Y, X),
+    "atan2_shifted": binary(B.ATAN2, Y - 0.3, X + 2.0),
+    "select": Select(binary(B.GT, X, Y), X * X, Y - 3.0),
+    "select_nan_cond": Select(unary(U.SQRT, X), X, Y),
+    "r0_union": RFunc(RKind.UNION, 1.0 - X * X - Y * Y, 0.5 - Z * Z),
+    "r0_inter": RFunc(RKind.INTERSECTION, 1.0 - X * X - Y * Y, X - Z),
+    "ralpha_union": RFunc(RKind.UNION, 1.0 - X * X, Y, 0.5),
+    "ralpha_inter": RFunc(RKind.INTERSECTION, 1.0 - X * X, Y, -0.5),
+    "max_union": RFunc(RKind.UNION, X, Y, 1.0),
+    "min_inter": RFunc(RKind.INTERSECTION, X, Y, 1.0),
+    "sphere": frep.sphere(1.0).field,
+    "torus_minus": (frep.torus(1.0, 0.3) - frep.sphere(0.5)).field,
+    "extern_bounded": _Extern(lambda x, y, z: np.sinh(x), "sinh",
+                             bounds=lambda xb, yb, zb: (np.sinh(xb[0]), np.sinh(xb[1]))),
+    "extern_scalar_bounds": _Extern(lambda x, y, z: x * x, "sq",
+                                   bounds=lambda xb, yb, zb: (
+                                       0.0 if xb[0] <= 0 <= xb[1] else min(xb[0] * xb[0], xb[1] * xb[1]),
+                                       max(xb[0] * xb[0], xb[1] * xb[1]))),
+    "extern_opaque": _Extern(lambda x, y, z: x + y, "plus"),
+}
+
+
+def _boxes(draw_seed: int, n: int, scale: float) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(draw_seed)
+    c = rng.uniform(-2.0, 2.0, size=(3, n))
+    w = rng.uniform(0.0, scale, size=(3, n)) * rng.choice([0.0, 0.01, 1.0], size=(3, n))
+    return c[0], c[0] + w[0], c[1], c[1] + w[1], c[2], c[2] + w[2]
+
+
+def _check_contains(expr: Expr, seed: int, scale: float) -> None:
+    tape = compile_expr(expr)
+    n, m = 24, 40
+    xl, xh, yl, yh, zl, zh = _boxes(seed, n, scale)
+    lo, hi = evaluate_interval(tape, xl, xh, yl, yh, zl, zh)
+    assert lo.shape == hi.shape == (n,)
+    rng = np.random.default_rng(seed + 1)
+    t = rng.uniform(0, 1, size=(3, n, m))
+    t[:, :, :8] = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)]).T[:, None, :]
+    px = np.minimum(xl[:, None] + t[0] * (xh - xl)[:, None], xh[:, None])
+    py = np.minimum(yl[:, None] + t[1] * (yh - yl)[:, None], yh[:, None])
+    pz = np.minimum(zl[:, None] + t[2] * (zh - zl)[:, None], zh[:, None])
+    v = evaluate_xyz(tape, px.ravel(), py.ravel(), pz.ravel()).reshape(n, m)
+    fin = np.isfinite(v)
+    assert np.all((lo[:, None] <= v) | ~fin), f"lower bound violated for {expr}"
+    assert np.all((v <= hi[:, None]) | ~fin), f"upper bound violated for {expr}"
+    # Non-finite samples read as outside: such a box must not be proven inside.
+    assert np.all(fin | (lo[:, None] <= -1.0))
+
+
+@pytest.mark.parametrize("name", sorted(NODES))
+@settings(max_examples=12, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), scale=st.sampled_from([0.05, 0.7, 4.0, 30.0]))
+def test_bounds_contain_dense_samples(name: str, seed: int, scale: float) -> None:
+    _check_contains(NODES[name], seed, scale)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), depth=st.integers(1, 4), scale=st.sampled_from([0.1, 1.0, 5.0]))
+def test_random_compositions_contain_dense_samples(seed: int, depth: int, scale: float) -> None:
+    rng = np.random.default_rng(seed)
+    leaves: list[Expr] = [X, Y, Z, X * 1.7 - 0.3, Y + Z]
+    pool = list(leaves)
+    ops_u = [u for u in UnOp]
+    ops_b = [b for b in BinOp]
+    for _ in range(depth * 3):
+        k = rng.integers(4)
+        a = pool[rng.integers(len(pool))]
+        b = pool[rng.integers(len(pool))]
+        if k == 0:
+            e = unary(ops_u[rng.integers(len(ops_u))], a)
+        elif k == 1:
+            e = binary(ops_b[rng.integers(len(ops_b))], a, b)
+        elif k == 2:
+            e = RFunc(RKind.UNION if rng.integers(2) else RKind.INTERSECTION, a, b,
+                      float(rng.choice([0.0, 1.0, 0.3])))
+        else:
+            e = Select(binary(B.LT, a, b), a, b)
+        pool.append(e)
+    _check_contains(pool[-1], seed, scale)
+
+
+def test_r0_monotone_rule_is_tight() -> None:
+    # Over a box where both arguments are negative, the R0 union is proven outside;
+    # naive interval arithmetic on a + b + sqrt(a^2 + b^2) cannot prove it.
+    s = frep.sphere(1.0, (-3, 0, 0)) | frep.sphere(1.0, (3, 0, 0))
+    sign = interval_sign(s.tape, np.array([-0.5]), np.array([0.5]), -0.5, 0.5, 0.0, 0.0)
+    assert sign.tolist() == [-1]
+    lo, hi = evaluate_interval(s.tape, -3.1, -2.9, -0.1, 0.1, 0.0, 0.0)
+    assert lo[()] > 0 if np.ndim(lo) == 0 else lo[0] > 0
+
+
+def test_decided_signs() -> None:
+    tape = frep.sphere(10.0).tape
+    sign = interval_sign(tape, np.array([-1.0, 20.0, 9.0]), np.array([1.0, 21.0, 11.0]),
+                         -1.0, 1.0, 0.0, 0.0)
+    assert sign.tolist() == [1, -1, 0]
+
+
+def test_division_by_interval_holding_zero_is_unbounded() -> None:
+    tape = compile_expr(1.0 / X)
+    lo, hi = evaluate_interval(tape, np.array([-1.0, 1.0]), np.array([1.0, 2.0]), 0, 0, 0, 0)
+    assert lo[0] == -math.inf and hi[0] == math.inf
+    assert lo[1] == pytest.approx(0.5) and hi[1] == pytest.approx(1.0)
+
+
+def test_periodic_bounds_are_tight_on_small_boxes() -> None:
+    tape = compile_expr(unary(U.COS, X))
+    lo, hi = evaluate_interval(tape, np.array([0.1, 3.0]), np.array([0.2, 3.3]), 0, 0, 0, 0)
+    assert lo[0] == pytest.approx(math.cos(0.2)) and hi[0] == pytest.approx(math.cos(0.1))
+    assert lo[1] == -1.0 and hi[1] == pytest.approx(max(math.cos(3.0), math.cos(3.3)))
