@@ -1,0 +1,420 @@
+"""Interval evaluator: bounds of a tape over many axis-aligned boxes at once."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import lru_cache
+
+import numpy as np
+
+from frep.tape import Tape
+
+__all__ = ["evaluate_interval", "interval_sign", "Interval"]
+
+_Arr = np.ndarray
+#: ``(lo, hi, maybe_nan)``; ``maybe_nan`` is None when no point can be NaN.
+Interval = tuple[_Arr, _Arr, "_Arr | None"]
+
+_INF = np.inf
+_PI = math.pi
+_TWO_PI = 2 * math.pi
+# Absolute slack per unit of operand magnitude for formulas evaluated with
+# several roundings (R-functions): covers the dense evaluator's own rounding.
+_REL = 8 * np.finfo(np.float64).eps
+
+
+def _widen(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr]:
+    # libm functions are faithfully but not monotonically rounded: one ulp out.
+    return np.nextafter(lo, -_INF), np.nextafter(hi, _INF)
+
+
+def _any_nan(*flags: _Arr | None) -> _Arr | None:
+    out = None
+    for f in flags:
+        if f is not None:
+            out = f if out is None else (out | f)
+    return out
+
+
+def _unbounded(lo: _Arr, hi: _Arr) -> _Arr:
+    return ~(np.isfinite(lo) & np.isfinite(hi))
+
+
+def _or(a: _Arr | None, b: _Arr) -> _Arr:
+    return b if a is None else (a | b)
+
+
+# ---- unary operations: (lo, hi) -> (lo, hi, new nan condition or None) ----
+
+def _neg(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    return -hi, -lo, None
+
+
+def _abs(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    out_lo = np.where(lo >= 0, lo, np.where(hi <= 0, -hi, 0.0))
+    return out_lo, np.maximum(np.abs(lo), np.abs(hi)), None
+
+
+def _square(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    l2, h2 = lo * lo, hi * hi
+    out_lo = np.where(lo >= 0, l2, np.where(hi <= 0, h2, 0.0))
+    return out_lo, np.maximum(l2, h2), None
+
+
+def _sqrt(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    a, b = _widen(np.sqrt(np.maximum(lo, 0.0)), np.sqrt(np.maximum(hi, 0.0)))
+    return np.maximum(a, 0.0), b, lo < 0
+
+
+def _periodic(lo: _Arr, hi: _Arr, phase: float) -> tuple[_Arr, _Arr, _Arr | None]:
+    """Bounds of cos(t - phase): maxima at phase + 2k pi, minima at phase + pi + 2k pi."""
+    f = np.cos if phase == 0.0 else np.sin
+    a, b = f(lo), f(hi)
+    out_lo, out_hi = _widen(np.minimum(a, b), np.maximum(a, b))
+    k_max = np.ceil((lo - phase) / _TWO_PI)
+    has_max = phase + k_max * _TWO_PI <= hi
+    k_min = np.ceil((lo - phase - _PI) / _TWO_PI)
+    has_min = phase + _PI + k_min * _TWO_PI <= hi
+    wide = (hi - lo >= _TWO_PI) | _unbounded(lo, hi)
+    out_hi = np.where(has_max | wide, 1.0, np.minimum(out_hi, 1.0))
+    out_lo = np.where(has_min | wide, -1.0, np.maximum(out_lo, -1.0))
+    return out_lo, out_hi, _unbounded(lo, hi)
+
+
+def _cos(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    return _periodic(lo, hi, 0.0)
+
+
+def _sin(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    # sin(t) = cos(t - pi/2): maxima at pi/2 + 2k pi; endpoints use sin itself.
+    return _periodic(lo, hi, _PI / 2)
+
+
+def _tan(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    a, b = _widen(np.tan(lo), np.tan(hi))
+    k = np.ceil((lo - _PI / 2) / _PI)
+    # A pole inside, or rounding that makes the endpoints disagree: unbounded.
+    pole = (_PI / 2 + k * _PI <= hi) | (hi - lo >= _PI) | (a > b) | _unbounded(lo, hi)
+    return np.where(pole, -_INF, a), np.where(pole, _INF, b), _unbounded(lo, hi)
+
+
+def _monotone(fn: Callable[[_Arr], _Arr], dom_lo: float = -_INF,
+              dom_hi: float = _INF, decreasing: bool = False,
+              exact: bool = False) -> Callable[[_Arr, _Arr], tuple[_Arr, _Arr, _Arr | None]]:
+    """A monotone function on [dom_lo, dom_hi]; NaN possible outside the domain."""
+
+    def op(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+        a = fn(np.clip(lo, dom_lo, dom_hi))
+        b = fn(np.clip(hi, dom_lo, dom_hi))
+        if decreasing:
+            a, b = b, a
+        if not exact:
+            a, b = _widen(a, b)
+        nan = None
+        if dom_lo > -_INF or dom_hi < _INF:
+            nan = (lo < dom_lo) | (hi > dom_hi)
+        return a, b, nan
+
+    return op
+
+
+_UNARY: dict[str, Callable[[_Arr, _Arr], tuple[_Arr, _Arr, _Arr | None]]] = {
+    "neg": _neg,
+    "abs": _abs,
+    "square": _square,
+    "sqrt": _sqrt,
+    "sin": _sin,
+    "cos": _cos,
+    "tan": _tan,
+    "asin": _monotone(np.arcsin, -1.0, 1.0),
+    "acos": _monotone(np.arccos, -1.0, 1.0, decreasing=True),
+    "atan": _monotone(np.arctan),
+    "exp": _monotone(np.exp),
+    "log": _monotone(np.log, 0.0),
+    "floor": _monotone(np.floor, exact=True),
+    "ceil": _monotone(np.ceil, exact=True),
+    "sign": _monotone(np.sign, exact=True),
+    "copy": lambda lo, hi: (lo, hi, None),
+}
+
+
+# ---- binary operations ----
+
+def _mul(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr]:
+    p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
+    return (np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)),
+            np.maximum(np.maximum(p1, p2), np.maximum(p3, p4)))
+
+
+def _div(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    zero = (bl <= 0) & (bh >= 0)
+    q1, q2, q3, q4 = al / bl, al / bh, ah / bl, ah / bh
+    lo = np.minimum(np.minimum(q1, q2), np.minimum(q3, q4))
+    hi = np.maximum(np.maximum(q1, q2), np.maximum(q3, q4))
+    nan = zero & (al <= 0) & (ah >= 0)
+    return np.where(zero, -_INF, lo), np.where(zero, _INF, hi), nan
+
+
+def _int_pow(lo: _Arr, hi: _Arr, n: int) -> tuple[_Arr, _Arr, _Arr | None]:
+    if n == 0:
+        one = np.ones_like(lo + hi)
+        return one, one, None
+    a, b = np.power(lo, float(n)), np.power(hi, float(n))
+    out_lo, out_hi = _widen(np.minimum(a, b), np.maximum(a, b))
+    spans = (lo <= 0) & (hi >= 0)
+    if n > 0:
+        if n % 2 == 0:
+            out_lo = np.where(spans, 0.0, out_lo)
+        return out_lo, out_hi, None
+    return np.where(spans, -_INF, out_lo), np.where(spans, _INF, out_hi), None
+
+
+def _pow(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr,
+         exponent: float | None) -> tuple[_Arr, _Arr, _Arr | None]:
+    if exponent is not None and float(exponent).is_integer() and abs(exponent) < 2**31:
+        return _int_pow(al, ah, int(exponent))
+    if exponent is not None:
+        a = np.power(np.maximum(al, 0.0), exponent)
+        b = np.power(np.maximum(ah, 0.0), exponent)
+        lo, hi = _widen(np.minimum(a, b), np.maximum(a, b))
+        return np.maximum(lo, 0.0), hi, al < 0
+    # Variable exponent: a^b = exp(b log a) where a > 0; otherwise unknown.
+    pos = al > 0
+    ll, lh, _ = _UNARY["log"](np.where(pos, al, 1.0), np.where(pos, ah, 1.0))
+    ml, mh = _mul(ll, lh, bl, bh)
+    el, eh, _ = _UNARY["exp"](ml, mh)
+    # Rounding of b log a is relative to its size; power rounds once.
+    el = el * (1 - _REL * (1 + np.abs(ml)))
+    eh = eh * (1 + _REL * (1 + np.abs(mh)))
+    return np.where(pos, el, -_INF), np.where(pos, eh, _INF), ~pos
+
+
+def _mod(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    """np.fmod: the sign of the dividend, magnitude below |divisor| and |dividend|."""
+    m = np.maximum(np.abs(bl), np.abs(bh))
+    lo = np.where(al >= 0, 0.0, np.maximum(al, -m))
+    hi = np.where(ah <= 0, 0.0, np.minimum(ah, m))
+    # One period and a fixed divisor: fmod is a plain shift there.
+    fixed = bl == bh
+    with np.errstate(all="ignore"):
+        kl, kh = np.trunc(al / bl), np.trunc(ah / bl)
+    same = fixed & (kl == kh) & np.isfinite(kl)
+    # x - k b rounds at the scale of x, not of the (small) result.
+    slack = _REL * (np.maximum(np.abs(al), np.abs(ah)) + np.abs(kl * bl))
+    sl, sh = al - kl * bl - slack, ah - kl * bl + slack
+    lo = np.where(same, np.maximum(sl, lo), lo)
+    hi = np.where(same, np.minimum(sh, hi), hi)
+    nan = ((bl <= 0) & (bh >= 0)) | _unbounded(al, ah)
+    return lo, hi, nan
+
+
+def _atan2(yl: _Arr, yh: _Arr, xl: _Arr, xh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    """np.arctan2(y, x): continuous on a box missing the cut {x <= 0, y = 0}."""
+    c = [np.arctan2(y, x) for y in (yl, yh) for x in (xl, xh)]
+    lo = np.minimum(np.minimum(c[0], c[1]), np.minimum(c[2], c[3]))
+    hi = np.maximum(np.maximum(c[0], c[1]), np.maximum(c[2], c[3]))
+    lo, hi = _widen(lo, hi)
+    cut = (xl <= 0) & (yl <= 0) & (yh >= 0)
+    lo = np.where(cut, -_PI, np.maximum(lo, -_PI))
+    hi = np.where(cut, _PI, np.minimum(hi, _PI))
+    return lo, hi, None
+
+
+def _compare(op: str, al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr]:
+    if op == "lt":
+        yes, no = ah < bl, al >= bh
+    elif op == "le":
+        yes, no = ah <= bl, al > bh
+    elif op == "gt":
+        yes, no = al > bh, ah <= bl
+    elif op == "ge":
+        yes, no = al >= bh, ah < bl
+    else:
+        point = (al == ah) & (bl == bh) & (al == bl)
+        apart = (ah < bl) | (bh < al)
+        yes, no = (point, apart) if op == "eq" else (apart, point)
+    return np.where(yes, 1.0, 0.0), np.where(no, 0.0, 1.0)
+
+
+def _r_func(union: bool, alpha: float, al: _Arr, ah: _Arr, bl: _Arr,
+            bh: _Arr) -> tuple[_Arr, _Arr]:
+    """R-functions are increasing in each argument: [R(lo1, lo2), R(hi1, hi2)]."""
+    if alpha == 1.0:
+        return (np.maximum(al, bl), np.maximum(ah, bh)) if union else \
+            (np.minimum(al, bl), np.minimum(ah, bh))
+    s = 1.0 if union else -1.0
+
+    def r(a: _Arr, b: _Arr) -> _Arr:
+        if alpha == 0.0:
+            return a + b + s * np.sqrt(a * a + b * b)
+        q = np.maximum(a * a + b * b - 2 * alpha * a * b, 0.0)
+        return (a + b + s * np.sqrt(q)) / (1 + alpha)
+
+    lo, hi = r(al, bl), r(ah, bh)
+    slack_lo = _REL * (np.abs(al) + np.abs(bl))
+    slack_hi = _REL * (np.abs(ah) + np.abs(bh))
+    return lo - slack_lo, hi + slack_hi
+
+
+@lru_cache(maxsize=64)
+def _plan(tape: Tape) -> tuple[tuple[int, ...], tuple[float | None, ...]]:
+    """Last reader of each slot, and the constant exponent of each ``pow``."""
+    last = list(range(len(tape.instrs)))
+    for i, ins in enumerate(tape.instrs):
+        for a in ins.args:
+            last[a] = i
+    last[tape.output] = len(tape.instrs)
+    expo: list[float | None] = [None] * len(tape.instrs)
+    for i, ins in enumerate(tape.instrs):
+        if ins.op == "pow" and tape.instrs[ins.args[1]].op == "const":
+            expo[i] = tape.instrs[ins.args[1]].value
+    return tuple(last), tuple(expo)
+
+
+def evaluate_interval(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
+                      zlo: _Arr, zhi: _Arr) -> tuple[_Arr, _Arr]:
+    """Bounds of the field over boxes ``[xlo, xhi] x [ylo, yhi] x [zlo, zhi]``.
+
+    Parameters
+    ----------
+    tape : Tape
+    xlo, xhi, ylo, yhi, zlo, zhi : (n,) float
+        Box corners, mm; scalars broadcast.
+
+    Returns
+    -------
+    lo, hi : (n,) float64
+        Every finite value the dense evaluator can produce at a point of box ``k``
+        lies in ``[lo[k], hi[k]]``. Where a point may give NaN or an infinity
+        (which the slicer reads as outside), ``lo`` is lowered to at most -1.
+    """
+    lo, hi, nan = _run(tape, *(np.asarray(v, dtype=np.float64)
+                               for v in (xlo, xhi, ylo, yhi, zlo, zhi)))
+    n = np.broadcast(*(np.asarray(v) for v in (xlo, xhi, ylo, yhi, zlo, zhi))).shape
+    lo = np.broadcast_to(lo, n).astype(np.float64)
+    hi = np.broadcast_to(hi, n).astype(np.float64)
+    bad = ~np.isfinite(lo) | ~np.isfinite(hi)
+    if nan is not None:
+        bad = bad | np.broadcast_to(nan, n)
+    lo = np.where(bad, np.minimum(np.where(np.isnan(lo), -_INF, lo), -1.0), lo)
+    hi = np.where(np.isnan(hi), _INF, hi)
+    return lo, hi
+
+
+def interval_sign(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
+                  zlo: _Arr, zhi: _Arr) -> _Arr:
+    """Per box: 1 if proven inside (f >= 0 everywhere), -1 if proven outside, 0 if unknown.
+
+    Returns
+    -------
+    (n,) int8
+    """
+    lo, hi = evaluate_interval(tape, xlo, xhi, ylo, yhi, zlo, zhi)
+    return np.where(lo >= 0, 1, np.where(hi < 0, -1, 0)).astype(np.int8)
+
+
+def _run(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr, zlo: _Arr,
+         zhi: _Arr) -> Interval:
+    last, expo = _plan(tape)
+    coords = ((xlo, xhi), (ylo, yhi), (zlo, zhi))
+    slots: list[Interval | None] = [None] * len(tape.instrs)
+    with np.errstate(all="ignore"):
+        for i, ins in enumerate(tape.instrs):
+            slots[i] = _step(ins, i, slots, coords, expo)
+            for a in ins.args:
+                if last[a] == i:
+                    slots[a] = None
+    out = slots[tape.output]
+    assert out is not None
+    return out
+
+
+def _step(ins, i: int, slots: list, coords: tuple, expo: tuple) -> Interval:  # type: ignore[no-untyped-def]
+    op, args = ins.op, ins.args
+    if op == "const":
+        v = np.float64(ins.value)
+        return v, v, None
+    if op == "var":
+        lo, hi = coords[int(ins.value)]
+        return lo, hi, None
+    if op in _UNARY:
+        al, ah, an = slots[args[0]]
+        lo, hi, nan = _UNARY[op](al, ah)
+        return lo, hi, _any_nan(an, nan)
+    if op == "select":
+        (cl, ch, cn), (al, ah, an), (bl, bh, bn) = (slots[a] for a in args)
+        # NaN != 0 is true: a NaN condition picks the first branch.
+        take_a = (cl > 0) | (ch < 0)
+        take_b = (cl == 0) & (ch == 0)
+        if cn is not None:
+            take_b = take_b & ~cn
+        lo = np.where(take_a, al, np.where(take_b, bl, np.minimum(al, bl)))
+        hi = np.where(take_a, ah, np.where(take_b, bh, np.maximum(ah, bh)))
+        return lo, hi, _any_nan(an, bn)
+    if op == "extern":
+        fn = ins.fn
+        assert fn is not None
+        if fn.bounds is None:
+            shape = np.broadcast(*(slots[a][0] for a in args)).shape
+            return np.full(shape, -_INF), np.full(shape, _INF), None
+        lo, hi = _extern_bounds(fn.bounds, [slots[a] for a in args])
+        return lo, hi, _any_nan(*(slots[a][2] for a in args))
+    (al, ah, an), (bl, bh, bn) = slots[args[0]], slots[args[1]]
+    nan = _any_nan(an, bn)
+    if op in ("lt", "le", "gt", "ge", "eq", "ne"):
+        lo, hi = _compare(op, al, ah, bl, bh)
+        if nan is not None:  # NaN compares false (ne: true): anything in [0, 1]
+            lo, hi = np.where(nan, 0.0, lo), np.where(nan, 1.0, hi)
+        return lo, hi, None
+    inf_in = _unbounded(al, ah) | _unbounded(bl, bh)
+    if op == "add":
+        return al + bl, ah + bh, _or(nan, inf_in)
+    if op == "sub":
+        return al - bh, ah - bl, _or(nan, inf_in)
+    if op == "mul":
+        lo, hi = _mul(al, ah, bl, bh)
+        return lo, hi, _or(nan, inf_in)
+    if op == "min":
+        return np.minimum(al, bl), np.minimum(ah, bh), nan
+    if op == "max":
+        return np.maximum(al, bl), np.maximum(ah, bh), nan
+    if op in ("r_union", "r_intersection"):
+        alpha = ins.value
+        if not -1.0 < alpha <= 1.0:  # outside the monotone family: know nothing
+            shape = np.broadcast(al, bl).shape
+            return np.full(shape, -_INF), np.full(shape, _INF), None
+        lo, hi = _r_func(op == "r_union", alpha, al, ah, bl, bh)
+        return lo, hi, _or(nan, inf_in)
+    if op == "div":
+        lo, hi, dn = _div(al, ah, bl, bh)
+    elif op == "pow":
+        lo, hi, dn = _pow(al, ah, bl, bh, expo[i])
+    elif op == "mod":
+        lo, hi, dn = _mod(al, ah, bl, bh)
+    elif op == "atan2":
+        lo, hi, dn = _atan2(al, ah, bl, bh)
+    else:
+        raise ValueError(f"unknown opcode {op!r}")
+    return lo, hi, _any_nan(nan, dn, inf_in)
+
+
+def _extern_bounds(bounds: Callable[..., tuple[float, float]],
+                   args: list[Interval]) -> tuple[_Arr, _Arr]:
+    """An extern's ``bounds`` over every box: vectorised if it accepts arrays, else per box."""
+    shape = np.broadcast(*(np.asarray(a[0]) for a in args),
+                         *(np.asarray(a[1]) for a in args)).shape
+    cols = [np.broadcast_to(np.asarray(v, dtype=np.float64), shape).reshape(-1)
+            for a in args for v in a[:2]]
+    n = cols[0].size
+    pairs = [(cols[2 * j], cols[2 * j + 1]) for j in range(len(args))]
+    try:
+        vlo, vhi = bounds(*pairs)
+        lo = np.broadcast_to(np.asarray(vlo, dtype=np.float64), (n,))
+        hi = np.broadcast_to(np.asarray(vhi, dtype=np.float64), (n,))
+    except (TypeError, ValueError):
+        # Bounds written for scalars: opaque Python code, one call per box.
+        lo, hi = np.empty(n), np.empty(n)
+        for k in range(n):
+            lo[k], hi[k] = bounds(*[(p[0][k], p[1][k]) for p in pairs])
+    return lo.reshape(shape), hi.reshape(shape)
