@@ -88,7 +88,7 @@ class _Compiler:
         self.keep: list[Expr] = []  # keeps ids in ``memo`` from being reused
 
     def emit(self, instr: Instr) -> int:
-        key = (instr.op, instr.args, instr.value, id(instr.fn) if instr.fn else None)
+        key = (instr.op, instr.args, instr.value, id(instr.fn) if instr.fn is not None else None)
         slot = self.by_key.get(key)
         if slot is None:
             slot = len(self.instrs)

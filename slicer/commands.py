@@ -12,4 +12,6 @@ AddCommand = Callable[[argparse._SubParsersAction], None]
 
 def registered() -> list[AddCommand]:
     """Functions that each add subcommands to the main parser."""
-    return []
+    from slicer import preview_cli
+
+    return [preview_cli.add_commands]

@@ -1,0 +1,135 @@
+"""Layer preview images: extrusions to scale, coloured by feature, with legend and scale bar."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from PIL import Image, ImageDraw
+
+from slicer.gcode_read import Extrusions
+
+__all__ = ["COLOURS", "contact_sheet", "draw_layer", "parse_layer_spec"]
+
+#: Feature colours, close to what PrusaSlicer's preview uses so users recognise them.
+COLOURS: dict[str, tuple[int, int, int]] = {
+    "External perimeter": (255, 125, 56),
+    "Perimeter": (255, 230, 77),
+    "Internal infill": (176, 48, 41),
+    "Solid infill": (150, 84, 204),
+    "Top solid infill": (240, 64, 64),
+    "Bridge": (77, 128, 186),
+    "Support": (0, 200, 0),
+    "Support interface": (0, 110, 0),
+    "Skirt/Brim": (0, 135, 135),
+}
+OTHER = (128, 128, 128)
+TRAVEL = (120, 160, 255)
+BACKGROUND = (255, 255, 255)
+_LEGEND_W = 150
+
+
+def parse_layer_spec(spec: str, count: int) -> list[int]:
+    """Layer indices from ``N``, ``A,B,C``, ``A-B``, ``every:N`` or ``all``; ValueError if bad."""
+    spec = spec.strip().lower()
+    if spec == "all":
+        return list(range(count))
+    if spec.startswith("every:"):
+        step = int(spec[6:])
+        if step <= 0:
+            raise ValueError("every:N needs N >= 1")
+        return list(range(0, count, step))
+    out: list[int] = []
+    for part in spec.split(","):
+        a, sep, b = part.partition("-")
+        lo = int(a)
+        hi = int(b) if sep else lo
+        if lo > hi:
+            raise ValueError(f"range {part} runs backwards")
+        out.extend(range(lo, hi + 1))
+    bad = [i for i in out if not 0 <= i < count]
+    if bad:
+        raise ValueError(f"layer {bad[0]} does not exist (layers 0..{count - 1})")
+    return out
+
+
+def _nice_length(span_mm: float) -> float:
+    target = span_mm / 5
+    for base in (1, 2, 5):
+        for exp in range(-2, 4):
+            v = base * 10 ** exp
+            if v >= target:
+                return float(v)
+    return float(10 ** 4)
+
+
+def draw_layer(layer: Extrusions, bounds: Sequence[float], size: int = 800,
+               travel: bool = False, legend: bool = True) -> Image.Image:
+    """Draw one layer to scale.
+
+    Parameters
+    ----------
+    layer : Extrusions
+    bounds : (4,) float
+        ``x0, y0, x1, y1`` in mm: the area shown (the same for every layer of a set).
+    size : int
+        Height of the drawing in pixels; the legend adds a column on the right.
+    """
+    x0, y0, x1, y1 = bounds
+    margin = 30
+    span = max(x1 - x0, y1 - y0, 1e-6)
+    scale = (size - 2 * margin) / span
+    width = size + (_LEGEND_W if legend else 0)
+    img = Image.new("RGB", (width, size), BACKGROUND)
+    d = ImageDraw.Draw(img)
+
+    def px(x: float, y: float) -> tuple[float, float]:
+        return margin + (x - x0) * scale, size - margin - (y - y0) * scale
+
+    if travel:
+        for a, b, c, e in layer.travels:
+            d.line([px(a, b), px(c, e)], fill=TRAVEL, width=1)
+    for (a, b, c, e), w, cat in zip(layer.segments, layer.widths, layer.categories,
+                                    strict=True):
+        colour = COLOURS.get(cat, OTHER)
+        lw = max(1, round(w * scale))
+        d.line([px(a, b), px(c, e)], fill=colour, width=lw)
+        if lw > 3:  # round the joints so lines look like beads, not dashes
+            r = lw / 2
+            for cx, cy in (px(a, b), px(c, e)):
+                d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=colour)
+    d.text((8, 6), f"layer {layer.index}   z = {layer.z:.2f} mm", fill=(0, 0, 0))
+    bar = _nice_length(span)
+    bx, by = margin, size - 12
+    d.line([(bx, by), (bx + bar * scale, by)], fill=(0, 0, 0), width=3)
+    d.text((bx + bar * scale + 6, by - 6), f"{bar:g} mm", fill=(0, 0, 0))
+    if legend:
+        _legend(d, size, sorted(set(layer.categories), key=_order), travel)
+    return img
+
+
+def _order(cat: str) -> int:
+    names = list(COLOURS)
+    return names.index(cat) if cat in names else len(names)
+
+
+def _legend(d: ImageDraw.ImageDraw, left: int, cats: list[str], travel: bool) -> None:
+    y = 30
+    for cat in cats + (["Travel"] if travel else []):
+        colour = TRAVEL if cat == "Travel" else COLOURS.get(cat, OTHER)
+        d.rectangle([left + 8, y, left + 22, y + 12], fill=colour)
+        d.text((left + 28, y), cat, fill=(0, 0, 0))
+        y += 20
+
+
+def contact_sheet(images: Sequence[Image.Image], columns: int | None = None) -> Image.Image:
+    """Lay images out in a grid, row by row."""
+    if not images:
+        raise ValueError("no layers to show")
+    cols = columns or math.ceil(math.sqrt(len(images)))
+    rows = math.ceil(len(images) / cols)
+    w, h = images[0].size
+    sheet = Image.new("RGB", (cols * w, rows * h), BACKGROUND)
+    for k, im in enumerate(images):
+        sheet.paste(im, ((k % cols) * w, (k // cols) * h))
+    return sheet

@@ -1,0 +1,102 @@
+"""The ``frepslice preview`` subcommand: layer images of a model or a G-code file."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from PIL import Image
+
+from slicer.gcode_read import Extrusions, read_extrusions
+from slicer.models import ModelError, load_model
+from slicer.pipeline import slice_model
+from slicer.preview import contact_sheet, draw_layer, parse_layer_spec
+from slicer.settings import apply_overrides, load_profile
+
+__all__ = ["add_commands", "write_previews"]
+
+GCODE_SUFFIXES = (".gcode", ".gco", ".g")
+
+
+def _bounds(layers: list[Extrusions]) -> tuple[float, float, float, float]:
+    x0 = min(float(min(l.segments[:, 0].min(), l.segments[:, 2].min())) for l in layers)
+    y0 = min(float(min(l.segments[:, 1].min(), l.segments[:, 3].min())) for l in layers)
+    x1 = max(float(max(l.segments[:, 0].max(), l.segments[:, 2].max())) for l in layers)
+    y1 = max(float(max(l.segments[:, 1].max(), l.segments[:, 3].max())) for l in layers)
+    return x0 - 1, y0 - 1, x1 + 1, y1 + 1
+
+
+def _save_png(img: Image.Image, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        img.save(tmp, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
+                   travel: bool) -> list[Path]:
+    """Draw the layers chosen by ``spec`` to ``out`` (a PNG file, or a folder of PNGs)."""
+    if not layers:
+        raise ModelError("no extrusions found to preview")
+    try:
+        chosen = parse_layer_spec(spec, len(layers))
+    except ValueError as exc:
+        raise ModelError(f"--layers {spec}: {exc}") from None
+    bounds = _bounds(layers)
+    if out.suffix.lower() == ".png":
+        if not out.parent.exists():
+            raise ModelError(f"{out}: the output folder does not exist")
+        if len(chosen) == 1:
+            img = draw_layer(layers[chosen[0]], bounds, size, travel)
+        else:
+            img = contact_sheet([draw_layer(layers[i], bounds, size, travel) for i in chosen])
+        _save_png(img, out)
+        return [out]
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for i in chosen:
+        path = out / f"layer_{i:04d}.png"
+        _save_png(draw_layer(layers[i], bounds, size, travel), path)
+        written.append(path)
+    return written
+
+
+def cmd_preview(args: argparse.Namespace) -> int:
+    """Preview a model (sliced first) or a G-code file."""
+    src = Path(args.input)
+    if src.suffix.lower() in GCODE_SUFFIXES:
+        if not src.is_file():
+            raise ModelError(f"{src}: no such G-code file")
+        text = src.read_text(encoding="utf-8", errors="replace")
+        diameter = 1.75
+    else:
+        profile = apply_overrides(load_profile(args.profile), args.set)
+        shape, name = load_model(args.input)
+        text = slice_model(shape, profile, name=name).gcode.text()
+        diameter = profile.filament.diameter
+    written = write_previews(read_extrusions(text, diameter), Path(args.output), args.layers,
+                             args.size, args.travel)
+    print(f"wrote {len(written)} image(s): {written[0]}" + (" ..." if len(written) > 1 else ""))
+    return 0
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Add ``preview`` to the main parser."""
+    p = sub.add_parser("preview", help="draw layers of a model or G-code file to PNG",
+                       description="Draw toolpaths layer by layer, coloured by feature type.")
+    p.add_argument("input", help="a .gcode file (any slicer's) or a model (sliced first)")
+    p.add_argument("-o", "--output", required=True,
+                   help="a .png file (one layer or a contact sheet) or a folder")
+    p.add_argument("--layers", default="every:10",
+                   help="N, A,B,C, A-B, every:N or all (default every:10)")
+    p.add_argument("--size", type=int, default=800, help="image height in pixels")
+    p.add_argument("--travel", action="store_true", help="draw travel moves too")
+    p.add_argument("-p", "--profile", default="prusa-mk3s", help="profile for models")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.set_defaults(func=cmd_preview)
