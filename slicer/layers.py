@@ -3,23 +3,33 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon
+from skimage import measure
 
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
-from slicer.contours import grid_contours, rings_to_polygons
+from slicer.adaptive import GridSpec, plane_occupied, refine_crossings, sample_adaptive
+from slicer.contours import rings_to_polygons
 from slicer.errors import SlicingError
 from slicer.perimeters import polygons_of
 
-__all__ = ["Layer", "LayerStack", "Placement", "find_z_range", "section", "slice_layers"]
+__all__ = ["Layer", "LayerStack", "Placement", "Sampler", "find_z_range", "lattice",
+           "narrow_features", "section", "slice_layers"]
 
 Progress = Callable[[int, int], None]
+
+#: ``"adaptive"``: interval quadtree, samples only near the surface (the default);
+#: ``"dense"``: every lattice sample, scikit-image contours (the reference).
+Sampler = Literal["adaptive", "dense"]
 
 #: Samples kept outside the bounding box on each side, to see the solid close.
 MARGIN = 2
@@ -76,6 +86,15 @@ def _grid_axis(lo: float, hi: float, pitch: float) -> np.ndarray:
     return np.arange(start, stop + 1) * pitch
 
 
+def lattice(bbox: Box, z: float, pitch: float) -> GridSpec:
+    """The sample lattice of the plane ``z`` over ``bbox``'s footprint (see :func:`sample_plane`)."""
+    xs = _grid_axis(bbox.lo[0], bbox.hi[0], pitch)
+    ys = _grid_axis(bbox.lo[1], bbox.hi[1], pitch)
+    i0 = math.floor(bbox.lo[0] / pitch) - MARGIN
+    j0 = math.floor(bbox.lo[1] / pitch) - MARGIN
+    return GridSpec(i0, j0, int(xs.size), int(ys.size), pitch, z)
+
+
 def sample_plane(shape: Shape, bbox: Box, z: float, pitch: float) -> tuple[np.ndarray, float, float]:
     """Sample the field on the plane ``z`` over ``bbox``'s footprint.
 
@@ -97,35 +116,104 @@ def sample_plane(shape: Shape, bbox: Box, z: float, pitch: float) -> tuple[np.nd
     return vals, float(xs[0]), float(ys[0])
 
 
+def _border_error(z: float) -> SlicingError:
+    return SlicingError(
+        f"the solid reaches its bounding box at z = {z:.3f} mm: give the model a "
+        "larger bounding box (Shape.bounded)")
+
+
 def _check_border(vals: np.ndarray, z: float) -> None:
     border = np.concatenate((vals[0], vals[-1], vals[:, 0], vals[:, -1]))
     if np.any(border >= 0):
-        raise SlicingError(
-            f"the solid reaches its bounding box at z = {z:.3f} mm: give the model a "
-            "larger bounding box (Shape.bounded)")
+        raise _border_error(z)
 
 
-def section(shape: Shape, bbox: Box, z: float, pitch: float) -> list[Polygon]:
-    """The model's section at height ``z`` (model coordinates) as oriented polygons."""
-    vals, x0, y0 = sample_plane(shape, bbox, z, pitch)
-    _check_border(vals, z)
-    polys = rings_to_polygons(grid_contours(vals, x0, y0, pitch))
+def _dense_rings(shape: Shape, grid: GridSpec, vals: np.ndarray) -> list[np.ndarray]:
+    """scikit-image rings over the whole lattice, crossings refined along their edges."""
+    # scikit-image counts a sample equal to the level as outside; FRep counts it inside.
+    tiny = np.where(vals == 0, np.finfo(np.float64).tiny, vals)
+    found = [c for c in measure.find_contours(tiny, 0.0, fully_connected="high") if len(c) >= 4]
+    if not found:
+        return []
+    rc = np.concatenate(found)
+    r, c = rc[:, 0], rc[:, 1]
+    fr, fc = np.floor(r), np.floor(c)
+    horiz = (r == fr) & (c != fc)
+    vert = (c == fc) & (r != fr)
+    on = horiz | vert
+    i = fc[on].astype(np.int64)
+    j = fr[on].astype(np.int64)
+    h = horiz[on]
+    edge = 2 * (j * grid.nx + i) + np.where(h, 0, 1)
+    v0 = vals[j, i]
+    v1 = np.where(h, vals[j, np.minimum(i + 1, grid.nx - 1)], vals[np.minimum(j + 1, grid.ny - 1), i])
+    xy = np.column_stack((grid.x(c), grid.y(r)))  # vertices on samples stay put
+    xy[on] = refine_crossings(shape.tape, grid, edge, v0, v1)
+    return np.split(xy, np.cumsum([len(f) for f in found])[:-1])
+
+
+def _canonical(ring: np.ndarray) -> np.ndarray:
+    """The ring without repeated points, starting at its lowest-leftmost vertex.
+
+    Simplification depends on where a ring starts; a fixed start makes both
+    samplers' polygons identical, not merely close.
+    """
+    pts = ring[:-1] if len(ring) > 1 and np.array_equal(ring[0], ring[-1]) else ring
+    while len(pts) > 3:
+        keep = np.any(pts != np.roll(pts, 1, axis=0), axis=1)
+        pts = pts[keep]
+        # Zero-width spikes (out and back along a row of samples exactly on the
+        # surface) carry no area; drop their tips.
+        tip = np.all(np.roll(pts, 1, axis=0) == np.roll(pts, -1, axis=0), axis=1)
+        if len(pts) <= 3 or not tip.any():
+            break
+        pts = pts[~tip]
+    if len(pts) == 0:
+        return ring[:1]
+    k = int(np.lexsort((pts[:, 1], pts[:, 0]))[0])
+    pts = np.roll(pts, -k, axis=0)
+    return np.vstack((pts, pts[:1]))
+
+
+def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
+            sampler: Sampler = "adaptive") -> list[Polygon]:
+    """The model's section at height ``z`` (model coordinates) as oriented polygons.
+
+    Both samplers give the same contours: marching squares on the lattice of
+    multiples of ``pitch``, crossings refined to 1% of the pitch along cell edges.
+    """
+    grid = lattice(bbox, z, pitch)
+    if sampler == "dense":
+        vals, _, _ = sample_plane(shape, bbox, z, pitch)
+        _check_border(vals, z)
+        rings = _dense_rings(shape, grid, vals)
+    elif sampler == "adaptive":
+        plane = sample_adaptive(shape.tape, grid)
+        if plane.border_inside:
+            raise _border_error(z)
+        rings = plane.rings
+    else:
+        raise ValueError(f"unknown sampler {sampler!r}")
+    polys = rings_to_polygons([c for c in map(_canonical, rings) if len(c) >= 4])
     # Drop the vertices that marching squares leaves every half pitch on
     # smooth curves; the tolerance is far below what a nozzle resolves.
     tol = min(SIMPLIFY, pitch / 4)
     return [q for p in polys for q in polygons_of(p.simplify(tol)) if q.area > 0]
 
 
-def _occupied(shape: Shape, bbox: Box, z: float, pitch: float) -> bool:
+def _occupied(shape: Shape, bbox: Box, z: float, pitch: float,
+              sampler: Sampler = "adaptive") -> bool:
+    if sampler == "adaptive":
+        return plane_occupied(shape.tape, lattice(bbox, z, pitch))
     vals, _, _ = sample_plane(shape, bbox, z, pitch)
     return bool(np.any(vals >= 0))
 
 
 def _bisect(shape: Shape, bbox: Box, empty: float, full: float, pitch: float,
-            tol: float) -> float:
+            tol: float, sampler: Sampler) -> float:
     while abs(full - empty) > tol:
         mid = (empty + full) / 2
-        if _occupied(shape, bbox, mid, pitch):
+        if _occupied(shape, bbox, mid, pitch, sampler):
             full = mid
         else:
             empty = mid
@@ -133,26 +221,31 @@ def _bisect(shape: Shape, bbox: Box, empty: float, full: float, pitch: float,
 
 
 def find_z_range(shape: Shape, bbox: Box, pitch: float, step: float,
-                 tol: float = 1e-3) -> tuple[float, float]:
+                 tol: float = 1e-3, *, sampler: Sampler = "adaptive") -> tuple[float, float]:
     """Lowest and highest z where the solid has samples, to within ``tol`` mm.
 
     Planes are scanned ``step`` apart from each end of the box, then the first
-    occupied one is bisected against its empty neighbour.
+    occupied one is bisected against its empty neighbour. With the adaptive
+    sampler an empty plane usually costs a few interval evaluations.
     """
     lo, hi = bbox.lo[2], bbox.hi[2]
     below = lo - MARGIN * pitch
     above = hi + MARGIN * pitch
-    if _occupied(shape, bbox, below, pitch) or _occupied(shape, bbox, above, pitch):
+
+    def occ(z: float) -> bool:
+        return _occupied(shape, bbox, z, pitch, sampler)
+
+    if occ(below) or occ(above):
         raise SlicingError("the solid reaches its bounding box in z: give the model a "
                            "larger bounding box (Shape.bounded)")
     zs = np.arange(lo, hi + step, step)
     zs = np.clip(zs, lo, hi)
-    first = next((z for z in zs if _occupied(shape, bbox, z, pitch)), None)
+    first = next((z for z in zs if occ(z)), None)
     if first is None:
         raise SlicingError("the model is empty: no point of its bounding box is inside")
-    last = next(z for z in zs[::-1] if _occupied(shape, bbox, z, pitch))
-    zmin = _bisect(shape, bbox, max(below, first - step), first, pitch, tol)
-    zmax = _bisect(shape, bbox, min(above, last + step), last, pitch, tol)
+    last = next(z for z in zs[::-1] if occ(z))
+    zmin = _bisect(shape, bbox, max(below, first - step), first, pitch, tol, sampler)
+    zmax = _bisect(shape, bbox, min(above, last + step), last, pitch, tol, sampler)
     return zmin, zmax
 
 
@@ -164,7 +257,8 @@ def _check_bbox(shape: Shape) -> Box:
 
 def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
                  bed: tuple[float, float, float], keep_position: bool = False,
-                 progress: Progress | None = None) -> LayerStack:
+                 progress: Progress | None = None, sampler: Sampler = "adaptive",
+                 workers: int | None = None) -> LayerStack:
     """Sample ``shape`` layer by layer into a :class:`LayerStack` on the bed.
 
     Parameters
@@ -179,11 +273,16 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
         Keep the model's coordinates instead of centring it on the bed and
         dropping it to z = 0.
     progress : callable(done, total), optional
-        Called after each layer.
+        Called after each layer, in layer order.
+    sampler : {"adaptive", "dense"}
+        How each plane is sampled (same contours; adaptive is much faster).
+    workers : int, optional
+        Layers sampled at once (threads); default: the CPU count, at most 4.
+        The result does not depend on it.
     """
     bbox = _check_bbox(shape)
     _early_size_check(shape, bbox, bed)
-    zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height)
+    zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height, sampler=sampler)
     if keep_position:
         if zmin < -1e-6:
             raise SlicingError(f"the model extends below the bed (lowest point z = {zmin:.3f} mm)"
@@ -196,11 +295,12 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
         raise SlicingError(f"the model is {height:.2f} mm tall; the build volume is "
                            f"{bed[2]:g} mm high")
     count = max(1, math.ceil(height / layer_height - 1e-6))
+    zs = [base + (i + 0.5) * layer_height for i in range(count)]
     raw: list[list[Polygon]] = []
-    for i in range(count):
-        raw.append(section(shape, bbox, base + (i + 0.5) * layer_height, pitch))
+    for polys in _sections(shape, bbox, zs, pitch, sampler, workers):
+        raw.append(polys)
         if progress is not None:
-            progress(i + 1, count)
+            progress(len(raw), count)
     offset = _placement(raw, bed, keep_position, base)
     layers = tuple(
         Layer(i, (i + 1) * layer_height, layer_height,
@@ -210,6 +310,34 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     bounds = _bounds([p for layer in layers for p in layer.regions])
     _check_fits(bounds, bed)
     return LayerStack(layers, Placement(offset), bounds)
+
+
+def _sections(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,
+              workers: int | None) -> Iterator[list[Polygon]]:
+    """Sections at ``zs`` in order, computed ``workers`` at a time.
+
+    At most ``2 * workers`` layers are in flight, so memory stays bounded by a
+    few layers however tall the model.
+    """
+    n = workers if workers is not None else min(4, os.cpu_count() or 1)
+    _ = shape.tape  # compile once, before threads share the shape
+    if n <= 1 or len(zs) <= 1:
+        for z in zs:
+            yield section(shape, bbox, z, pitch, sampler=sampler)
+        return
+    with ThreadPoolExecutor(max_workers=n) as pool:
+        pending = []
+        ahead = iter(zs)
+        for z in ahead:
+            pending.append(pool.submit(section, shape, bbox, z, pitch, sampler=sampler))
+            if len(pending) >= 2 * n:
+                break
+        while pending:
+            done = pending.pop(0).result()
+            nxt = next(ahead, None)
+            if nxt is not None:
+                pending.append(pool.submit(section, shape, bbox, nxt, pitch, sampler=sampler))
+            yield done
 
 
 def _early_size_check(shape: Shape, bbox: Box, bed: tuple[float, float, float]) -> None:

@@ -1,0 +1,331 @@
+"""Adaptive layer sampling: interval quadtree, sparse marching squares, refined crossings."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from frep.eval_array import evaluate_xyz
+from frep.eval_interval import interval_sign
+from frep.tape import Tape
+
+__all__ = ["LEAF", "ROOT", "GridSpec", "PlaneSample", "link_rings", "plane_occupied",
+           "refine_crossings", "sample_adaptive"]
+
+#: Root tile edge, in cells; tiles of this size are tested first.
+ROOT = 64
+#: Leaf tile edge, in cells: undecided leaves are sampled point by point.
+LEAF = 8
+#: Crossings are refined along their cell edge to this fraction of the pitch.
+REFINE_TOL = 0.01
+#: Iteration cap of the crossing refinement (Illinois regula falsi).
+REFINE_ITER = 40
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """The sample lattice of one plane: sample ``(i, j)`` at ``((i0 + i) p, (j0 + j) p, z)``.
+
+    Aligned to integer multiples of the pitch, as the dense sampler's grid.
+    """
+
+    i0: int
+    j0: int
+    nx: int  # samples per row
+    ny: int  # rows
+    pitch: float
+    z: float
+
+    def x(self, i: np.ndarray) -> np.ndarray:
+        """x coordinates of sample columns ``i`` (any shape)."""
+        return (self.i0 + np.asarray(i)).astype(np.float64) * self.pitch
+
+    def y(self, j: np.ndarray) -> np.ndarray:
+        """y coordinates of sample rows ``j`` (any shape)."""
+        return (self.j0 + np.asarray(j)).astype(np.float64) * self.pitch
+
+
+@dataclass(frozen=True)
+class PlaneSample:
+    """What the adaptive sampler found on one plane.
+
+    ``rings`` are closed (first point repeated) in millimetres; ``border_inside``
+    tells that the solid reaches the lattice's outer samples (a too small box).
+    """
+
+    rings: list[np.ndarray]
+    evaluated: int
+    border_inside: bool
+    any_inside: bool
+
+
+# ---- marching squares tables ----
+# Cell corners a (i, j), b (i+1, j), c (i+1, j+1), d (i, j+1); edges counter-clockwise:
+# 0 bottom a->b, 1 right b->c, 2 top c->d, 3 left d->a. A segment enters where the
+# counter-clockwise walk leaves the inside and runs to the next crossing edge, so the
+# inside lies on its left and saddles join the inside corners (skimage's
+# fully_connected="high").
+
+def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    start = np.full((16, 2), -1, dtype=np.int64)
+    end = np.full((16, 2), -1, dtype=np.int64)
+    count = np.zeros(16, dtype=np.int64)
+    for case in range(16):
+        inside = [(case >> k) & 1 for k in range(4)]  # a, b, c, d
+        cross = [inside[k] != inside[(k + 1) % 4] for k in range(4)]
+        for k in range(4):
+            if inside[k] and not inside[(k + 1) % 4]:
+                nxt = next(m % 4 for m in range(k + 1, k + 5) if cross[m % 4])
+                start[case, count[case]] = k
+                end[case, count[case]] = nxt
+                count[case] += 1
+    return start, end, count
+
+
+_SEG_START, _SEG_END, _SEG_COUNT = _tables()
+
+
+def _edge_ids(ci: np.ndarray, cj: np.ndarray, nx: int) -> np.ndarray:
+    """Global ids of the four edges of cells ``(ci, cj)``, shape (n, 4).
+
+    Horizontal edge from sample (i, j) to (i+1, j): ``2 (j nx + i)``; vertical edge
+    from (i, j) to (i, j+1): ``2 (j nx + i) + 1``.
+    """
+    base = 2 * (cj * nx + ci)
+    return np.stack((base, 2 * (cj * nx + ci + 1) + 1, 2 * ((cj + 1) * nx + ci), base + 1),
+                    axis=1)
+
+
+def refine_crossings(tape: Tape, grid: GridSpec, edge: np.ndarray, v0: np.ndarray,
+                     v1: np.ndarray, tol: float = REFINE_TOL) -> np.ndarray:
+    """Points where the field changes sign along lattice edges, to ``tol`` of the pitch.
+
+    Parameters
+    ----------
+    edge : (n,) int
+        Global edge ids (see :func:`_edge_ids`); the edge runs from its lower sample.
+    v0, v1 : (n,) float
+        Field at the edge's lower and upper sample.
+
+    Returns
+    -------
+    (n, 2) float
+        Crossing points in mm: linear interpolation, then Illinois regula falsi
+        with the dense evaluator until the bracket is narrower than ``tol`` pitch.
+        Edges whose ends do not straddle the inside/outside boundary keep the
+        linear estimate.
+    """
+    edge = np.asarray(edge, dtype=np.int64)
+    vert = (edge & 1).astype(bool)
+    k = edge >> 1
+    i, j = k % grid.nx, k // grid.nx
+    x0, y0 = grid.x(i), grid.y(j)
+    x1 = np.where(vert, x0, grid.x(i + 1))
+    y1 = np.where(vert, grid.y(j + 1), y0)
+    v0 = np.asarray(v0, dtype=np.float64)
+    v1 = np.asarray(v1, dtype=np.float64)
+    with np.errstate(all="ignore"):
+        t = np.clip(np.nan_to_num(v0 / (v0 - v1), nan=0.5), 0.0, 1.0)
+    # Bracket in t: ``lo`` keeps the end on v0's side, ``hi`` the other.
+    side0 = v0 >= 0
+    act = np.flatnonzero((side0 != (v1 >= 0)) & (v0 != 0) & (v1 != 0))
+    ta, fa = np.zeros(act.size), v0[act].copy()
+    tb, fb = np.ones(act.size), v1[act].copy()
+    side = side0[act]
+    last = np.zeros(act.size, dtype=np.int8)  # which end moved last, for Illinois
+    for _ in range(REFINE_ITER):
+        if act.size == 0:
+            break
+        with np.errstate(all="ignore"):
+            tn = tb - fb * (tb - ta) / (fb - fa)
+        tn = np.where(np.isfinite(tn) & (tn > ta) & (tn < tb), tn, 0.5 * (ta + tb))
+        fn = evaluate_xyz(tape, x0[act] + tn * (x1[act] - x0[act]),
+                          y0[act] + tn * (y1[act] - y0[act]), np.full(act.size, grid.z))
+        fn = np.where(np.isfinite(fn), fn, -1.0)
+        t[act] = tn
+        same_a = (fn >= 0) == side
+        # Illinois: halve the stale end's value when the same end moves twice.
+        fb = np.where(same_a & (last == 1), fb * 0.5, fb)
+        fa = np.where(~same_a & (last == -1), fa * 0.5, fa)
+        ta, fa = np.where(same_a, tn, ta), np.where(same_a, fn, fa)
+        tb, fb = np.where(same_a, tb, tn), np.where(same_a, fb, fn)
+        last = np.where(same_a, 1, -1).astype(np.int8)
+        keep = (tb - ta > tol) & (fn != 0)
+        act, ta, fa, tb, fb, side, last = (a[keep] for a in (act, ta, fa, tb, fb, side, last))
+    return np.column_stack((x0 + t * (x1 - x0), y0 + t * (y1 - y0)))
+
+
+def _cycle_order(nxt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Order the nodes of a permutation's cycles by pointer jumping (no per-node loop).
+
+    Returns
+    -------
+    order : (n,) int
+        Node indices, cycle after cycle, each cycle in successor order.
+    label : (n,) int
+        Cycle label (smallest member) of each entry of ``order``.
+    """
+    n = nxt.size
+    lab = np.arange(n)
+    p = nxt.copy()
+    rounds = max(1, math.ceil(math.log2(max(n, 2)))) + 1
+    for _ in range(rounds):
+        lab = np.minimum(lab, lab[p])
+        p = p[p]
+    # Cut each cycle before its leader, then rank by distance to the cut.
+    succ = nxt.copy()
+    tail = lab[nxt] == nxt  # the node whose successor is its cycle's leader
+    succ[tail] = np.flatnonzero(tail)
+    dist = np.where(tail, 0, 1)
+    p = succ
+    for _ in range(rounds):
+        dist = dist + dist[p]
+        p = p[p]
+    order = np.lexsort((-dist, lab))
+    return order, lab[order]
+
+
+def link_rings(start: np.ndarray, end: np.ndarray, pos: np.ndarray) -> list[np.ndarray]:
+    """Join oriented segments (edge id to edge id) into closed rings.
+
+    Parameters
+    ----------
+    start, end : (m,) int
+        Edge ids where each segment begins and ends.
+    pos : (m, 2) float
+        Point of each segment's start edge.
+
+    Returns
+    -------
+    list of (k + 1, 2) float
+        Rings, first point repeated; the inside is on the left.
+    """
+    if start.size == 0:
+        return []
+    order = np.argsort(start, kind="stable")
+    at = np.searchsorted(start[order], end)
+    at = np.minimum(at, start.size - 1)
+    if not np.array_equal(start[order][at], end):
+        raise ValueError("open contour: a segment ends on an edge no segment starts from")
+    nxt = order[at]
+    seq, lab = _cycle_order(nxt)
+    cuts = np.flatnonzero(np.diff(lab)) + 1
+    rings = []
+    for part in np.split(seq, cuts):
+        if part.size < 3:
+            continue
+        ring = pos[part]
+        rings.append(np.vstack((ring, ring[:1])))
+    return rings
+
+
+def _settle(tape: Tape, grid: GridSpec) -> tuple[np.ndarray, np.ndarray, bool, bool]:
+    """Quadtree over the cells.
+
+    Returns
+    -------
+    ti, tj : (n,) int
+        Cell origins of the undecided leaves.
+    border_inside, any_inside : bool
+        Whether a tile proven inside touches the lattice's border, or exists at all.
+    """
+    ncx, ncy = grid.nx - 1, grid.ny - 1
+    ti, tj = np.meshgrid(np.arange(0, ncx, ROOT), np.arange(0, ncy, ROOT))
+    ti, tj = ti.ravel(), tj.ravel()
+    size = ROOT
+    border_inside = any_inside = False
+    while True:
+        i1, j1 = np.minimum(ti + size, ncx), np.minimum(tj + size, ncy)
+        sign = interval_sign(tape, grid.x(ti), grid.x(i1), grid.y(tj), grid.y(j1),
+                             grid.z, grid.z)
+        at_border = (ti == 0) | (tj == 0) | (i1 == ncx) | (j1 == ncy)
+        border_inside |= bool(np.any((sign == 1) & at_border))
+        any_inside |= bool(np.any(sign == 1))
+        und = sign == 0
+        ti, tj = ti[und], tj[und]
+        if size <= LEAF or ti.size == 0:
+            return ti, tj, border_inside, any_inside
+        size //= 2
+        ti = np.concatenate((ti, ti + size, ti, ti + size))
+        tj = np.concatenate((tj, tj, tj + size, tj + size))
+        keep = (ti < ncx) & (tj < ncy)
+        ti, tj = ti[keep], tj[keep]
+
+
+def _leaf_samples(tape: Tape, grid: GridSpec, ti: np.ndarray,
+                  tj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Field at every sample of the leaves at cell origins ``(ti, tj)``.
+
+    Returns
+    -------
+    vals, si, sj : (n, LEAF + 1, LEAF + 1)
+        Values (non-finite read as -1, outside) and sample indices, ``[leaf, row, col]``.
+    """
+    n, side = ti.size, LEAF + 1
+    off = np.arange(side)
+    si = np.broadcast_to(ti[:, None, None] + off[None, None, :], (n, side, side))
+    sj = np.broadcast_to(tj[:, None, None] + off[None, :, None], (n, side, side))
+    vals = evaluate_xyz(tape, grid.x(si).ravel(), grid.y(sj).ravel(),
+                        np.full(si.size, grid.z)).reshape(n, side, side)
+    vals[~np.isfinite(vals)] = -1.0
+    return vals, si, sj
+
+
+def plane_occupied(tape: Tape, grid: GridSpec) -> bool:
+    """Whether any lattice sample of the plane is inside; intervals settle most tiles."""
+    ti, tj, _, any_inside = _settle(tape, grid)
+    if any_inside:
+        return True
+    if ti.size == 0:
+        return False
+    vals, si, sj = _leaf_samples(tape, grid, ti, tj)
+    return bool(np.any((vals >= 0) & (si < grid.nx) & (sj < grid.ny)))
+
+
+def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL) -> PlaneSample:
+    """Contours of one plane, sampling only where intervals cannot settle the sign.
+
+    Equal to marching squares over the full lattice (``fully_connected="high"``),
+    with crossings refined by :func:`refine_crossings`.
+    """
+    ti, tj, border_inside, any_inside = _settle(tape, grid)
+    if ti.size == 0:
+        return PlaneSample([], 0, border_inside, any_inside)
+    vals, si, sj = _leaf_samples(tape, grid, ti, tj)
+    real = (si < grid.nx) & (sj < grid.ny)
+    inside = (vals >= 0) & real
+    on_border = real & ((si == 0) | (sj == 0) | (si == grid.nx - 1) | (sj == grid.ny - 1))
+    border_inside |= bool(np.any(inside & on_border))
+    any_inside |= bool(inside.any())
+    # Cells: corner a at [.., :-1, :-1]; only cells inside the lattice count.
+    a, b = inside[:, :-1, :-1], inside[:, :-1, 1:]
+    c, d = inside[:, 1:, 1:], inside[:, 1:, :-1]
+    case = (a.astype(np.int64) | b.astype(np.int64) << 1 | c.astype(np.int64) << 2
+            | d.astype(np.int64) << 3)
+    cell_real = (si[:, :-1, :-1] < grid.nx - 1) & (sj[:, :-1, :-1] < grid.ny - 1)
+    active = (case != 0) & (case != 15) & cell_real
+    leaf, rr, cc = np.nonzero(active)
+    cases = case[leaf, rr, cc]
+    ci, cj = ti[leaf] + cc, tj[leaf] + rr
+    ids = _edge_ids(ci, cj, grid.nx)  # (m, 4)
+    va, vb = vals[leaf, rr, cc], vals[leaf, rr, cc + 1]
+    vc, vd = vals[leaf, rr + 1, cc + 1], vals[leaf, rr + 1, cc]
+    # Edge values from the edge's lower sample to its upper one.
+    e_v0 = np.stack((va, vb, vd, va), axis=1)
+    e_v1 = np.stack((vb, vc, vc, vd), axis=1)
+    starts, ends = [], []
+    for s in range(2):
+        has = _SEG_COUNT[cases] > s
+        rows = np.flatnonzero(has)
+        starts.append(ids[rows, _SEG_START[cases[rows], s]])
+        ends.append(ids[rows, _SEG_END[cases[rows], s]])
+    start, end = np.concatenate(starts), np.concatenate(ends)
+    uniq, first = np.unique(ids.ravel(), return_index=True)
+    crossing = np.isin(uniq, start)
+    uniq, first = uniq[crossing], first[crossing]
+    pts = refine_crossings(tape, grid, uniq, e_v0.ravel()[first], e_v1.ravel()[first], tol)
+    pos = pts[np.searchsorted(uniq, start)]
+    rings = link_rings(start, end, pos)
+    return PlaneSample(rings, int(vals.size), border_inside, any_inside)
