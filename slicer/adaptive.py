@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from shapely.geometry import Polygon
+from skimage import measure
 
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import interval_sign
@@ -22,6 +24,9 @@ LEAF = 8
 REFINE_TOL = 0.01
 #: Iteration cap of the crossing refinement (Illinois regula falsi).
 REFINE_ITER = 40
+#: Sub-pitch search: boxes are split down to pitch / SUB before point tests, and
+#: features found are contoured on a lattice SUB times finer than the pitch.
+SUB = 4
 
 
 @dataclass(frozen=True)
@@ -59,6 +64,10 @@ class PlaneSample:
     evaluated: int
     border_inside: bool
     any_inside: bool
+    #: Features thinner than the pitch that no lattice sample saw: solid pieces to
+    #: add and hollow pieces to cut, contoured on a lattice SUB times finer.
+    add: tuple[Polygon, ...] = ()
+    cut: tuple[Polygon, ...] = ()
 
 
 # ---- marching squares tables ----
@@ -284,11 +293,14 @@ def plane_occupied(tape: Tape, grid: GridSpec) -> bool:
     return bool(np.any((vals >= 0) & (si < grid.nx) & (sj < grid.ny)))
 
 
-def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL) -> PlaneSample:
+def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
+                    subpitch: bool = True) -> PlaneSample:
     """Contours of one plane, sampling only where intervals cannot settle the sign.
 
-    Equal to marching squares over the full lattice (``fully_connected="high"``),
-    with crossings refined by :func:`refine_crossings`.
+    ``rings`` equal marching squares over the full lattice
+    (``fully_connected="high"``), with crossings refined by :func:`refine_crossings`.
+    With ``subpitch``, leaves whose samples all agree but whose interval does not
+    are searched below the pitch, and what is found goes to ``add`` / ``cut``.
     """
     ti, tj, border_inside, any_inside = _settle(tape, grid)
     if ti.size == 0:
@@ -328,4 +340,86 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL) -> Plan
     pts = refine_crossings(tape, grid, uniq, e_v0.ravel()[first], e_v1.ravel()[first], tol)
     pos = pts[np.searchsorted(uniq, start)]
     rings = link_rings(start, end, pos)
-    return PlaneSample(rings, int(vals.size), border_inside, any_inside)
+    add: list[Polygon] = []
+    cut: list[Polygon] = []
+    extra = 0
+    if subpitch:
+        real_in = np.where(real, inside, False).reshape(inside.shape[0], -1)
+        real_out = np.where(real, ~inside, False).reshape(inside.shape[0], -1)
+        uniform_out = ~real_in.any(axis=1)
+        uniform_in = ~real_out.any(axis=1)
+        for want, sign, pieces in ((uniform_out, -1, add), (uniform_in, 1, cut)):
+            sel = np.flatnonzero(want)
+            if sel.size:
+                found, count = _subpitch_leaves(tape, grid, ti[sel], tj[sel], sign)
+                extra += count
+                pieces.extend(_fine_pieces(tape, grid, ti[sel][found], tj[sel][found],
+                                           negate=sign > 0))
+    return PlaneSample(rings, int(vals.size) + extra, border_inside, any_inside | bool(add),
+                       tuple(add), tuple(cut))
+
+
+def _subpitch_leaves(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
+                     sign: int) -> tuple[np.ndarray, int]:
+    """Which leaves, all of whose samples have ``sign``, hide the other sign between samples.
+
+    Boxes that intervals cannot prove to have ``sign`` are split down to
+    pitch / SUB; their centres are then evaluated.
+
+    Returns
+    -------
+    found : (k,) int
+        Indices into ``ti`` of the leaves where a point of the other sign was found.
+    evaluated : int
+        Points evaluated.
+    """
+    p = grid.pitch
+    ncx, ncy = grid.nx - 1, grid.ny - 1
+    owner = np.arange(ti.size)
+    x0, y0 = grid.x(ti), grid.y(tj)
+    x1, y1 = grid.x(np.minimum(ti + LEAF, ncx)), grid.y(np.minimum(tj + LEAF, ncy))
+    size = LEAF * p
+    while True:
+        sg = interval_sign(tape, x0, x1, y0, y1, grid.z, grid.z)
+        hit = sg == -sign
+        if size <= p / SUB or not np.any(sg != sign):
+            break
+        keep = sg != sign
+        owner, x0, y0, x1, y1 = (a[keep] for a in (owner, x0, y0, x1, y1))
+        xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        owner = np.tile(owner, 4)
+        x0, x1 = np.concatenate((x0, xm, x0, xm)), np.concatenate((xm, x1, xm, x1))
+        y0, y1 = np.concatenate((y0, y0, ym, ym)), np.concatenate((ym, ym, y1, y1))
+        size /= 2
+    undecided = sg == 0
+    cx, cy = 0.5 * (x0 + x1)[undecided], 0.5 * (y0 + y1)[undecided]
+    v = evaluate_xyz(tape, cx, cy, np.full(cx.size, grid.z))
+    v = np.where(np.isfinite(v), v, -1.0)
+    other = (v >= 0) != (sign > 0)
+    found = np.union1d(owner[hit], owner[undecided][other])
+    return found.astype(np.int64), int(cx.size)
+
+
+def _fine_pieces(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
+                 negate: bool) -> list[Polygon]:
+    """Regions of one sign inside each leaf, contoured on a lattice SUB times finer."""
+    pieces: list[Polygon] = []
+    n = LEAF * SUB + 1
+    step = grid.pitch / SUB
+    k = np.arange(n)
+    for i, j in zip(ti.tolist(), tj.tolist(), strict=True):
+        xs = grid.x(i) + k * step
+        ys = grid.y(j) + k * step
+        gx, gy = np.meshgrid(xs, ys)
+        v = evaluate_xyz(tape, gx.ravel(), gy.ravel(), np.full(gx.size, grid.z)).reshape(n, n)
+        v = np.where(np.isfinite(v), v, -1.0)
+        v = -v if negate else v
+        # A frame outside the leaf closes every ring; neighbouring leaves' pieces overlap.
+        pad = np.pad(np.where(v == 0, np.finfo(np.float64).tiny, v), 1, constant_values=-1.0)
+        for c in measure.find_contours(pad, 0.0, fully_connected="high"):
+            if len(c) >= 4:
+                poly = Polygon(np.column_stack((xs[0] + (c[:, 1] - 1) * step,
+                                                ys[0] + (c[:, 0] - 1) * step)))
+                if poly.is_valid and poly.area > 0:
+                    pieces.append(poly)
+    return pieces

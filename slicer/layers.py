@@ -12,6 +12,8 @@ from typing import Literal
 import numpy as np
 from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.polygon import orient
+from shapely.ops import unary_union
 from skimage import measure
 
 from frep.box import Box
@@ -23,7 +25,7 @@ from slicer.errors import SlicingError
 from slicer.perimeters import polygons_of
 
 __all__ = ["Layer", "LayerStack", "Placement", "Sampler", "find_z_range", "lattice",
-           "narrow_features", "section", "slice_layers"]
+           "narrow_features", "narrow_layers", "section", "slice_layers"]
 
 Progress = Callable[[int, int], None]
 
@@ -176,29 +178,81 @@ def _canonical(ring: np.ndarray) -> np.ndarray:
 
 
 def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
-            sampler: Sampler = "adaptive") -> list[Polygon]:
+            sampler: Sampler = "adaptive", subpitch: bool = True) -> list[Polygon]:
     """The model's section at height ``z`` (model coordinates) as oriented polygons.
 
     Both samplers give the same contours: marching squares on the lattice of
     multiples of ``pitch``, crossings refined to 1% of the pitch along cell edges.
+    The adaptive sampler with ``subpitch`` also keeps features thinner than the
+    pitch that fall between samples (found by intervals, contoured finer).
     """
     grid = lattice(bbox, z, pitch)
+    add: tuple[Polygon, ...] = ()
+    cut: tuple[Polygon, ...] = ()
     if sampler == "dense":
         vals, _, _ = sample_plane(shape, bbox, z, pitch)
         _check_border(vals, z)
         rings = _dense_rings(shape, grid, vals)
     elif sampler == "adaptive":
-        plane = sample_adaptive(shape.tape, grid)
+        plane = sample_adaptive(shape.tape, grid, subpitch=subpitch)
         if plane.border_inside:
             raise _border_error(z)
-        rings = plane.rings
+        rings, add, cut = plane.rings, plane.add, plane.cut
     else:
         raise ValueError(f"unknown sampler {sampler!r}")
     polys = rings_to_polygons([c for c in map(_canonical, rings) if len(c) >= 4])
+    if add or cut:
+        polys = _merge_subpitch(polys, add, cut, pitch)
     # Drop the vertices that marching squares leaves every half pitch on
     # smooth curves; the tolerance is far below what a nozzle resolves.
     tol = min(SIMPLIFY, pitch / 4)
     return [q for p in polys for q in polygons_of(p.simplify(tol)) if q.area > 0]
+
+
+def _merge_subpitch(polys: list[Polygon], add: tuple[Polygon, ...], cut: tuple[Polygon, ...],
+                    pitch: float) -> list[Polygon]:
+    """Add (cut) the sub-pitch pieces that the lattice contours do not already hold.
+
+    Slivers between a curved surface and its chords are not features: pieces
+    whose area outside the lattice polygons is below a tenth of a cell are dropped.
+    """
+    base = unary_union(polys) if polys else MultiPolygon()
+    small = 0.1 * pitch * pitch
+    grow = [g for p in polygons_of(unary_union(list(add)).difference(base))
+            for g in [p] if g.area > small]
+    hollow = [g for p in polygons_of(unary_union(list(cut)).intersection(base))
+              for g in [p] if g.area > small]
+    if not grow and not hollow:
+        return polys
+    merged = unary_union([base, *grow]).difference(unary_union(hollow) if hollow else MultiPolygon())
+    return [orient(p, sign=1.0) for p in polygons_of(merged)]
+
+
+def narrow_features(polys: list[Polygon], width: float) -> list[Polygon]:
+    """Parts of a layer's regions narrower than ``width`` (e.g. one extrusion width).
+
+    A part is narrow where an inward offset by ``width / 2`` leaves nothing:
+    the region minus its opening (inward then outward offset). Corner slivers
+    that any opening trims (less than ``width**2 / 2``) are not reported.
+
+    Returns
+    -------
+    list of Polygon
+        The narrow parts, largest first.
+    """
+    out: list[Polygon] = []
+    for p in polys:
+        core = p.buffer(-width / 2)
+        opened = core.buffer(width / 2 * (1 + 1e-6)) if not core.is_empty else core
+        rest = p if core.is_empty else p.difference(opened)
+        out.extend(q for q in polygons_of(rest) if q.area > width * width / 2)
+    return sorted(out, key=lambda q: -q.area)
+
+
+def narrow_layers(stack: LayerStack, width: float) -> dict[int, list[Polygon]]:
+    """Per layer index, the regions narrower than ``width`` (layers without any omitted)."""
+    found = {layer.index: narrow_features(list(layer.regions), width) for layer in stack.layers}
+    return {k: v for k, v in found.items() if v}
 
 
 def _occupied(shape: Shape, bbox: Box, z: float, pitch: float,
