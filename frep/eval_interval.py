@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from functools import lru_cache
+from dataclasses import dataclass
 
 import numpy as np
 
 from frep.tape import Tape
 
-__all__ = ["evaluate_interval", "interval_sign", "Interval"]
+__all__ = ["Interval", "IntervalProgram", "evaluate_interval", "interval_sign", "prepare"]
 
 _Arr = np.ndarray
 #: ``(lo, hi, maybe_nan)``; ``maybe_nan`` is None when no point can be NaN.
@@ -41,7 +41,9 @@ def _unbounded(lo: _Arr, hi: _Arr) -> _Arr:
     return ~(np.isfinite(lo) & np.isfinite(hi))
 
 
-def _or(a: _Arr | None, b: _Arr) -> _Arr:
+def _or(a: _Arr | None, b: _Arr | None) -> _Arr | None:
+    if b is None:
+        return a
     return b if a is None else (a | b)
 
 
@@ -142,12 +144,18 @@ _UNARY: dict[str, Callable[[_Arr, _Arr], tuple[_Arr, _Arr, _Arr | None]]] = {
 # ---- binary operations ----
 
 def _mul(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr]:
+    if np.ndim(bl) == 0 and bl == bh:  # times a constant: most products in models
+        return (al * bl, ah * bl) if bl >= 0 else (ah * bl, al * bl)
+    if np.ndim(al) == 0 and al == ah:
+        return (bl * al, bh * al) if al >= 0 else (bh * al, bl * al)
     p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
     return (np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)),
             np.maximum(np.maximum(p1, p2), np.maximum(p3, p4)))
 
 
 def _div(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    if np.ndim(bl) == 0 and bl == bh and bl != 0:
+        return ((al / bl, ah / bl) if bl > 0 else (ah / bl, al / bl)) + (None,)
     zero = (bl <= 0) & (bh >= 0)
     q1, q2, q3, q4 = al / bl, al / bh, ah / bl, ah / bh
     lo = np.minimum(np.minimum(q1, q2), np.minimum(q3, q4))
@@ -257,7 +265,46 @@ def _r_func(union: bool, alpha: float, al: _Arr, ah: _Arr, bl: _Arr,
     return lo - slack_lo, hi + slack_hi
 
 
-@lru_cache(maxsize=64)
+# Ops whose result stays finite on finite arguments (float overflow aside), and
+# ops whose result is finite whatever the arguments.
+_FINITE_ON_FINITE = frozenset({"const", "var", "copy", "neg", "abs", "square", "sqrt", "add",
+                               "sub", "mul", "min", "max", "floor", "ceil", "r_union",
+                               "r_intersection", "select", "mod"})
+_ALWAYS_FINITE = frozenset({"sin", "cos", "atan", "asin", "acos", "atan2", "sign", "lt", "le",
+                            "gt", "ge", "eq", "ne"})
+
+
+@dataclass(frozen=True, eq=False)
+class IntervalProgram:
+    """A tape prepared for interval evaluation (prepare once, evaluate many times)."""
+
+    tape: Tape
+    last: tuple[int, ...]
+    expo: tuple[float | None, ...]
+    #: Slots that may hold an infinity at some point: only there do ops check for
+    #: inf - inf and 0 * inf (NaN).
+    unbounded: tuple[bool, ...]
+
+
+def prepare(tape: Tape) -> IntervalProgram:
+    """Analyse ``tape`` once for :func:`evaluate_interval`."""
+    last, expo = _plan(tape)
+    unb: list[bool] = []
+    for i, ins in enumerate(tape.instrs):
+        if ins.op in _ALWAYS_FINITE:
+            unb.append(False)
+        elif ins.op in _FINITE_ON_FINITE:
+            unb.append(any(unb[a] for a in ins.args))
+        elif ins.op == "div" and tape.instrs[ins.args[1]].op == "const" \
+                and tape.instrs[ins.args[1]].value != 0:
+            unb.append(unb[ins.args[0]])
+        elif ins.op == "pow" and expo[i] is not None and expo[i] >= 0:  # type: ignore[operator]
+            unb.append(unb[ins.args[0]])
+        else:
+            unb.append(True)
+    return IntervalProgram(tape, last, expo, tuple(unb))
+
+
 def _plan(tape: Tape) -> tuple[tuple[int, ...], tuple[float | None, ...]]:
     """Last reader of each slot, and the constant exponent of each ``pow``."""
     last = list(range(len(tape.instrs)))
@@ -272,13 +319,14 @@ def _plan(tape: Tape) -> tuple[tuple[int, ...], tuple[float | None, ...]]:
     return tuple(last), tuple(expo)
 
 
-def evaluate_interval(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
+def evaluate_interval(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
                       zlo: _Arr, zhi: _Arr) -> tuple[_Arr, _Arr]:
     """Bounds of the field over boxes ``[xlo, xhi] x [ylo, yhi] x [zlo, zhi]``.
 
     Parameters
     ----------
-    tape : Tape
+    tape : Tape or IntervalProgram
+        A program from :func:`prepare` saves re-analysing the tape per call.
     xlo, xhi, ylo, yhi, zlo, zhi : (n,) float
         Box corners, mm; scalars broadcast.
 
@@ -302,7 +350,7 @@ def evaluate_interval(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
     return lo, hi
 
 
-def interval_sign(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
+def interval_sign(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
                   zlo: _Arr, zhi: _Arr) -> _Arr:
     """Per box: 1 if proven inside (f >= 0 everywhere), -1 if proven outside, 0 if unknown.
 
@@ -314,14 +362,16 @@ def interval_sign(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
     return np.where(lo >= 0, 1, np.where(hi < 0, -1, 0)).astype(np.int8)
 
 
-def _run(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr, zlo: _Arr,
+def _run(prog: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr, zlo: _Arr,
          zhi: _Arr) -> Interval:
-    last, expo = _plan(tape)
+    if not isinstance(prog, IntervalProgram):
+        prog = prepare(prog)
+    tape, last, expo, unb = prog.tape, prog.last, prog.expo, prog.unbounded
     coords = ((xlo, xhi), (ylo, yhi), (zlo, zhi))
     slots: list[Interval | None] = [None] * len(tape.instrs)
     with np.errstate(all="ignore"):
         for i, ins in enumerate(tape.instrs):
-            slots[i] = _step(ins, i, slots, coords, expo)
+            slots[i] = _step(ins, i, slots, coords, expo, unb)
             for a in ins.args:
                 if last[a] == i:
                     slots[a] = None
@@ -330,7 +380,8 @@ def _run(tape: Tape, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr, zlo: _Arr,
     return out
 
 
-def _step(ins, i: int, slots: list, coords: tuple, expo: tuple) -> Interval:  # type: ignore[no-untyped-def]
+def _step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[no-untyped-def]
+          unb: tuple[bool, ...]) -> Interval:
     op, args = ins.op, ins.args
     if op == "const":
         v = np.float64(ins.value)
@@ -367,7 +418,10 @@ def _step(ins, i: int, slots: list, coords: tuple, expo: tuple) -> Interval:  # 
         if nan is not None:  # NaN compares false (ne: true): anything in [0, 1]
             lo, hi = np.where(nan, 0.0, lo), np.where(nan, 1.0, hi)
         return lo, hi, None
-    inf_in = _unbounded(al, ah) | _unbounded(bl, bh)
+    if unb[args[0]] or unb[args[1]]:
+        inf_in = _unbounded(al, ah) | _unbounded(bl, bh)
+    else:
+        inf_in = None
     if op == "add":
         return al + bl, ah + bh, _or(nan, inf_in)
     if op == "sub":

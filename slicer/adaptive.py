@@ -10,7 +10,7 @@ from shapely.geometry import Polygon
 from skimage import measure
 
 from frep.eval_array import evaluate_xyz
-from frep.eval_interval import interval_sign
+from frep.eval_interval import IntervalProgram, interval_sign, prepare
 from frep.tape import Tape
 
 __all__ = ["LEAF", "ROOT", "GridSpec", "PlaneSample", "link_rings", "plane_occupied",
@@ -230,7 +230,7 @@ def link_rings(start: np.ndarray, end: np.ndarray, pos: np.ndarray) -> list[np.n
     return rings
 
 
-def _settle(tape: Tape, grid: GridSpec) -> tuple[np.ndarray, np.ndarray, bool, bool]:
+def _settle(prog: IntervalProgram, grid: GridSpec) -> tuple[np.ndarray, np.ndarray, bool, bool]:
     """Quadtree over the cells.
 
     Returns
@@ -247,7 +247,7 @@ def _settle(tape: Tape, grid: GridSpec) -> tuple[np.ndarray, np.ndarray, bool, b
     border_inside = any_inside = False
     while True:
         i1, j1 = np.minimum(ti + size, ncx), np.minimum(tj + size, ncy)
-        sign = interval_sign(tape, grid.x(ti), grid.x(i1), grid.y(tj), grid.y(j1),
+        sign = interval_sign(prog, grid.x(ti), grid.x(i1), grid.y(tj), grid.y(j1),
                              grid.z, grid.z)
         at_border = (ti == 0) | (tj == 0) | (i1 == ncx) | (j1 == ncy)
         border_inside |= bool(np.any((sign == 1) & at_border))
@@ -284,7 +284,7 @@ def _leaf_samples(tape: Tape, grid: GridSpec, ti: np.ndarray,
 
 def plane_occupied(tape: Tape, grid: GridSpec) -> bool:
     """Whether any lattice sample of the plane is inside; intervals settle most tiles."""
-    ti, tj, _, any_inside = _settle(tape, grid)
+    ti, tj, _, any_inside = _settle(prepare(tape), grid)
     if any_inside:
         return True
     if ti.size == 0:
@@ -302,7 +302,8 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     With ``subpitch``, leaves whose samples all agree but whose interval does not
     are searched below the pitch, and what is found goes to ``add`` / ``cut``.
     """
-    ti, tj, border_inside, any_inside = _settle(tape, grid)
+    prog = prepare(tape)
+    ti, tj, border_inside, any_inside = _settle(prog, grid)
     if ti.size == 0:
         return PlaneSample([], 0, border_inside, any_inside)
     vals, si, sj = _leaf_samples(tape, grid, ti, tj)
@@ -351,7 +352,7 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
         for want, sign, pieces in ((uniform_out, -1, add), (uniform_in, 1, cut)):
             sel = np.flatnonzero(want)
             if sel.size:
-                found, count = _subpitch_leaves(tape, grid, ti[sel], tj[sel], sign)
+                found, count = _subpitch_leaves(prog, grid, ti[sel], tj[sel], sign)
                 extra += count
                 pieces.extend(_fine_pieces(tape, grid, ti[sel][found], tj[sel][found],
                                            negate=sign > 0))
@@ -359,7 +360,7 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
                        tuple(add), tuple(cut))
 
 
-def _subpitch_leaves(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
+def _subpitch_leaves(prog: IntervalProgram, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
                      sign: int) -> tuple[np.ndarray, int]:
     """Which leaves, all of whose samples have ``sign``, hide the other sign between samples.
 
@@ -380,7 +381,7 @@ def _subpitch_leaves(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
     x1, y1 = grid.x(np.minimum(ti + LEAF, ncx)), grid.y(np.minimum(tj + LEAF, ncy))
     size = LEAF * p
     while True:
-        sg = interval_sign(tape, x0, x1, y0, y1, grid.z, grid.z)
+        sg = interval_sign(prog, x0, x1, y0, y1, grid.z, grid.z)
         hit = sg == -sign
         if size <= p / SUB or not np.any(sg != sign):
             break
@@ -393,7 +394,7 @@ def _subpitch_leaves(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
         size /= 2
     undecided = sg == 0
     cx, cy = 0.5 * (x0 + x1)[undecided], 0.5 * (y0 + y1)[undecided]
-    v = evaluate_xyz(tape, cx, cy, np.full(cx.size, grid.z))
+    v = evaluate_xyz(prog.tape, cx, cy, np.full(cx.size, grid.z))
     v = np.where(np.isfinite(v), v, -1.0)
     other = (v >= 0) != (sign > 0)
     found = np.union1d(owner[hit], owner[undecided][other])

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 import os
 from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
 from typing import Literal
 
 import numpy as np
+import shapely
 from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
@@ -331,7 +333,7 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     sampler : {"adaptive", "dense"}
         How each plane is sampled (same contours; adaptive is much faster).
     workers : int, optional
-        Layers sampled at once (threads); default: the CPU count, at most 4.
+        Processes sampling layers at once; default: the CPU count, at most 2.
         The result does not depend on it.
     """
     bbox = _check_bbox(shape)
@@ -368,30 +370,54 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
 
 def _sections(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,
               workers: int | None) -> Iterator[list[Polygon]]:
-    """Sections at ``zs`` in order, computed ``workers`` at a time.
+    """Sections at ``zs`` in layer order, ``workers`` processes at a time.
 
-    At most ``2 * workers`` layers are in flight, so memory stays bounded by a
-    few layers however tall the model.
+    Worker ``k`` takes layers ``k, k + n, ...`` and streams each section back as
+    WKB through a pipe, which blocks when full: memory stays bounded by a few
+    layers. Processes are forked (the model, possibly holding Python callables,
+    is inherited, not pickled); without fork, layers are sampled serially.
     """
-    n = workers if workers is not None else min(4, os.cpu_count() or 1)
-    _ = shape.tape  # compile once, before threads share the shape
-    if n <= 1 or len(zs) <= 1:
+    n = workers if workers is not None else min(2, os.cpu_count() or 1)
+    _ = shape.tape  # compile once, before forking
+    if n <= 1 or len(zs) < 2 * n or "fork" not in mp.get_all_start_methods():
         for z in zs:
             yield section(shape, bbox, z, pitch, sampler=sampler)
         return
-    with ThreadPoolExecutor(max_workers=n) as pool:
-        pending = []
-        ahead = iter(zs)
-        for z in ahead:
-            pending.append(pool.submit(section, shape, bbox, z, pitch, sampler=sampler))
-            if len(pending) >= 2 * n:
-                break
-        while pending:
-            done = pending.pop(0).result()
-            nxt = next(ahead, None)
-            if nxt is not None:
-                pending.append(pool.submit(section, shape, bbox, nxt, pitch, sampler=sampler))
-            yield done
+    ctx = mp.get_context("fork")
+    conns, procs = [], []
+    for k in range(n):
+        recv, send = ctx.Pipe(duplex=False)
+        proc = ctx.Process(target=_worker, args=(shape, bbox, zs[k::n], pitch, sampler, send),
+                           daemon=True)
+        proc.start()
+        send.close()
+        conns.append(recv)
+        procs.append(proc)
+    try:
+        for i in range(len(zs)):
+            kind, payload = conns[i % n].recv()
+            if kind == "error":
+                raise payload
+            yield [shapely.from_wkb(w) for w in payload]
+    finally:
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+            proc.join()
+        for c in conns:
+            c.close()
+
+
+def _worker(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,
+            conn: Connection) -> None:
+    """Body of a forked sampling process: one message per layer, or the error."""
+    try:
+        for z in zs:
+            conn.send(("ok", [p.wkb for p in section(shape, bbox, z, pitch, sampler=sampler)]))
+    except Exception as exc:  # noqa: BLE001 - any failure goes back to the parent
+        conn.send(("error", exc))
+    finally:
+        conn.close()
 
 
 def _early_size_check(shape: Shape, bbox: Box, bed: tuple[float, float, float]) -> None:

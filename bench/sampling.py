@@ -1,0 +1,151 @@
+"""Layer sampling benchmark: dense against adaptive, run by hand (python bench/sampling.py)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon
+
+import frep
+from frep import gallery
+from frep.expr import BinOp, UnOp, X, Y, Z, binary, unary
+from frep.shape import Shape
+from slicer.adaptive import sample_adaptive
+from slicer.layers import lattice, section, slice_layers
+
+BED = (250.0, 210.0, 210.0)
+LAYER = 0.2
+
+
+def sphere_spirals() -> Shape:
+    """Sphere r = 20 mm shell (2 mm) minus four helical bands."""
+    if "sphere-spirals" in gallery.names():
+        return gallery.get("sphere-spirals").build()
+    shell = frep.sphere(20.0) - frep.sphere(18.0)
+    angle = binary(BinOp.ATAN2, Y, X)
+    bands = unary(UnOp.COS, 4.0 * angle - 0.35 * Z) - 0.55
+    return (shell - Shape(bands)).bounded(frep.sphere(20.0).bbox)
+
+
+def blobs30() -> Shape:
+    """30 ellipsoids united by R0 in a 40 x 40 x 40 mm box."""
+    rng = np.random.default_rng(30)
+    s = frep.ellipsoid(rng.uniform(3, 7, 3), (0, 0, 0))
+    for _ in range(29):
+        s = s | frep.ellipsoid(rng.uniform(2, 6, 3), rng.uniform(-13, 13, 3))
+    return s
+
+
+def models() -> dict[str, Callable[[], Shape]]:
+    out: dict[str, Callable[[], Shape]] = {"sphere-spirals": sphere_spirals, "blobs30": blobs30}
+    if "rind" in gallery.names():
+        out["rind"] = gallery.get("rind").build
+    return out
+
+
+def _time(fn: Callable[[], object]) -> tuple[float, object]:
+    t = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t, out
+
+
+def _hausdorff(a: list, b: list) -> float:
+    if not a and not b:
+        return 0.0
+    return float(shapely.hausdorff_distance(MultiPolygon(a).boundary, MultiPolygon(b).boundary))
+
+
+def bench_model(name: str, shape: Shape, pitch: float, dense_layers: int) -> dict[str, float]:
+    bbox = shape.bbox
+    assert bbox is not None
+    _ = shape.tape
+    zs = np.linspace(bbox.lo[2] + 1.0, bbox.hi[2] - 1.0, dense_layers)
+    grid0 = lattice(bbox, float(zs[0]), pitch)
+    dense_samples = grid0.nx * grid0.ny
+    t_dense, t_adapt, ev, haus = [], [], [], []
+    for z in zs:
+        td, d = _time(lambda z=z: section(shape, bbox, float(z), pitch, sampler="dense"))
+        ta, a = _time(lambda z=z: section(shape, bbox, float(z), pitch))
+        ev.append(sample_adaptive(shape.tape, lattice(bbox, float(z), pitch)).evaluated)
+        t_dense.append(td)
+        t_adapt.append(ta)
+        haus.append(_hausdorff(a, d))  # type: ignore[arg-type]
+    whole = {}
+    for w in (1, 2):
+        whole[w], stack = _time(lambda w=w: slice_layers(shape, layer_height=LAYER, pitch=pitch,
+                                                           bed=BED, workers=w))
+    return {
+        "layers": len(stack.layers),  # type: ignore[attr-defined]
+        "dense_ms": 1e3 * statistics.median(t_dense),
+        "adapt_ms": 1e3 * statistics.median(t_adapt),
+        "dense_samples": dense_samples,
+        "adapt_frac": statistics.mean(ev) / dense_samples,
+        "haus_pitch": max(haus) / pitch,
+        "whole_1": whole[1],
+        "whole_2": whole[2],
+        "dense_whole_est": statistics.median(t_dense) * len(stack.layers),  # type: ignore[attr-defined]
+    }
+
+
+def sphere_error(pitch: float) -> float:
+    s = frep.sphere(20.0)
+    worst = 0.0
+    for z in (-17.3, -9.1, 0.0, 4.4, 12.7, 19.0):
+        rings = sample_adaptive(s.tape, lattice(s.bbox, z, pitch)).rings
+        r = np.hypot(rings[0][:, 0], rings[0][:, 1])
+        worst = max(worst, float(np.max(np.abs(r - math.sqrt(400 - z * z)))))
+    return worst / pitch
+
+
+def thin_features(pitch: float) -> list[tuple[str, float, float]]:
+    out = []
+    for label, shape, width in (
+        ("wall 0.1 mm", frep.box((0.1, 10, 10), (0.013, 0, 0)), 0.1),
+        ("pin 0.3 mm", frep.cylinder(0.15, 10, (0.021, -0.007, 0)), 0.3),
+        ("wall 0.03 mm", frep.box((0.03, 10, 10), (0.025, 0, 0)), 0.03),
+    ):
+        polys = section(shape, shape.bbox, 0.0, pitch)
+        dense = section(shape, shape.bbox, 0.0, pitch, sampler="dense")
+        w = min((min(p.bounds[2] - p.bounds[0], p.bounds[3] - p.bounds[1]) for p in polys),
+                default=0.0)
+        wd = min((min(p.bounds[2] - p.bounds[0], p.bounds[3] - p.bounds[1]) for p in dense),
+                 default=0.0)
+        out.append((label, width, w, wd))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--dense-layers", type=int, default=3,
+                    help="layers sampled densely per model and pitch (dense is slow)")
+    ap.add_argument("--pitches", type=float, nargs="+", default=[0.05, 0.02])
+    args = ap.parse_args()
+    print(f"models: {', '.join(models())} (gallery: {', '.join(gallery.names())})")
+    head = (f"{'model':15} {'pitch':>5} {'layers':>6} {'dense ms':>9} {'adapt ms':>9} {'ratio':>6} "
+            f"{'dense samp':>10} {'adapt %':>8} {'haus/p':>8} {'whole 1t s':>10} "
+            f"{'whole 2t s':>10} {'2t/1t':>6} {'dense est s':>11}")
+    print(head)
+    for name, build in models().items():
+        shape = build()
+        for pitch in args.pitches:
+            r = bench_model(name, shape, pitch, args.dense_layers)
+            print(f"{name:15} {pitch:5.2f} {r['layers']:6d} {r['dense_ms']:9.1f} {r['adapt_ms']:9.1f} "
+                  f"{r['dense_ms'] / r['adapt_ms']:6.1f} {r['dense_samples']:10d} "
+                  f"{100 * r['adapt_frac']:8.2f} {r['haus_pitch']:8.5f} {r['whole_1']:10.2f} "
+                  f"{r['whole_2']:10.2f} {r['whole_2'] / r['whole_1']:6.2f} "
+                  f"{r['dense_whole_est']:11.1f}")
+    for pitch in args.pitches:
+        print(f"sphere r=20 analytic error at {pitch} mm: {sphere_error(pitch):.2e} of the pitch")
+    for label, width, w, wd in thin_features(0.05):
+        print(f"{label} at 0.05 mm: adaptive width {w:.4f} mm, dense width {wd:.4f} mm "
+              f"(true {width} mm)")
+
+
+if __name__ == "__main__":
+    main()
