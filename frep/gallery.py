@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from frep import escher
 from frep.primitives import box, sphere, torus
 from frep.shape import Shape
 
@@ -41,6 +42,16 @@ _MODELS = {
         GalleryModel("sphere", "ball of radius 10 mm", _sphere),
         GalleryModel("torus", "torus, major radius 15 mm, tube radius 5 mm", _torus),
         GalleryModel("csg", "20 mm cube minus a ball of radius 13 mm", _csg),
+        GalleryModel("day-and-night", "Escher: 5 tiles, a bird morphing into a square",
+                     escher.day_and_night),
+        GalleryModel("day-and-night-solid", "Escher: one solid, bird at the bottom, "
+                     "square at the top (40 mm)", escher.day_and_night_solid),
+        GalleryModel("reptile-relief", "Escher: a lizard relief on a 96 x 56 mm block",
+                     escher.reptile_relief),
+        GalleryModel("sphere-spirals", "Escher: 40 mm spherical shell of four spiral bands",
+                     escher.sphere_spirals),
+        GalleryModel("rind", "Escher: a 60 mm head as a helical ribbon of shell",
+                     escher.rind),
     )
 }
 

@@ -42,6 +42,9 @@ from frep.shape import Shape
 
 __all__ = ["PolygonError", "PolygonField", "clean_ring", "polygon", "polygon_field"]
 
+#: Which lids get a half-plane: "needed" (where two lids meet) or "all".
+LIDS = "needed"
+
 #: Relative tolerance (of the polygon's size) for repeated and collinear vertices.
 TOLERANCE = 1e-9
 
@@ -166,6 +169,25 @@ class _Builder:
         top = max(nx * x + ny * y + c for x in (lo[0], hi[0]) for y in (lo[1], hi[1]))
         return float(nx) * X + float(ny) * Y + float(c), float(top)
 
+    @staticmethod
+    def _lid_needed(lid: list[bool], k: int, closed: bool) -> bool:
+        """Whether lid ``k`` needs its half-plane: when a neighbouring hull edge is a lid too.
+
+        Beyond a lid whose two neighbouring hull edges are real polygon edges,
+        the neighbours' half-planes exclude everything outside the hull that the
+        pocket's own formula does not. Where two lids meet (including the
+        pocket's own lid, which closes every open chain) that fails, and the
+        lid's half-plane is added, oriented like the hull's real edges: it leaves
+        the set unchanged inside the hull and is nonzero on the lid, where the
+        pocket term has the opposite sign.
+        """
+        n = len(lid)
+        if closed:
+            return lid[k - 1] or lid[(k + 1) % n]
+        prev_lid = lid[k - 1] if k > 0 else True
+        next_lid = lid[k + 1] if k + 1 < n else True
+        return prev_lid or next_lid
+
     def node(self, chain: list[int], level: int) -> tuple[Expr, float]:
         """The formula of ``chain`` (a closed ring at level 1, else an open pocket chain)."""
         pos = {v: k for k, v in enumerate(chain)}
@@ -173,18 +195,16 @@ class _Builder:
         terms: list[tuple[Expr, float]] = []
         closed = level == 1
         pairs = list(zip(hull, hull[1:] + ([hull[0]] if closed else []), strict=False))
-        for u, w in pairs:
-            gap = (pos[w] - pos[u]) % len(chain) if closed else pos[w] - pos[u]
+        gaps = [(pos[w] - pos[u]) % len(chain) if closed else pos[w] - pos[u] for u, w in pairs]
+        lid = [g > 1 for g in gaps]
+        for k, ((u, w), gap) in enumerate(zip(pairs, gaps, strict=True)):
             if gap == 1:
                 terms.append(self.half_plane(u, w))
-            else:
-                start = pos[u]
-                sub = [chain[(start + k) % len(chain)] for k in range(gap + 1)]
-                terms.append(self.node(sub, level + 1))
-                # The lid: without it, points beyond the lid outside this hull can
-                # take the pocket's sign. Oriented like the hull's real edges, it
-                # leaves the set unchanged inside the hull and is nonzero on the
-                # lid, where the pocket term has the opposite sign.
+                continue
+            start = pos[u]
+            sub = [chain[(start + j) % len(chain)] for j in range(gap + 1)]
+            terms.append(self.node(sub, level + 1))
+            if LIDS == "all" or self._lid_needed(lid, k, closed):
                 terms.append(self.half_plane(u, w))
         kind = RKind.INTERSECTION if level % 2 == 1 else RKind.UNION
         return _combine(kind, terms)
