@@ -1,0 +1,67 @@
+"""Streaming G-code to Marlin-style printers over USB serial, and a simulated printer.
+
+This package streams any G-code; it does not depend on the modeller or the slicer.
+"""
+
+from printers.api import stream
+from printers.errors import (
+    AckedLine,
+    ConnectionFailed,
+    FirmwareError,
+    JobAborted,
+    PortBusy,
+    PortError,
+    PortNotFound,
+    PortPermissionDenied,
+    PrinterDisconnected,
+    PrinterError,
+    PrinterNotResponding,
+    PrinterReset,
+    ResendLimitExceeded,
+    ResendWindowExceeded,
+)
+from printers.job import PrintJob
+from printers.sender import Sender
+from printers.settings import (
+    FlowMode,
+    JobStatus,
+    Progress,
+    SenderState,
+    StreamResult,
+    StreamSettings,
+)
+from printers.sim_faults import FaultSpec
+from printers.sim_firmware import FirmwareSettings
+from printers.sim_machine import MachineSettings
+from printers.simulated import SimulatedPrinter, SimulatorSettings
+
+__all__ = [
+    "AckedLine",
+    "ConnectionFailed",
+    "FaultSpec",
+    "FirmwareError",
+    "FirmwareSettings",
+    "FlowMode",
+    "JobAborted",
+    "JobStatus",
+    "MachineSettings",
+    "PortBusy",
+    "PortError",
+    "PortNotFound",
+    "PortPermissionDenied",
+    "PrintJob",
+    "PrinterDisconnected",
+    "PrinterError",
+    "PrinterNotResponding",
+    "PrinterReset",
+    "Progress",
+    "ResendLimitExceeded",
+    "ResendWindowExceeded",
+    "Sender",
+    "SenderState",
+    "SimulatedPrinter",
+    "SimulatorSettings",
+    "StreamResult",
+    "StreamSettings",
+    "stream",
+]

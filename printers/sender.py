@@ -1,0 +1,514 @@
+"""The streaming state machine: one owner thread sends numbered lines and handles replies."""
+
+from __future__ import annotations
+
+import logging
+import queue
+import time
+from collections import deque
+from collections.abc import Callable, Iterable
+
+from printers.errors import (
+    AckedLine,
+    FirmwareError,
+    JobAborted,
+    PrinterDisconnected,
+    PrinterNotResponding,
+    PrinterReset,
+    ResendLimitExceeded,
+    ResendWindowExceeded,
+)
+from printers.flow import History, Sent, Tag, Window
+from printers.gcode import MachineState, SourceLine
+from printers.handshake import FirmwareDescription, handshake
+from printers.protocol import (
+    Busy, Error, ErrorKind, Ok, Position, Resend, Start, TemperatureReport, format_line,
+    parse_reply,
+)  # fmt: skip
+from printers.scripts import cancel_script, park_script, unpark_script
+from printers.settings import (
+    FlowMode, JobStatus, Progress, SenderState, StreamResult, StreamSettings,
+)  # fmt: skip
+from printers.tracking import ProgressTracker
+from printers.transport import Transport
+from printers.workers import Control, Event, JobChunk, JobFailed, LinkLost, Producer, Reader, Received
+
+__all__ = ["Sender"]
+
+log = logging.getLogger(__name__)
+
+
+class Sender:
+    """Streams G-code to one printer over a :class:`~printers.transport.Transport`.
+
+    :meth:`run` is the owner thread: it alone writes to the port and changes state. Other
+    threads call :meth:`pause`, :meth:`resume`, :meth:`cancel` and :meth:`emergency_stop`,
+    which only post a message to the owner's queue.
+
+    Parameters
+    ----------
+    transport : Transport
+        An open port.
+    settings : StreamSettings
+        Flow control, timeouts, pause parking.
+    on_progress : Callable[[Progress], None] | None
+        Called from the owner thread, at most every ``settings.progress_interval`` s and on
+        every state change; keep it quick.
+    clock : Callable[[], float]
+        Monotonic seconds.
+    """
+
+    def __init__(
+        self,
+        transport: Transport,
+        settings: StreamSettings | None = None,
+        *,
+        on_progress: Callable[[Progress], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.settings = settings or StreamSettings()
+        self._transport = transport
+        self._on_progress = on_progress
+        self._clock = clock
+        self._events: queue.Queue[Event] = queue.Queue()
+        self.state = SenderState.CONNECTING
+        self.firmware = FirmwareDescription("", {})
+        self._history = History(self.settings.history)
+        self._window = Window()
+        self._script: deque[tuple[str, Tag]] = deque()
+        self._job: deque[SourceLine] = deque()
+        self._chunks: deque[int] = deque()
+        self._job_ended = False
+        self._staged: Sent | None = None
+        self._next_n = 0
+        self._cursor: int | None = None  # next line to re-send
+        self._target: int | None = None  # line being recovered, sent one at a time
+        self._stale = 0  # repeated requests still expected for the target
+        self._streak = (0, 0)  # (line, consecutive requests)
+        self._renumbered = 0  # requests below this number predate an M110
+        self._swallow_ok = False
+        self._machine = MachineState()
+        self._position: Position | None = None
+        self._paused_at: tuple[Position, MachineState] | None = None
+        self._resume_requested = False
+        self._status = JobStatus.COMPLETED
+        self._last_acked: Sent | None = None
+        self._bytes = self._resends = self._timeouts = self._strikes = 0
+        self._tracker = ProgressTracker(None, None)
+        self._last_rx = self._ok_base = self._next_poll = self._next_report = 0.0
+        self._producer: Producer | None = None
+
+    # -- other threads -----------------------------------------------------------------
+    def pause(self) -> None:
+        """Ask for a pause: finish planned moves, record the position, park the head."""
+        self._events.put(Control.PAUSE)
+
+    def resume(self) -> None:
+        """Ask to resume after :meth:`pause`."""
+        self._events.put(Control.RESUME)
+
+    def cancel(self) -> None:
+        """Ask to end the job safely: heaters, fan and motors off."""
+        self._events.put(Control.CANCEL)
+
+    def emergency_stop(self) -> None:
+        """Send M112 ahead of everything, heaters off, and stop at once."""
+        self._events.put(Control.EMERGENCY_STOP)
+
+    # -- owner thread ------------------------------------------------------------------
+    def run(
+        self,
+        job: Iterable[SourceLine],
+        *,
+        total_lines: int | None = None,
+        estimated_time: float | None = None,
+    ) -> StreamResult:
+        """Connect, stream ``job`` and wait until the printer has acknowledged all of it.
+
+        Raises
+        ------
+        ConnectionFailed
+            The handshake failed.
+        JobAborted
+            The job stopped early; the exception names the last acknowledged line and the
+            line to resume from.
+        """
+        self._tracker = ProgressTracker(total_lines, estimated_time)
+        reader = Reader(self._transport, self._events)
+        reader.start()
+        try:
+            self.firmware = handshake(
+                self._events, self._write, self.settings, self._transport.name, self._clock
+            )
+            self._producer = Producer(job, self._events)
+            self._producer.start()
+            self._setup()
+            self._loop()
+        except JobAborted as exc:
+            self.state = SenderState.FAILED
+            exc.last_acked = self._acked_line()
+            exc.resume_line = self._tracker.resume_line
+            exc.args = (f"{exc.args[0]}; {exc.describe_last_acked()}",)
+            self._make_safe(exc)
+            raise
+        finally:
+            reader.stop()
+            if self._producer is not None:
+                self._producer.stop()
+        now = self._clock()
+        self._report(force=True)
+        return StreamResult(self._status, self._tracker.lines_done, self._bytes, self._resends,
+                            self._timeouts, now - self._tracker.started, self.firmware.name)  # fmt: skip
+
+    def _setup(self) -> None:
+        now = self._clock()
+        self._tracker.started = self._last_rx = self._ok_base = self._next_report = now
+        self._next_poll = now + self.settings.temp_interval
+        self.state = SenderState.PRINTING
+        self._script.append(("M110 N0", Tag.HELLO))
+        if self.firmware.has("AUTOREPORT_TEMP"):
+            self._script.append((f"M155 S{self.settings.temp_interval:g}", Tag.SETUP))
+
+    def _loop(self) -> None:
+        while True:
+            self._fill()
+            if self._finished():
+                self.state = SenderState.DONE
+                return
+            timeout = max(self._deadline() - self._clock(), 0.0)
+            try:
+                event = self._events.get(timeout=timeout)
+            except queue.Empty:
+                self._on_deadline()
+                continue
+            self._handle(event)
+
+    def _finished(self) -> bool:
+        if self.state is SenderState.DONE:
+            return True
+        if self._window or self._script or self._staged or self._cursor is not None:
+            return False
+        if self.state is SenderState.CANCELLING:
+            return True
+        return self.state is SenderState.PRINTING and self._job_ended and not self._job
+
+    # -- sending -----------------------------------------------------------------------
+    def _fill(self) -> None:
+        while not self._window.has_barrier():
+            sent = self._peek()
+            if sent is None or not self._may_send(len(sent.wire)):
+                return
+            self._send(sent)
+
+    def _peek(self) -> Sent | None:
+        if self._cursor is not None:
+            if self._cursor < self._next_n:
+                return self._history.get(self._cursor)
+            self._cursor = None
+        if self._staged is None:
+            if self._script:
+                command, tag = self._script.popleft()
+                self._stage(SourceLine(command), tag)
+            elif self._job and self.state is SenderState.PRINTING:
+                self._stage(self._take_job_line(), Tag.JOB)
+        return self._staged
+
+    def _stage(self, source: SourceLine, tag: Tag) -> None:
+        if tag is Tag.HELLO:
+            self._next_n = 0
+        wire = (format_line(self._next_n, source.command) + "\n").encode("ascii", "replace")
+        self._staged = Sent(self._next_n, wire, source, tag)
+
+    def _take_job_line(self) -> SourceLine:
+        source = self._job.popleft()
+        self._chunks[0] -= 1
+        if self._chunks[0] == 0:
+            self._chunks.popleft()
+            if self._producer is not None:
+                self._producer.consumed()
+        self._tracker.queued(source)
+        return source
+
+    def _may_send(self, size: int) -> bool:
+        if not self._window:
+            return True
+        if self.settings.flow is FlowMode.PING_PONG:
+            return False
+        if self._target is not None:
+            # Recovering: one copy of the requested line at a time. It may exceed the byte
+            # budget: the lines still unacknowledged before it have been parsed already, so
+            # they are not in the printer's receive buffer.
+            return not self._window.has_from(self._target)
+        return self._window.bytes + size <= self.settings.window_bytes
+
+    def _send(self, sent: Sent) -> None:
+        if not self._window:
+            self._ok_base = self._clock()
+        self._write(sent.wire)
+        self._window.push(sent)
+        self._bytes += len(sent.wire)
+        if sent is self._staged:
+            self._staged = None
+            self._history.add(sent)
+            self._next_n = sent.number + 1
+            if sent.tag is Tag.JOB:
+                self._machine = self._machine.advance(sent.source.command)
+        else:
+            self._cursor = sent.number + 1
+
+    def _write(self, data: bytes) -> None:
+        log.debug("-> %s", data.decode("ascii", "replace").rstrip())
+        try:
+            self._transport.write(data)
+        except Exception as exc:  # noqa: BLE001 - pyserial raises several types on a lost link
+            raise PrinterDisconnected(f"lost connection to {self._transport.name}: {exc}") from exc
+
+    # -- events ------------------------------------------------------------------------
+    def _handle(self, event: Event) -> None:
+        match event:
+            case Received(text):
+                self._on_line(text)
+            case JobChunk(lines, last):
+                self._job.extend(lines)
+                if lines:
+                    self._chunks.append(len(lines))
+                elif self._producer is not None:
+                    self._producer.consumed()
+                self._job_ended = last
+            case JobFailed(error):
+                self._cancel()
+                raise JobAborted(f"the job failed: {error}") from error
+            case LinkLost(error):
+                raise PrinterDisconnected(f"lost connection to {self._transport.name}: {error}")
+            case Control():
+                self._on_control(event)
+
+    def _on_line(self, text: str) -> None:
+        now = self._last_rx = self._clock()
+        reply = parse_reply(text)
+        swallow, self._swallow_ok = self._swallow_ok, False
+        match reply:
+            case Ok() if swallow and not reply.temperatures:
+                return  # the ok that Marlin sends after each Resend acknowledges nothing
+            case Ok():
+                self._on_ok(reply, now)
+            case Resend(line):
+                self._on_resend(line)
+                self._swallow_ok = self.settings.ok_after_resend
+            case Busy():
+                self._ok_base = now
+            case TemperatureReport(temperatures):
+                self._tracker.temperatures = temperatures
+            case Position():
+                self._position = reply
+            case Error(message, ErrorKind.FATAL):
+                raise FirmwareError(f"printer error: {message}")
+            case Error(message, _):
+                log.info("printer: %s", message)
+            case Start():
+                raise PrinterReset("the printer restarted (it sent 'start'); the job is lost")
+            case _:
+                log.debug("ignored: %s", text)
+
+    def _on_ok(self, reply: Ok, now: float) -> None:
+        self._strikes = 0
+        self._ok_base = now
+        if reply.temperatures:
+            self._tracker.temperatures = reply.temperatures
+            acked = self._window.ack_through_m105()
+        else:
+            one = self._window.ack()
+            acked = [one] if one else []
+        for sent in acked:
+            self._acked(sent, now)
+        self._report()
+
+    def _acked(self, sent: Sent, now: float) -> None:
+        self._last_acked = sent
+        if self._target is not None and sent.number >= self._target:
+            self._target, self._stale, self._streak = None, 0, (0, 0)
+        match sent.tag:
+            case Tag.JOB:
+                self._tracker.acked(sent.source, now)
+            case Tag.PAUSE_POSITION:
+                self._park()
+            case Tag.PARK if self.state is SenderState.PAUSING and not self._script:
+                if not any(s.tag is Tag.PARK for s in self._window):
+                    self._paused()
+            case _:
+                pass
+
+    def _on_resend(self, line: int) -> None:
+        if line < self._renumbered or line > self._next_n:
+            log.debug("ignoring resend request for line %d", line)
+            return
+        if self._target is not None and line > self._target:
+            # The firmware has the recovered line (its ok was lost, or an extra copy was
+            # refused): recovery is over.
+            self._target, self._stale, self._streak = None, 0, (0, 0)
+        if line == self._next_n:
+            self._window.drop_from(line)
+            return  # nothing sent is missing
+        if line == self._target and self._stale > 0:
+            self._stale -= 1  # caused by a line that was in flight before the rewind
+            return
+        if self._history.get(line) is None:
+            raise ResendWindowExceeded(
+                f"the printer asked for line {line}, which has left the resend history "
+                f"(oldest kept: {self._history.oldest})"
+            )
+        count = self._streak[1] + 1 if self._streak[0] == line else 1
+        if count > self.settings.max_resends:
+            raise ResendLimitExceeded(
+                f"the printer asked for line {line} {count - 1} times in a row; "
+                "the link is too noisy (check the cable, lower the baud rate)"
+            )
+        self._streak = (line, count)
+        self._resends += 1
+        log.info("resending from line %d", line)
+        # Marlin drained its buffer: every line in flight from here on is lost, and each
+        # that arrives after the error will ask for this same line again.
+        self._stale = max(self._window.drop_from(line) - 1, 0)
+        self._cursor = self._target = line
+
+    # -- timers ------------------------------------------------------------------------
+    def _deadline(self) -> float:
+        times = [self._last_rx + self.settings.rx_timeout]
+        if self._on_progress is not None:
+            times.append(self._next_report)
+        if self._window and not self._window.has_long():
+            times.append(self._ok_base + self.settings.ok_timeout)
+        if self._polling():
+            times.append(self._next_poll)
+        return min(times)
+
+    def _polling(self) -> bool:
+        return not self.firmware.has("AUTOREPORT_TEMP") and self.state is not SenderState.DONE
+
+    def _on_deadline(self) -> None:
+        now = self._clock()
+        if self._on_progress is not None and now >= self._next_report:
+            self._report(force=True)
+        if self._polling() and now >= self._next_poll:
+            self._next_poll = now + self.settings.temp_interval
+            if not self._window.has_long() and not self._window.has_tag(Tag.POLL):
+                self._script.append(("M105", Tag.POLL))
+        ok_late = (self._window and not self._window.has_long()
+                   and now >= self._ok_base + self.settings.ok_timeout)  # fmt: skip
+        if ok_late or now >= self._last_rx + self.settings.rx_timeout:
+            self._on_timeout(now)
+
+    def _on_timeout(self, now: float) -> None:
+        self._timeouts += 1
+        self._strikes += 1
+        self._last_rx = self._ok_base = now
+        if self._strikes > self.settings.max_timeouts:
+            raise PrinterNotResponding(
+                f"no response from the printer after {self._strikes - 1} timeouts in a row"
+            )
+        if self._target is not None:
+            log.warning("no answer to the re-sent line %d; sending it again", self._target)
+            self._window.drop_from(self._target)
+            self._cursor, self._stale = self._target, 0
+            copy = self._history.get(self._target)
+            if copy is not None:
+                self._send(copy)
+        elif self._cursor is None and not self._window.has_tag(Tag.PROBE):
+            log.warning("no ok from the printer; probing with M105")
+            if self._staged is not None and self._staged.tag is not Tag.PROBE:
+                self._unstage()
+            self._stage(SourceLine("M105"), Tag.PROBE)
+            assert self._staged is not None
+            self._send(self._staged)  # past the window: the point is to get an answer
+
+    def _unstage(self) -> None:
+        staged, self._staged = self._staged, None
+        assert staged is not None
+        if staged.tag is Tag.JOB:
+            self._job.appendleft(staged.source)
+            self._chunks.appendleft(1)
+        else:
+            self._script.appendleft((staged.source.command, staged.tag))
+
+    # -- pause, resume, cancel ---------------------------------------------------------
+    def _on_control(self, control: Control) -> None:
+        match control:
+            case Control.PAUSE if self.state is SenderState.PRINTING:
+                self.state = SenderState.PAUSING
+                self._script.extend([("M400", Tag.PAUSE_SYNC), ("M114", Tag.PAUSE_POSITION)])
+                self._report(force=True, message="pausing: finishing planned moves")
+            case Control.RESUME if self.state is SenderState.PAUSED:
+                self._unpark()
+            case Control.RESUME if self.state is SenderState.PAUSING:
+                self._resume_requested = True
+            case Control.CANCEL if self.state not in (SenderState.CANCELLING, SenderState.DONE):
+                self._cancel()
+            case Control.EMERGENCY_STOP:
+                self._emergency_stop()
+            case _:
+                log.debug("ignored %s while %s", control, self.state)
+
+    def _park(self) -> None:
+        m = self._machine
+        self._paused_at = (self._position or Position(m.x, m.y, m.z, m.e), m)
+        self._script.extend((c, Tag.PARK) for c in park_script(self.settings))
+
+    def _paused(self) -> None:
+        self.state = SenderState.PAUSED
+        where = self._paused_at[0] if self._paused_at else None
+        self._report(force=True, message=f"paused at {where}")
+        if self._resume_requested:
+            self._resume_requested = False
+            self._unpark()
+
+    def _unpark(self) -> None:
+        assert self._paused_at is not None
+        position, machine = self._paused_at
+        self._script.extend((c, Tag.UNPARK) for c in unpark_script(self.settings, position, machine))
+        self.state = SenderState.PRINTING
+        self._report(force=True, message="resuming")
+
+    def _cancel(self) -> None:
+        self.state = SenderState.CANCELLING
+        self._status = JobStatus.CANCELLED
+        self._job.clear()
+        if self._producer is not None:
+            self._producer.stop()
+        if self._staged is not None and self._staged.tag is Tag.JOB:
+            self._staged = None
+        self._script = deque((c, s) for c, s in self._script if s is not Tag.JOB)
+        if self._cursor is not None or self._target is not None:
+            # Lines the firmware still wants are dropped: renumber so it accepts what follows.
+            self._cursor = self._target = None
+            self._renumbered = self._next_n
+            self._script.appendleft((f"M110 N{self._next_n}", Tag.CANCEL))
+        self._script.extend((c, Tag.CANCEL) for c in cancel_script())
+        self._report(force=True, message="cancelling: heaters and motors off")
+
+    def _emergency_stop(self) -> None:
+        self._write(b"M112\n" + format_line(self._next_n, "M112").encode() + b"\n")
+        self._write(b"M104 S0\nM140 S0\n")
+        self._status = JobStatus.EMERGENCY_STOPPED
+        self.state = SenderState.DONE
+
+    def _make_safe(self, exc: JobAborted) -> None:
+        if isinstance(exc, PrinterDisconnected):
+            return
+        try:
+            self._transport.write(b"M104 S0\nM140 S0\nM107\nM84\n")
+        except Exception as error:  # noqa: BLE001 - best effort on a failing link
+            log.debug("could not send the safe-state commands: %s", error)
+
+    # -- reporting ---------------------------------------------------------------------
+    def _acked_line(self) -> AckedLine | None:
+        sent = self._last_acked
+        if sent is None:
+            return None
+        return AckedLine(sent.number, sent.source.number, sent.source.command)
+
+    def _report(self, *, force: bool = False, message: str | None = None) -> None:
+        now = self._clock()
+        if self._on_progress is None or (not force and now < self._next_report):
+            return
+        self._next_report = now + self.settings.progress_interval
+        self._on_progress(self._tracker.snapshot(self.state, now, self._resends, message))
