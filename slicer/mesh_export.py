@@ -1,0 +1,187 @@
+"""Export a model as a triangle mesh (STL) by marching cubes, with a report of its defects."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from frep.box import Box
+from frep.eval_array import evaluate_xyz
+from frep.shape import Shape
+from slicer.errors import SlicingError
+
+__all__ = ["MeshReport", "add_commands", "export_mesh", "mesh_of"]
+
+#: Samples kept outside the bounding box on each side, so the surface closes.
+MARGIN = 2
+
+#: Largest grid, in samples, before the resolution is refused as too fine.
+MAX_SAMPLES = 400_000_000
+
+
+@dataclass(frozen=True)
+class MeshReport:
+    """What the exported mesh is, and what it got wrong.
+
+    ``volume`` is in mm^3 (meaningful only when ``watertight``); ``degenerate``
+    counts faces of zero area left in the file, ``dropped`` those removed
+    before writing (marching cubes makes them where samples lie on the
+    surface); ``components`` the connected pieces.
+    """
+
+    path: str
+    resolution: float
+    triangles: int
+    vertices: int
+    watertight: bool
+    winding_consistent: bool
+    degenerate: int
+    dropped: int
+    components: int
+    volume: float
+    bounds: tuple[tuple[float, float, float], tuple[float, float, float]]
+
+    def problems(self) -> list[str]:
+        """Human-readable defects; empty when the mesh is a clean closed solid."""
+        out = []
+        if self.triangles == 0:
+            out.append("the mesh is empty")
+        if not self.watertight:
+            out.append("not watertight (open edges)")
+        if not self.winding_consistent:
+            out.append("inconsistent face winding")
+        if self.degenerate:
+            out.append(f"{self.degenerate} degenerate faces")
+        return out
+
+    def summary(self) -> str:
+        """One line for the command line."""
+        state = "; ".join(self.problems()) or "watertight"
+        return (f"{self.path}: {self.triangles} triangles, {self.components} component(s), "
+                f"volume {self.volume:.1f} mm^3, {state}")
+
+
+def _sample(shape: Shape, bbox: Box, step: float) -> tuple[np.ndarray, np.ndarray]:
+    # Half a step off the multiples of the step: flat faces at round coordinates
+    # then never fall on a sample plane, where they would leave slivers.
+    axes = [(np.arange(np.floor(lo / step) - MARGIN, np.ceil(hi / step) + MARGIN + 1) + 0.5)
+            * step for lo, hi in zip(bbox.lo, bbox.hi, strict=True)]
+    n = [a.size for a in axes]
+    if n[0] * n[1] * n[2] > MAX_SAMPLES:
+        raise SlicingError(f"resolution {step:g} mm needs {n[0]}x{n[1]}x{n[2]} samples; "
+                           "use a coarser --resolution")
+    vol = np.zeros(n)
+    gx, gy = np.meshgrid(axes[0], axes[1], indexing="ij")
+    for k, z in enumerate(axes[2]):  # plane by plane keeps memory at one grid
+        vals = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z))
+        vol[:, :, k] = vals.reshape(gx.shape)
+    vol[~np.isfinite(vol)] = -1.0  # undefined points count as outside
+    # Samples exactly on the surface (f == 0, common on symmetric models) make
+    # marching cubes emit coincident vertices, zero-area and non-manifold faces.
+    # f >= 0 is inside: nudging them inside moves the surface by a negligible
+    # amount and keeps the mesh manifold.
+    scale = float(np.max(np.abs(vol))) or 1.0
+    vol[vol == 0.0] = 1e-9 * scale
+    origin = np.array([a[0] for a in axes])
+    return vol, origin
+
+
+def mesh_of(shape: Shape, resolution: float):  # type: ignore[no-untyped-def]
+    """The solid's surface as a :class:`trimesh.Trimesh`, sampled every ``resolution`` mm.
+
+    Marching cubes (scikit-image) on the zero level of the field over the
+    bounding box plus a margin; normals point outward (f >= 0 is inside).
+    """
+    import trimesh
+    from skimage import measure
+
+    if not resolution > 0:
+        raise ValueError(f"resolution must be positive, got {resolution}")
+    if shape.bbox is None:
+        raise SlicingError("the model is unbounded: give it a bounding box (Shape.bounded)")
+    vol, origin = _sample(shape, shape.bbox, resolution)
+    if vol.max() < 0:
+        raise SlicingError("the model is empty at this resolution")
+    if vol.min() >= 0:
+        raise SlicingError("the model fills its whole sampled box: give it a larger box")
+    # "descent": the field falls from inside to outside (f >= 0 inside), so the
+    # faces wind with outward normals; the volume check below catches the rest.
+    verts, faces, _, _ = measure.marching_cubes(vol, level=0.0, spacing=(resolution,) * 3,
+                                                gradient_direction="descent")
+    mesh = trimesh.Trimesh(vertices=verts + origin, faces=faces, process=True)
+    # Any zero-area faces left (coincident vertices after the merge) are dropped.
+    keep = mesh.nondegenerate_faces()
+    dropped = int(len(keep) - np.count_nonzero(keep))
+    if dropped:
+        mesh.update_faces(keep)
+        mesh.remove_unreferenced_vertices()
+    if mesh.is_watertight and mesh.volume < 0:
+        mesh.invert()
+    mesh.metadata["degenerate_dropped"] = dropped
+    return mesh
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    path = path.resolve()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -> MeshReport:
+    """Mesh ``shape`` at ``resolution`` mm and write a binary STL to ``path`` atomically.
+
+    Returns
+    -------
+    MeshReport
+        Triangle count, watertightness, winding, degenerate faces, components
+        and volume of what was written.
+    """
+    mesh = mesh_of(shape, resolution)
+    out = Path(path)
+    if not out.parent.exists():
+        raise SlicingError(f"{out}: the output folder does not exist")
+    _write_atomic(out, mesh.export(file_type="stl"))
+    degenerate = int(np.count_nonzero(~mesh.nondegenerate_faces())) if len(mesh.faces) else 0
+    components = int(len(mesh.split(only_watertight=False))) if len(mesh.faces) else 0
+    b = mesh.bounds
+    return MeshReport(
+        path=str(out), resolution=float(resolution), triangles=int(len(mesh.faces)),
+        vertices=int(len(mesh.vertices)), watertight=bool(mesh.is_watertight),
+        winding_consistent=bool(mesh.is_winding_consistent), degenerate=degenerate,
+        dropped=int(mesh.metadata.get("degenerate_dropped", 0)), components=components, volume=float(abs(mesh.volume)) if len(mesh.faces) else 0.0,
+        bounds=(tuple(map(float, b[0])), tuple(map(float, b[1]))),  # type: ignore[arg-type]
+    )
+
+
+def cmd_mesh(args: argparse.Namespace) -> int:
+    """``frepslice mesh MODEL -o model.stl [--resolution R]``."""
+    from slicer.models import load_model
+
+    shape, _ = load_model(args.model)
+    report = export_mesh(shape, args.output, args.resolution)
+    print(report.summary())  # noqa: T201 - command output
+    return 0 if not report.problems() else 1
+
+
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``mesh`` subcommand to the ``frepslice`` parser."""
+    p = subparsers.add_parser("mesh", help="export a model as an STL mesh",
+                              description="Mesh MODEL by marching cubes and write an STL; "
+                                          "reports whether the mesh is watertight. Exit "
+                                          "status 1 when the mesh has defects.")
+    p.add_argument("model", help="gallery:NAME, model.py or model.hf")
+    p.add_argument("-o", "--output", required=True, help="STL file to write")
+    p.add_argument("--resolution", type=float, default=0.5,
+                   help="grid step in mm (default 0.5)")
+    p.set_defaults(func=cmd_mesh)
