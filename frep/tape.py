@@ -50,11 +50,12 @@ class Instr:
     fn: Extern | None = None
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class Tape:
     """A flat program; slot ``i`` depends only on slots before it.
 
-    The last slot (``output``) is the field's value.
+    The last slot (``output``) is the field's value. Tapes compare by identity, so
+    evaluators can cache per-tape analyses cheaply.
     """
 
     instrs: tuple[Instr, ...]

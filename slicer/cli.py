@@ -14,6 +14,7 @@ from frep import gallery
 from frep.errors import FrepError
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
+from slicer.layers import LayerStack, narrow_layers
 from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
 from slicer.pipeline import slice_model
 from slicer.settings import ProfileError, apply_overrides, builtin_profiles, load_profile
@@ -82,11 +83,30 @@ def cmd_slice(args: argparse.Namespace) -> int:
     result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
                          progress=ProgressBar())
     write_atomic(out, result.gcode.text())
+    _report_narrow(result.layers, profile.print.extrusion_width)
     st = result.gcode.stats
     print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
           f"({st.filament_g:.1f} g), estimated print time {format_duration(st.time_s)}, "
           f"sliced in {time.monotonic() - started:.1f} s")
     return 0
+
+
+def _ranges(indices: list[int]) -> str:
+    """``[0, 1, 2, 7]`` -> ``0-2, 7``."""
+    out: list[str] = []
+    for i in indices:
+        if out and int(out[-1].split("-")[-1]) == i - 1:
+            out[-1] = f"{out[-1].split('-')[0]}-{i}"
+        else:
+            out.append(str(i))
+    return ", ".join(out)
+
+
+def _report_narrow(stack: LayerStack, width: float) -> None:
+    narrow = sorted(narrow_layers(stack, width))
+    if narrow:
+        print(f"note: features narrower than one extrusion width ({width:g} mm) on layers "
+              f"{_ranges(narrow)}", file=sys.stderr)
 
 
 def _default_output(model: str) -> str:
