@@ -96,6 +96,7 @@ class Sender:
         self._bytes = self._resends = self._timeouts = self._strikes = 0
         self._tracker = ProgressTracker(None, None)
         self._last_rx = self._ok_base = self._next_poll = self._next_report = 0.0
+        self._last_report = 0.0
         self._producer: Producer | None = None
 
     # -- other threads -----------------------------------------------------------------
@@ -163,6 +164,7 @@ class Sender:
     def _setup(self) -> None:
         now = self._clock()
         self._tracker.started = self._last_rx = self._ok_base = self._next_report = now
+        self._last_report = now
         self._next_poll = now + self.settings.temp_interval
         self.state = SenderState.PRINTING
         self._script.append(("M110 N0", Tag.HELLO))
@@ -375,7 +377,8 @@ class Sender:
     def _deadline(self) -> float:
         times = [self._last_rx + self.settings.rx_timeout]
         if self._on_progress is not None:
-            times.append(self._next_report)
+            # A slow periodic report keeps elapsed time and ETA moving while idle.
+            times.append(self._last_report + max(self.settings.progress_interval, 1.0))
         if self._window and not self._window.has_long():
             times.append(self._ok_base + self.settings.ok_timeout)
         if self._polling():
@@ -387,7 +390,9 @@ class Sender:
 
     def _on_deadline(self) -> None:
         now = self._clock()
-        if self._on_progress is not None and now >= self._next_report:
+        if self._on_progress is not None and now >= self._last_report + max(
+            self.settings.progress_interval, 1.0
+        ):
             self._report(force=True)
         if self._polling() and now >= self._next_poll:
             self._next_poll = now + self.settings.temp_interval
@@ -511,4 +516,5 @@ class Sender:
         if self._on_progress is None or (not force and now < self._next_report):
             return
         self._next_report = now + self.settings.progress_interval
+        self._last_report = now
         self._on_progress(self._tracker.snapshot(self.state, now, self._resends, message))
