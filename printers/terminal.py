@@ -1,0 +1,71 @@
+"""A one-line progress display for a terminal."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from typing import TextIO
+
+from printers.settings import Progress
+
+__all__ = ["ProgressBar", "format_duration", "render"]
+
+
+def format_duration(seconds: float | None) -> str:
+    """Return ``h:mm:ss`` (or ``--:--`` when unknown).
+
+    Examples
+    --------
+    >>> format_duration(3723.4)
+    '1:02:03'
+    """
+    if seconds is None:
+        return "--:--"
+    whole = int(round(seconds))
+    return f"{whole // 3600}:{whole % 3600 // 60:02d}:{whole % 60:02d}"
+
+
+def render(progress: Progress, width: int = 100) -> str:
+    """Return the progress line, at most ``width`` characters."""
+    percent = progress.percent
+    bar_width = 20
+    filled = int(bar_width * (percent or 0.0) / 100.0)
+    bar = "#" * filled + "." * (bar_width - filled)
+    lines = f"{progress.lines_done}" + (f"/{progress.total_lines}" if progress.total_lines else "")
+    parts = [
+        f"[{bar}] {percent:5.1f}%" if percent is not None else f"[{bar}]",
+        f"lines {lines}",
+        f"layer {progress.layer}" if progress.layer is not None else "",
+        f"{format_duration(progress.elapsed)} ETA {format_duration(progress.eta)}",
+        " ".join(
+            f"{t.sensor}:{t.current:.0f}/{t.target:.0f}" if t.target is not None
+            else f"{t.sensor}:{t.current:.0f}"
+            for t in progress.temperatures
+        ),  # fmt: skip
+        f"resends {progress.resends}" if progress.resends else "",
+        progress.state.value if progress.state.value != "printing" else "",
+    ]
+    return "  ".join(p for p in parts if p)[:width]
+
+
+class ProgressBar:
+    """A progress callback that redraws one line on a terminal stream."""
+
+    def __init__(self, stream: TextIO | None = None) -> None:
+        self._stream = stream or sys.stderr
+        self._drawn = False
+
+    def __call__(self, progress: Progress) -> None:
+        """Redraw with ``progress``; messages go on a line of their own."""
+        width = shutil.get_terminal_size((100, 20)).columns - 1
+        if progress.message:
+            self._stream.write("\r\x1b[K" + progress.message + "\n")
+        self._stream.write("\r\x1b[K" + render(progress, width))
+        self._stream.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        """End the progress line."""
+        if self._drawn:
+            self._stream.write("\n")
+            self._stream.flush()
