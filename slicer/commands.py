@@ -12,6 +12,6 @@ AddCommand = Callable[[argparse._SubParsersAction], None]
 
 def registered() -> list[AddCommand]:
     """Functions that each add subcommands to the main parser."""
-    from slicer import preview_cli
+    from slicer import mesh_export, preview_cli
 
-    return [preview_cli.add_commands]
+    return [preview_cli.add_commands, mesh_export.add_commands]
