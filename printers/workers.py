@@ -65,15 +65,15 @@ class Reader(threading.Thread):
         super().__init__(name="printer-reader", daemon=True)
         self._transport = transport
         self._events = events
-        self._stop = threading.Event()
+        self._halt = threading.Event()
 
     def run(self) -> None:
         buffer = b""
-        while not self._stop.is_set():
+        while not self._halt.is_set():
             try:
                 data = self._transport.read(0.5)
             except Exception as exc:  # noqa: BLE001 - any read failure means the link is gone
-                if not self._stop.is_set():
+                if not self._halt.is_set():
                     self._events.put(LinkLost(exc))
                 return
             if not data:
@@ -88,7 +88,7 @@ class Reader(threading.Thread):
 
     def stop(self) -> None:
         """Ask the thread to end (it notices within one read timeout)."""
-        self._stop.set()
+        self._halt.set()
 
 
 class Producer(threading.Thread):
@@ -102,19 +102,19 @@ class Producer(threading.Thread):
         self._events = events
         self._chunk = chunk
         self._permits = threading.Semaphore(ahead)
-        self._stop = threading.Event()
+        self._halt = threading.Event()
 
     def run(self) -> None:
         try:
             iterator: Iterator[SourceLine] = iter(self._job)
-            while not self._stop.is_set():
+            while not self._halt.is_set():
                 lines = []
                 for source in iterator:
                     lines.append(source)
                     if len(lines) >= self._chunk:
                         break
                 self._permits.acquire()
-                if self._stop.is_set():
+                if self._halt.is_set():
                     return
                 last = len(lines) < self._chunk
                 self._events.put(JobChunk(tuple(lines), last))
@@ -129,5 +129,5 @@ class Producer(threading.Thread):
 
     def stop(self) -> None:
         """Stop producing."""
-        self._stop.set()
+        self._halt.set()
         self._permits.release()
