@@ -15,8 +15,6 @@ from printers.errors import (
     PrinterDisconnected,
     PrinterNotResponding,
     PrinterReset,
-    ResendLimitExceeded,
-    ResendWindowExceeded,
 )
 from printers.flow import History, Sent, Tag, Window
 from printers.gcode import MachineState, SourceLine
@@ -25,6 +23,7 @@ from printers.protocol import (
     Busy, Error, ErrorKind, Ok, Position, Resend, Start, TemperatureReport, format_line,
     parse_reply,
 )  # fmt: skip
+from printers.recovery import Recovery
 from printers.scripts import cancel_script, park_script, unpark_script
 from printers.settings import (
     FlowMode, JobStatus, Progress, SenderState, StreamResult, StreamSettings,
@@ -82,10 +81,7 @@ class Sender:
         self._staged: Sent | None = None
         self._next_n = 0
         self._cursor: int | None = None  # next line to re-send
-        self._target: int | None = None  # line being recovered, sent one at a time
-        self._stale = 0  # repeated requests still expected for the target
-        self._streak = (0, 0)  # (line, consecutive requests)
-        self._renumbered = 0  # requests below this number predate an M110
+        self._recovery = Recovery(self.settings.max_resends)
         self._swallow_ok = False
         self._machine = MachineState()
         self._position: Position | None = None
@@ -93,7 +89,7 @@ class Sender:
         self._resume_requested = False
         self._status = JobStatus.COMPLETED
         self._last_acked: Sent | None = None
-        self._bytes = self._resends = self._timeouts = self._strikes = 0
+        self._bytes = self._timeouts = self._strikes = 0
         self._tracker = ProgressTracker(None, None)
         self._last_rx = self._ok_base = self._next_poll = self._next_report = 0.0
         self._last_report = 0.0
@@ -158,7 +154,7 @@ class Sender:
                 self._producer.stop()
         now = self._clock()
         self._report(force=True)
-        return StreamResult(self._status, self._tracker.lines_done, self._bytes, self._resends,
+        return StreamResult(self._status, self._tracker.lines_done, self._bytes, self._recovery.honoured,
                             self._timeouts, now - self._tracker.started, self.firmware.name)  # fmt: skip
 
     def _setup(self) -> None:
@@ -236,11 +232,11 @@ class Sender:
             return True
         if self.settings.flow is FlowMode.PING_PONG:
             return False
-        if self._target is not None:
+        if self._recovery.target is not None:
             # Recovering: one copy of the requested line at a time. It may exceed the byte
             # budget: the lines still unacknowledged before it have been parsed already, so
             # they are not in the printer's receive buffer.
-            return not self._window.has_from(self._target)
+            return not self._window.has_from(self._recovery.target)
         return self._window.bytes + size <= self.settings.window_bytes
 
     def _send(self, sent: Sent) -> None:
@@ -327,8 +323,7 @@ class Sender:
 
     def _acked(self, sent: Sent, now: float) -> None:
         self._last_acked = sent
-        if self._target is not None and sent.number >= self._target:
-            self._target, self._stale, self._streak = None, 0, (0, 0)
+        self._recovery.acked(sent.number)
         match sent.tag:
             case Tag.JOB:
                 self._tracker.acked(sent.source, now)
@@ -341,37 +336,9 @@ class Sender:
                 pass
 
     def _on_resend(self, line: int) -> None:
-        if line < self._renumbered or line > self._next_n:
-            log.debug("ignoring resend request for line %d", line)
-            return
-        if self._target is not None and line > self._target:
-            # The firmware has the recovered line (its ok was lost, or an extra copy was
-            # refused): recovery is over.
-            self._target, self._stale, self._streak = None, 0, (0, 0)
-        if line == self._next_n:
-            self._window.drop_from(line)
-            return  # nothing sent is missing
-        if line == self._target and self._stale > 0:
-            self._stale -= 1  # caused by a line that was in flight before the rewind
-            return
-        if self._history.get(line) is None:
-            raise ResendWindowExceeded(
-                f"the printer asked for line {line}, which has left the resend history "
-                f"(oldest kept: {self._history.oldest})"
-            )
-        count = self._streak[1] + 1 if self._streak[0] == line else 1
-        if count > self.settings.max_resends:
-            raise ResendLimitExceeded(
-                f"the printer asked for line {line} {count - 1} times in a row; "
-                "the link is too noisy (check the cable, lower the baud rate)"
-            )
-        self._streak = (line, count)
-        self._resends += 1
-        log.info("resending from line %d", line)
-        # Marlin drained its buffer: every line in flight from here on is lost, and each
-        # that arrives after the error will ask for this same line again.
-        self._stale = max(self._window.drop_from(line) - 1, 0)
-        self._cursor = self._target = line
+        rewind = self._recovery.request(line, self._next_n, self._history, self._window)
+        if rewind is not None:
+            self._cursor = rewind
 
     # -- timers ------------------------------------------------------------------------
     def _deadline(self) -> float:
@@ -411,11 +378,12 @@ class Sender:
             raise PrinterNotResponding(
                 f"no response from the printer after {self._strikes - 1} timeouts in a row"
             )
-        if self._target is not None:
-            log.warning("no answer to the re-sent line %d; sending it again", self._target)
-            self._window.drop_from(self._target)
-            self._cursor, self._stale = self._target, 0
-            copy = self._history.get(self._target)
+        target = self._recovery.target
+        if target is not None:
+            log.warning("no answer to the re-sent line %d; sending it again", target)
+            self._window.drop_from(target)
+            self._cursor, self._recovery.stale = target, 0
+            copy = self._history.get(target)
             if copy is not None:
                 self._send(copy)
         elif self._cursor is None and not self._window.has_tag(Tag.PROBE):
@@ -482,10 +450,10 @@ class Sender:
         if self._staged is not None and self._staged.tag is Tag.JOB:
             self._staged = None
         self._script = deque((c, s) for c, s in self._script if s is not Tag.JOB)
-        if self._cursor is not None or self._target is not None:
+        if self._cursor is not None or self._recovery.target is not None:
             # Lines the firmware still wants are dropped: renumber so it accepts what follows.
-            self._cursor = self._target = None
-            self._renumbered = self._next_n
+            self._cursor = None
+            self._recovery.renumber(self._next_n)
             self._script.appendleft((f"M110 N{self._next_n}", Tag.CANCEL))
         self._script.extend((c, Tag.CANCEL) for c in cancel_script())
         self._report(force=True, message="cancelling: heaters and motors off")
@@ -517,4 +485,4 @@ class Sender:
             return
         self._next_report = now + self.settings.progress_interval
         self._last_report = now
-        self._on_progress(self._tracker.snapshot(self.state, now, self._resends, message))
+        self._on_progress(self._tracker.snapshot(self.state, now, self._recovery.honoured, message))
