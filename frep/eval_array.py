@@ -90,7 +90,8 @@ def _run_block(tape: Tape, x: _Arr, y: _Arr, z: _Arr) -> _Arr:
     for i, ins in enumerate(tape.instrs):
         op, args = ins.op, ins.args
         if op == "const":
-            val: _Arr = np.full(n, ins.value)
+            # A read-only broadcast costs no memory; no opcode writes in place.
+            val: _Arr = np.broadcast_to(np.float64(ins.value), (n,))
         elif op == "var":
             val = coords[int(ins.value)]
         elif op in _BINARY:

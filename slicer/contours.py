@@ -1,4 +1,4 @@
-"""Sampled fields to closed contours, and contours to nested, oriented polygons."""
+"""Closed contour rings to nested, oriented polygons with holes."""
 
 from __future__ import annotations
 
@@ -6,36 +6,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
-from skimage import measure
 
-__all__ = ["grid_contours", "rings_to_polygons"]
-
-
-def grid_contours(values: np.ndarray, x0: float, y0: float, pitch: float) -> list[np.ndarray]:
-    """Closed zero-level rings of a sampled field, with sub-sample (linear) accuracy.
-
-    Parameters
-    ----------
-    values : (ny, nx) float
-        Field samples, ``values[j, i]`` at ``(x0 + i * pitch, y0 + j * pitch)``; the
-        border must be outside (< 0) so every ring closes.
-    x0, y0, pitch : float
-        Grid origin and spacing in millimetres.
-
-    Returns
-    -------
-    list of (m, 2) float
-        Rings in millimetres, first point repeated at the end.
-    """
-    rings = []
-    # Inside (>= 0) samples are connected diagonally, matching the polygon
-    # reading of ambiguous saddle cells: two inside corners joined.
-    for c in measure.find_contours(values, 0.0, fully_connected="high"):
-        if len(c) < 4:
-            continue
-        ring = np.column_stack((x0 + c[:, 1] * pitch, y0 + c[:, 0] * pitch))
-        rings.append(ring)
-    return rings
+__all__ = ["rings_to_polygons"]
 
 
 def rings_to_polygons(rings: list[np.ndarray]) -> list[Polygon]:

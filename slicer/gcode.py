@@ -87,12 +87,25 @@ def _move_time(length: float, speed: float, accel: float) -> float:
     return 2.0 * math.sqrt(length / accel)
 
 
+@dataclass
+class _Nozzle:
+    """Where the machine is, carried from layer to layer while the program is written."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    e: float = 0.0
+    f: int | None = None
+    retracted: bool = False
+    extruded: bool = False
+
+
 class _Writer:
     """Accumulates moves for one layer, tracking nozzle state, E and time."""
 
-    def __init__(self, profile: Profile, state: dict) -> None:
+    def __init__(self, profile: Profile, state: _Nozzle) -> None:
         self.p = profile
-        self.s = state  # x, y, z, e, f, retracted: carried across layers
+        self.s = state
         self.out: list[str] = []
         self.time = 0.0
         self.filament = 0.0
@@ -100,40 +113,44 @@ class _Writer:
 
     def _f(self, mm_s: float) -> str:
         f = round(mm_s * 60.0)
-        if f == self.s["f"]:
+        if f == self.s.f:
             return ""
-        self.s["f"] = f
+        self.s.f = f
         return f" F{f}"
 
     def _e(self, delta: float) -> str:
         if self.p.gcode.absolute_extrusion:
-            self.s["e"] += delta
-            return f" E{self.s['e']:.5f}"
+            self.s.e += delta
+            return f" E{self.s.e:.5f}"
         return f" E{delta:.5f}"
 
     def retract(self) -> None:
         r = self.p.retraction
-        if self.s["retracted"] or r.length <= 0:
+        if self.s.retracted or r.length <= 0:
             return
         self.out.append(f"G1{self._e(-r.length)}{self._f(r.speed)}")
         self.time += r.length / r.speed
         self.retractions += 1
-        self.s["retracted"] = True
+        self.s.retracted = True
         if r.z_hop > 0:
-            self.out.append(f"G1 Z{self.s['z'] + r.z_hop:.3f}{self._f(self.p.speed.travel)}")
+            self.out.append(f"G1 Z{self.s.z + r.z_hop:.3f}{self._f(self.p.speed.travel)}")
 
     def unretract(self) -> None:
         r = self.p.retraction
-        if not self.s["retracted"]:
+        if not self.s.retracted:
             return
         if r.z_hop > 0:
-            self.out.append(f"G1 Z{self.s['z']:.3f}{self._f(self.p.speed.travel)}")
+            self.out.append(f"G1 Z{self.s.z:.3f}{self._f(self.p.speed.travel)}")
         self.out.append(f"G1{self._e(r.length)}{self._f(r.speed)}")
         self.time += r.length / r.speed
-        self.s["retracted"] = False
+        self.s.retracted = False
+
+    def lift_to(self, z: float) -> None:
+        self.s.z = z
+        self.out.append(f"G1 Z{z:.3f}{self._f(self.p.speed.travel)}")
 
     def travel(self, x: float, y: float, retract: bool) -> None:
-        d = math.hypot(x - self.s["x"], y - self.s["y"])
+        d = math.hypot(x - self.s.x, y - self.s.y)
         if d < 1e-4:
             return
         if retract:
@@ -141,7 +158,7 @@ class _Writer:
         v = self.p.speed.travel
         self.out.append(f"G0 X{x:.3f} Y{y:.3f}{self._f(v)}")
         self.time += _move_time(d, v, self.p.machine.max_acceleration)
-        self.s["x"], self.s["y"] = x, y
+        self.s.x, self.s.y = x, y
 
     def extrude(self, path: Path, height: float, speed: float) -> None:
         pts = path.points
@@ -157,7 +174,7 @@ class _Writer:
             self.out.append(f"G1 X{x1:.3f} Y{y1:.3f}{self._e(d * k)}{f}")
             f = ""
             self.filament += d * k
-        self.s["x"], self.s["y"] = float(pts[-1][0]), float(pts[-1][1])
+        self.s.x, self.s.y = float(pts[-1][0]), float(pts[-1][1])
         self.time += _move_time(path.length, speed, self.p.machine.max_acceleration)
 
 
@@ -188,16 +205,19 @@ def _travel_area(island: Island | None, w: float) -> BaseGeometry | None:
     return area
 
 
-def _layer_block(plan: LayerPlan, profile: Profile, state: dict) -> _Writer:
+def _layer_marks(plan: LayerPlan) -> list[str]:
+    return [";LAYER_CHANGE", f";Z:{plan.z:.3f}", f";HEIGHT:{plan.height:.3f}",
+            f";LAYER:{plan.index}"]
+
+
+def _layer_block(plan: LayerPlan, profile: Profile, state: _Nozzle) -> _Writer:
+    """The moves of one layer (its annotations and M73 are added by the caller)."""
     wr = _Writer(profile, state)
     first = plan.index == 0
     w = profile.print.extrusion_width
-    wr.out += [";LAYER_CHANGE", f";Z:{plan.z:.3f}", f";HEIGHT:{plan.height:.3f}",
-               f";LAYER:{plan.index}"]
-    if state["e_used"]:
+    if state.extruded:
         wr.retract()
-    state["z"] = plan.z
-    wr.out.append(f"G1 Z{plan.z:.3f}{wr._f(profile.speed.travel)}")
+    wr.lift_to(plan.z)
     if plan.index == 1:
         t = profile.temperature
         if t.nozzle != t.nozzle_first_layer:
@@ -210,14 +230,14 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: dict) -> _Writer:
         area = _travel_area(island, w)
         for path in paths:
             start = (float(path.points[0][0]), float(path.points[0][1]))
-            inside = entered and _stays_inside(area, (state["x"], state["y"]), start)
+            inside = entered and _stays_inside(area, (state.x, state.y), start)
             wr.travel(*start, retract=not inside)
             if path.feature is not feature:
                 feature = path.feature
                 wr.out.append(f";TYPE:{feature.value}")
                 wr.out.append(f";WIDTH:{path.width:.3f}")
             wr.extrude(path, plan.height, _speed(profile, path.feature, first))
-            state["e_used"] = True
+            state.extruded = True
             entered = island is not None
     return wr
 
@@ -236,8 +256,7 @@ def _expand(template: str, profile: Profile) -> str:
 def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "model",
                progress: Callable[[int, int], None] | None = None) -> GcodeProgram:
     """Write ``toolpaths`` as Marlin G-code with viewer annotations and M73 progress."""
-    state = {"x": 0.0, "y": 0.0, "z": 0.0, "e": 0.0, "f": None, "retracted": False,
-             "e_used": False}
+    state = _Nozzle()
     writers = []
     for i, plan in enumerate(toolpaths.layers):
         writers.append(_layer_block(plan, profile, state))
@@ -246,11 +265,11 @@ def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "mo
     total = sum(w.time for w in writers)
     done = 0.0
     blocks = []
-    for wr in writers:
+    for plan, wr in zip(toolpaths.layers, writers, strict=True):
         pct = int(100 * done / total) if total > 0 else 0
         remaining = max(0, math.ceil((total - done) / 60))
-        wr.out.insert(4, f"M73 P{pct} R{remaining}")
-        blocks.append("\n".join(wr.out) + "\n")
+        lines = [*_layer_marks(plan), f"M73 P{pct} R{remaining}", *wr.out]
+        blocks.append("\n".join(lines) + "\n")
         done += wr.time
     filament = sum(w.filament for w in writers)
     fil = profile.filament

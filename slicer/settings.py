@@ -169,8 +169,8 @@ class Profile:
 
 def _check(where: str, f: dataclasses.Field, value: Any) -> Any:
     """Validate one value against its field's type and range; return it converted."""
-    kind = f.type if isinstance(f.type, type) else {"float": float, "int": int, "bool": bool,
-                                                     "str": str}[str(f.type)]
+    # Annotations are strings here (postponed evaluation); every setting is one of four.
+    kind = {"float": float, "int": int, "bool": bool, "str": str}[str(f.type)]
     if kind is bool:
         if not isinstance(value, bool):
             raise ProfileError(f"{where}: expected true or false (got {value!r})")
@@ -218,10 +218,11 @@ def _validate_whole(source: str, p: Profile) -> Profile:
                            f"diameter ({p.machine.nozzle_diameter:g} mm)")
     if p.print.layer_height >= p.print.extrusion_width:
         raise ProfileError(f"{source} [print] layer_height: must be below extrusion_width")
+    known = p.values()
     for key in ("start", "end"):
         template = getattr(p.gcode, key)
         for name in re.findall(r"\{([^{}]*)\}", template):
-            if name not in p.values():
+            if name not in known:
                 raise ProfileError(f"{source} [gcode] {key}: unknown placeholder {{{name}}}")
     return p
 
