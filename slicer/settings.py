@@ -23,8 +23,10 @@ __all__ = [
     "Speeds",
     "Temperatures",
     "apply_overrides",
+    "build_section",
     "builtin_profiles",
     "load_profile",
+    "read_profile_data",
 ]
 
 
@@ -195,8 +197,13 @@ def _check(where: str, f: dataclasses.Field, value: Any) -> Any:
     return value
 
 
-def _build_section(source: str, sec: str, data: Any, base: Any) -> Any:
-    cls = _SECTIONS[sec]
+def build_section(source: str, sec: str, data: Any, base: Any) -> Any:
+    """``base`` (a settings dataclass) with the TOML table ``data`` of section ``sec`` applied.
+
+    Every key is checked against the field's type and range from its metadata; the
+    errors name ``source``, the section and the key.
+    """
+    cls = type(base)
     if not isinstance(data, dict):
         raise ProfileError(f"{source} [{sec}]: expected a table")
     fields = {f.name: f for f in dataclasses.fields(cls)}
@@ -232,6 +239,10 @@ def profile_from_dict(data: dict[str, Any], source: str) -> Profile:
     prof = Profile()
     changes: dict[str, Any] = {}
     for sec, body in data.items():
+        if sec == "process":
+            if body != "fdm":
+                raise ProfileError(f"{source} process: {body!r} is not an FDM process")
+            continue
         if sec == "name":
             if not isinstance(body, str):
                 raise ProfileError(f"{source} name: expected a string")
@@ -240,7 +251,7 @@ def profile_from_dict(data: dict[str, Any], source: str) -> Profile:
         if sec not in _SECTIONS:
             raise ProfileError(f"{source} [{sec}]: unknown section "
                                f"(expected one of: {', '.join(_SECTIONS)})")
-        changes[sec] = _build_section(source, sec, body, getattr(prof, sec))
+        changes[sec] = build_section(source, sec, body, getattr(prof, sec))
     return _validate_whole(source, dataclasses.replace(prof, **changes))
 
 
@@ -254,8 +265,11 @@ def builtin_profiles() -> dict[str, str]:
     return out
 
 
-def load_profile(name_or_path: str) -> Profile:
-    """Load a built-in profile by name, or a TOML file by path."""
+def read_profile_data(name_or_path: str) -> tuple[dict[str, Any], str]:
+    """The parsed TOML of a built-in profile (by name) or a file (by path), and its source.
+
+    The top-level ``process`` key (``fdm`` when absent) says which pipeline reads it.
+    """
     path = Path(name_or_path)
     if name_or_path.endswith(".toml") or path.exists():
         if not path.is_file():
@@ -268,9 +282,14 @@ def load_profile(name_or_path: str) -> Profile:
             raise ProfileError(f"unknown profile {name_or_path!r} (built-in: {known})")
         text, source = res.read_text(encoding="utf-8"), f"profiles/{name_or_path}.toml"
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:
         raise ProfileError(f"{source}: {exc}") from None
+
+
+def load_profile(name_or_path: str) -> Profile:
+    """Load an FDM profile: a built-in one by name, or a TOML file by path."""
+    data, source = read_profile_data(name_or_path)
     return profile_from_dict(data, source)
 
 
@@ -303,6 +322,6 @@ def apply_overrides(profile: Profile, overrides: list[str]) -> Profile:
     for sec in data:
         if sec not in _SECTIONS:
             raise ProfileError(f"--set {sec}: unknown section")
-    changes = {sec: _build_section("--set", sec, body, getattr(profile, sec))
+    changes = {sec: build_section("--set", sec, body, getattr(profile, sec))
                for sec, body in data.items()}
     return _validate_whole("--set", dataclasses.replace(profile, **changes))
