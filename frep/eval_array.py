@@ -90,8 +90,8 @@ def _run_block(tape: Tape, x: _Arr, y: _Arr, z: _Arr) -> _Arr:
     for i, ins in enumerate(tape.instrs):
         op, args = ins.op, ins.args
         if op == "const":
-            # A read-only broadcast costs no memory; no opcode writes in place.
-            val: _Arr = np.broadcast_to(np.float64(ins.value), (n,))
+            # A numpy scalar broadcasts in every opcode at no cost per point.
+            val: _Arr = np.float64(ins.value)  # type: ignore[assignment]
         elif op == "var":
             val = coords[int(ins.value)]
         elif op in _BINARY:
