@@ -1,0 +1,134 @@
+"""Cauchy convolution primitives of the HyperFun library against numerical integration."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from frep import hyperfun
+
+RNG = np.random.default_rng(42)
+PTS = RNG.uniform(-2, 4, size=(60, 3))
+
+TRIANGLE = """
+my_model(x[3], a[1]) {
+  array v[9], w[1];
+  v = [0, 0, 0,  4, 0, 0,  1, 3, 0];
+  w = [1.5];
+  my_model = hfConvTriangle(x, v, w, 0);
+}
+"""
+
+ARC = """
+my_model(x[3], a[1]) {
+  array c[3], r[1], th[1], ax[3], an[1], w[1];
+  c = [0, 0, 0]; r = [3]; th = [THETA]; ax = [0, 0, 1]; an = [0]; w = [1.2];
+  my_model = hfConvArc(x, c, r, th, ax, an, w, 0);
+}
+"""
+
+LINER = """
+my_model(x[3], a[1]) {
+  array b[6], e[6];
+  b = [0, 0, 0,  4, 0, 0]; e = [4, 0, 0,  4, 3, 0];
+  my_model = hfConvLineR(x, b, e, 0.5);
+}
+"""
+
+
+def _kernel(points: np.ndarray, p: np.ndarray, s: float) -> float:
+    r2 = ((points - p) ** 2).sum(axis=1)
+    return float((1.0 / (1.0 + s * s * r2) ** 2).mean())
+
+
+def test_triangle_is_proportional_to_the_kernel_integral():
+    a, b, c = np.array([0, 0, 0.0]), np.array([4, 0, 0.0]), np.array([1, 3, 0.0])
+    n = 1200
+    u, v = np.meshgrid((np.arange(n) + 0.5) / n, (np.arange(n) + 0.5) / n)
+    keep = u + v < 1
+    samples = a + u[keep][:, None] * (b - a) + v[keep][:, None] * (c - a)
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a))
+    pts = PTS[np.abs(PTS[:, 2]) > 1.0][:8]  # off the plane, where quadrature is accurate
+    got = hyperfun.loads(TRIANGLE).evaluate(pts)
+    ratios = [g / (_kernel(samples, p, 1.5) * area) for g, p in zip(got, pts)]
+    # The closed form carries a constant normalisation: the same at every point.
+    assert np.ptp(ratios) / np.mean(ratios) < 3e-3  # staircase quadrature error
+
+
+@pytest.mark.parametrize("theta", [90.0, 250.0])
+def test_arc_is_proportional_to_the_kernel_integral(theta):
+    t = (np.arange(20000) + 0.5) / 20000 * np.radians(theta)
+    samples = np.column_stack([3 * np.cos(t), 3 * np.sin(t), 0 * t])
+    got = hyperfun.loads(ARC.replace("THETA", str(theta))).evaluate(PTS[:8])
+    ratios = [g / (_kernel(samples, p, 1.2) * 3 * np.radians(theta))
+              for g, p in zip(got, PTS[:8])]
+    assert np.ptp(ratios) / np.mean(ratios) < 1e-5
+
+
+def test_line_r_saturates_at_one():
+    shape = hyperfun.loads(LINER)
+    on_axis = shape.evaluate(np.array([[2.0, 0, 0], [2.0, 0.5, 0], [2.0, 1.0, 0]]))
+    far = shape.evaluate(np.array([[20.0, 20, 20]]))
+    threshold = -far[0]  # far away the sum vanishes and only -T remains
+    assert threshold > 0
+    assert np.all(on_axis <= 1 - threshold + 1e-12)
+    assert on_axis[0] > on_axis[1] > on_axis[2] > far[0]  # nearer the skeleton, larger
+
+
+@pytest.mark.parametrize("src", [TRIANGLE, ARC.replace("THETA", "250"), LINER])
+def test_lowered_and_interpreted_agree(src):
+    lowered = hyperfun.loads(src, strategy="lower").evaluate(PTS)
+    interpreted = hyperfun.loads(src, strategy="interpret").evaluate(PTS)
+    assert np.allclose(lowered, interpreted, rtol=1e-12, atol=1e-12)
+
+
+MESH = """
+my_model(x[3], a[1]) {
+  array v[12], t[6], w[2];
+  v = [0, 0, 0,  4, 0, 0,  1, 3, 0,  2, 2, 3];
+  t = [1, 2, 3,  2, 3, 4];
+  w = [1.5, 1.5];
+  my_model = hfConvMesh(x, v, t, w, 0);
+}
+"""
+
+TWO_TRIANGLES = """
+my_model(x[3], a[1]) {
+  array v[18], w[2];
+  v = [0, 0, 0,  4, 0, 0,  1, 3, 0,  4, 0, 0,  1, 3, 0,  2, 2, 3];
+  w = [1.5, 1.5];
+  my_model = hfConvTriangle(x, v, w, 0);
+}
+"""
+
+
+def test_mesh_equals_its_triangles():
+    a = hyperfun.loads(MESH).evaluate(PTS)
+    b = hyperfun.loads(TWO_TRIANGLES).evaluate(PTS)
+    assert np.allclose(a, b, rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("union", [True, False])
+def test_fillets_follow_the_reference_cases(union):
+    name = "hfDBlendUni" if union else "hfDBlendInt"
+    src = f"my_model(x[3], a[1]) {{ my_model = {name}(x[1], x[2], 0.5); }}"
+    shape = hyperfun.loads(src)
+    rng = np.random.default_rng(3)
+    p = np.column_stack([rng.uniform(-2, 2, 400), rng.uniform(-2, 2, 400), np.zeros(400)])
+    got = shape.evaluate(p)
+    f1, f2, r = p[:, 0], p[:, 1], 0.5
+    far = np.abs(f1 - f2) > r
+    expect_far = np.maximum(f1, f2) if union else np.minimum(f1, f2)
+    assert np.allclose(got[far], expect_far[far])
+    # In the band the fillet is the circle of radius r tangent to both lines.
+    near = ~far
+    sign = 1 if union else -1
+    b = -2 * f1 - 2 * f2 - sign * 4 * r
+    c = f1 ** 2 + f2 ** 2 + r ** 2 + sign * 2 * (f1 + f2) * r
+    ds = b * b - 8 * c
+    ok = near & (ds >= 0)
+    root = (-b - sign * np.sqrt(np.where(ds >= 0, ds, 0))) / 4
+    assert np.allclose(got[ok], root[ok])
+    # Continuity across the band's edges: the blend meets max/min there.
+    edge = np.array([[0.0, r, 0], [r, 0.0, 0]])
+    assert np.allclose(shape.evaluate(edge), (r if union else 0.0), atol=1e-9)
