@@ -289,3 +289,47 @@ def hf_dblend_int(d: Any, f1: V, f2: V, r: V) -> V:
 
 LIBRARY_IMPL["hfdblenduni"] = hf_dblend_uni
 LIBRARY_IMPL["hfdblendint"] = hf_dblend_int
+
+
+def _space_map(d: Any, xt: list[V], source: list[V], target: list[V], b: list[V],
+               cubic: bool) -> V:
+    """Move ``xt`` in place by each source -> target pair's localized displacement.
+
+    Pairs apply in order, each to the point the previous ones produced, as in the
+    reference. The weight is ``(1 - r)^3 / (1 + r)`` for ``r <= 1`` (cubic) or
+    ``exp(-r^2)``, with ``r`` the anisotropic distance to the target.
+    """
+    o = _Ops(d)
+    if len(xt) < 3:
+        raise _Degenerate("the point array needs 3 items")
+    one = o.c(1.0)
+    for i in range(0, len(source) - 2, 3):
+        dt = [o.sub(target[i + k], source[i + k]) for k in range(3)]
+        scaled = [o.div(o.sub(xt[k], target[i + k]),
+                        o.mul(b[i + k], o.add(one, o.sqrt(o.sq(dt[k]))))) for k in range(3)]
+        r2 = o.add(*(o.sq(v) for v in scaled))
+        if cubic:
+            r = o.sqrt(r2)
+            w = o.div(o.mul(o.sq(o.sub(one, r)), o.sub(one, r)), o.add(one, r))
+            w = o.sel(o.le(r, one), w, o.c(0.0))
+        else:
+            w = o.un(UnOp.EXP, o.neg(r2))
+        for k in range(3):
+            xt[k] = o.sub(xt[k], o.mul(w, dt[k]))
+    return o.c(1.0)
+
+
+def hf_space_map_cubic(d: Any, xt: list[V], source: list[V], target: list[V],
+                       b: list[V]) -> V:
+    """``hfSpaceMapCubic(xt, source, target, b)``."""
+    return _space_map(d, xt, source, target, b, cubic=True)
+
+
+def hf_space_map_exp(d: Any, xt: list[V], source: list[V], target: list[V],
+                     b: list[V]) -> V:
+    """``hfSpaceMapExp(xt, source, target, b)``."""
+    return _space_map(d, xt, source, target, b, cubic=False)
+
+
+LIBRARY_IMPL["hfspacemapcubic"] = hf_space_map_cubic
+LIBRARY_IMPL["hfspacemapexp"] = hf_space_map_exp

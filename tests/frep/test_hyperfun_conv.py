@@ -132,3 +132,28 @@ def test_fillets_follow_the_reference_cases(union):
     # Continuity across the band's edges: the blend meets max/min there.
     edge = np.array([[0.0, r, 0], [r, 0.0, 0]])
     assert np.allclose(shape.evaluate(edge), (r if union else 0.0), atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["hfSpaceMapCubic", "hfSpaceMapExp"])
+def test_space_maps_move_the_source_onto_the_target(name):
+    src = f"""
+    my_model(x[3], a[1]) {{
+      array xt[3], src[3], tgt[3], b[3];
+      xt[1] = x[1]; xt[2] = x[2]; xt[3] = x[3]; src = [0, 0, 0]; tgt = [1, 0.5, 0]; b = [2, 2, 2];
+      m = {name}(xt, src, tgt, b);
+      my_model = 1 - (xt[1]^2 + xt[2]^2 + xt[3]^2);
+    }}"""
+    shape = hyperfun.loads(src)
+    # At the target the weight is 1, so the point is pulled back onto the source:
+    # the unit ball's centre appears at the target.
+    assert shape.evaluate(np.array([[1.0, 0.5, 0.0]]))[0] == pytest.approx(1.0)
+    far = np.array([[9.0, 9.0, 9.0]])
+    moved = 1 - 3 * 81.0
+    weight_far = shape.evaluate(far)[0]
+    if name == "hfSpaceMapCubic":
+        assert weight_far == pytest.approx(moved)  # no influence beyond r = 1
+    else:
+        assert weight_far == pytest.approx(moved, rel=1e-9)
+    lowered = shape.evaluate(PTS)
+    interpreted = hyperfun.loads(src, strategy="interpret").evaluate(PTS)
+    assert np.allclose(lowered, interpreted, rtol=1e-12, atol=1e-12)
