@@ -333,3 +333,40 @@ def hf_space_map_exp(d: Any, xt: list[V], source: list[V], target: list[V],
 
 LIBRARY_IMPL["hfspacemapcubic"] = hf_space_map_cubic
 LIBRARY_IMPL["hfspacemapexp"] = hf_space_map_exp
+
+
+def _bernstein(o: _Ops, i: int, n: int, t: V) -> V:
+    coef = math.comb(n, i)
+    return o.mul(o.c(float(coef)), o.d.bin(BinOp.POW, o.sub(o.c(1.0), t), o.c(float(n - i))),
+                 o.d.bin(BinOp.POW, t, o.c(float(i))))
+
+
+def hf_bezier_volume(d: Any, x: list[V], l: V, m: V, n: V, bbox: list[V], w: list[V]) -> V:
+    """Trivariate Bernstein volume of weights ``w`` over ``bbox``, clipped to the box.
+
+    As in the reference, the second degree applies to z and the third to y, and the
+    weights are indexed ``i*m*n + j*n + k``; the result is R0-intersected with the box.
+    """
+    o = _Ops(d)
+    x3 = _x3(x)
+    sizes = [d.const_of(v) for v in (l, m, n)]
+    if any(s is None or s < 1 for s in sizes) or len(bbox) < 6:
+        raise _Degenerate("hfBezierVolume needs constant degrees and a 6-item box")
+    nl, nm, nn = (int(s) for s in sizes)  # type: ignore[arg-type]
+    if len(w) < nl * nm * nn:
+        raise _Degenerate(f"hfBezierVolume needs {nl * nm * nn} weights, got {len(w)}")
+    u = [o.div(o.sub(x3[k], bbox[k]), o.sub(bbox[k + 3], bbox[k])) for k in range(3)]
+    bu = [_bernstein(o, i, nl - 1, u[0]) for i in range(nl)]
+    bv = [_bernstein(o, j, nm - 1, u[2]) for j in range(nm)]
+    bw = [_bernstein(o, k, nn - 1, u[1]) for k in range(nn)]
+    value = o.c(0.0)
+    for i in range(nl):
+        for j in range(nm):
+            for k in range(nn):
+                value = o.add(value, o.mul(bu[i], bv[j], bw[k], w[i * nm * nn + j * nn + k]))
+    slab = [o.mul(o.sub(bbox[k + 3], x3[k]), o.sub(x3[k], bbox[k])) for k in range(3)]
+    cube = o.inter(o.inter(slab[0], slab[1]), slab[2])
+    return o.inter(cube, value)
+
+
+LIBRARY_IMPL["hfbeziervolume"] = hf_bezier_volume

@@ -157,3 +157,42 @@ def test_space_maps_move_the_source_onto_the_target(name):
     lowered = shape.evaluate(PTS)
     interpreted = hyperfun.loads(src, strategy="interpret").evaluate(PTS)
     assert np.allclose(lowered, interpreted, rtol=1e-12, atol=1e-12)
+
+
+def test_bezier_volume_of_constant_weights_is_the_clipped_constant():
+    src = """
+    my_model(x[3], a[1]) {
+      array bb[6], w[8];
+      bb = [-2, -2, -2, 2, 2, 2]; w = [1, 1, 1, 1, 1, 1, 1, 1];
+      my_model = hfBezierVolume(x, 2, 2, 2, bb, w);
+    }"""
+    shape = hyperfun.loads(src)
+    p = np.array([[0.0, 0, 0], [1, -1, 0.5], [3, 0, 0]])
+    got = shape.evaluate(p)
+    # The Bernstein basis sums to 1, so the volume is 1 clipped by the box by R0.
+    slab = (2 - p) * (p + 2)
+    cube = slab[:, 0] + slab[:, 1] - np.hypot(slab[:, 0], slab[:, 1])
+    cube = cube + slab[:, 2] - np.hypot(cube, slab[:, 2])
+    assert np.allclose(got, cube + 1 - np.hypot(cube, 1))
+    assert got[0] > 0 and got[2] < 0
+
+
+def test_bezier_volume_is_trilinear_for_degree_one():
+    src = """
+    my_model(x[3], a[1]) {
+      array bb[6], w[8];
+      bb = [0, 0, 0, 1, 1, 1]; w = [0, 1, 2, 3, 4, 5, 6, 7];
+      my_model = hfBezierVolume(x, 2, 2, 2, bb, w);
+    }"""
+    shape = hyperfun.loads(src)
+    rng = np.random.default_rng(5)
+    p = rng.uniform(0.1, 0.9, size=(20, 3))
+    got = shape.evaluate(p)
+    u, v, t = p[:, 0], p[:, 2], p[:, 1]  # the reference pairs the 2nd degree with z
+    w = np.arange(8.0).reshape(2, 2, 2)
+    value = sum(w[i, j, k] * (u if i else 1 - u) * (v if j else 1 - v) * (t if k else 1 - t)
+                for i in (0, 1) for j in (0, 1) for k in (0, 1))
+    slab = (1 - p) * p
+    cube = slab[:, 0] + slab[:, 1] - np.hypot(slab[:, 0], slab[:, 1])
+    cube = cube + slab[:, 2] - np.hypot(cube, slab[:, 2])
+    assert np.allclose(got, cube + value - np.hypot(cube, value))
