@@ -8,9 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Extrusions", "read_extrusions"]
+__all__ = ["Extrusions", "arc_points", "read_extrusions"]
 
-_WORD = re.compile(r"([XYZEF])(-?\d*\.?\d+)")
+_WORD = re.compile(r"([XYZEFIJR])\s*([-+]?\d*\.?\d+)")
+#: Largest chord deviation from an arc, mm, when G2/G3 arcs are cut into segments.
+ARC_TOLERANCE = 0.01
 
 #: ``;TYPE:`` values of frepslice, PrusaSlicer and Cura, to one preview category.
 CATEGORY = {
@@ -32,6 +34,18 @@ CATEGORY = {
     "skirt": "Skirt/Brim",
     "brim": "Skirt/Brim",
     "bridge infill": "Bridge",
+    "bridge": "Bridge",
+    "internal bridge": "Bridge",
+    "support interface": "Support interface",
+    "support transition": "Support",
+    # OrcaSlicer and Bambu Studio names
+    "outer wall": "External perimeter",
+    "overhang wall": "External perimeter",
+    "inner wall": "Perimeter",
+    "sparse infill": "Internal infill",
+    "internal solid infill": "Solid infill",
+    "bottom surface": "Solid infill",
+    "top surface": "Top solid infill",
 }
 
 
@@ -98,24 +112,83 @@ def read_extrusions(text: str, filament_diameter: float = 1.75) -> list[Extrusio
         elif head == "G92":
             w = dict(_WORD.findall(code.upper()))
             e = float(w.get("E", e))
-        elif head in ("G0", "G1"):
+        elif head in ("G0", "G1", "G00", "G01", "G2", "G3", "G02", "G03"):
             w = {k: float(v) for k, v in _WORD.findall(code.upper())}
             nx, ny, nz = w.get("X", x), w.get("Y", y), w.get("Z", z)
             de = 0.0
             if "E" in w:
                 de = w["E"] - e if absolute_e else w["E"]
                 e = w["E"] if absolute_e else e + de
+            if head in ("G0", "G1", "G00", "G01"):
+                pts = [(x, y), (nx, ny)]
+            else:
+                pts = arc_points(x, y, nx, ny, w, clockwise=head in ("G2", "G02"))
             if cur is not None:
-                length = math.hypot(nx - x, ny - y)
-                if length > 0 and de > 0:
-                    if not cur.seg:
-                        cur.z = nz  # the height it prints at, not where the end block parks
-                    h = height or 0.2
-                    wd = width or (de * fil_area / length / h + h * (1 - math.pi / 4))
-                    cur.seg.append((x, y, nx, ny))
-                    cur.wid.append(wd)
-                    cur.cat.append(category)
-                elif length > 0:
-                    cur.trav.append((x, y, nx, ny))
+                _add_moves(cur, pts, nz, de, width, height, fil_area, category)
             x, y, z = nx, ny, nz
     return [a.done() for a in layers if a.seg]
+
+
+def _add_moves(cur: _Acc, pts: list[tuple[float, float]], z: float, de: float,
+               width: float | None, height: float | None, fil_area: float,
+               category: str) -> None:
+    """Record the polyline ``pts`` of one move as extrusions (when ``de`` > 0) or travel."""
+    segs = [(a[0], a[1], b[0], b[1]) for a, b in zip(pts[:-1], pts[1:])]
+    length = sum(math.hypot(c - a, d - b) for a, b, c, d in segs)
+    if length <= 0:
+        return
+    if de > 0:
+        if not cur.seg:
+            cur.z = z  # the height it prints at, not where the end block parks
+        h = height or 0.2
+        wd = width or (de * fil_area / length / h + h * (1 - math.pi / 4))
+        for seg in segs:
+            cur.seg.append(seg)
+            cur.wid.append(wd)
+            cur.cat.append(category)
+    else:
+        cur.trav.extend(segs)
+
+
+def arc_points(x: float, y: float, nx: float, ny: float, words: dict[str, float],
+               clockwise: bool) -> list[tuple[float, float]]:
+    """Points along a G2 (clockwise) or G3 arc from (x, y) to (nx, ny), ends included.
+
+    The centre is at offset ``I``, ``J`` from the start, or found from the radius
+    ``R`` (negative: the longer arc). Ending where it starts with ``I``/``J`` is a
+    full circle. Chords stay within :data:`ARC_TOLERANCE` of the arc. Without a
+    usable centre the move is a straight line, as firmware treats it.
+    """
+    if "I" in words or "J" in words:
+        cx, cy = x + words.get("I", 0.0), y + words.get("J", 0.0)
+    elif "R" in words:
+        r = words["R"]
+        dx, dy = nx - x, ny - y
+        chord = math.hypot(dx, dy)
+        if chord == 0 or abs(r) < chord / 2 - 1e-9:
+            return [(x, y), (nx, ny)]
+        off = math.sqrt(max(r * r - chord * chord / 4, 0.0)) / chord
+        # The centre of the shorter arc is left of the chord for G3, right for G2.
+        side = (-1.0 if clockwise else 1.0) * (1.0 if r > 0 else -1.0)
+        cx = (x + nx) / 2 - side * dy * off
+        cy = (y + ny) / 2 + side * dx * off
+    else:
+        return [(x, y), (nx, ny)]
+    radius = math.hypot(x - cx, y - cy)
+    if radius == 0:
+        return [(x, y), (nx, ny)]
+    a0 = math.atan2(y - cy, x - cx)
+    sweep = math.atan2(ny - cy, nx - cx) - a0
+    full = math.hypot(nx - x, ny - y) < 1e-9
+    if clockwise:
+        sweep = -2 * math.pi if full else (sweep - 2 * math.pi if sweep >= 0 else sweep)
+    else:
+        sweep = 2 * math.pi if full else (sweep + 2 * math.pi if sweep <= 0 else sweep)
+    # Sagitta r (1 - cos(step / 2)) <= tolerance; at least 4 chords per full turn.
+    cos_half = max(1 - ARC_TOLERANCE / radius, -1.0)
+    step = min(2 * math.acos(cos_half), math.pi / 2)
+    n = max(1, math.ceil(abs(sweep) / step))
+    pts = [(cx + radius * math.cos(a0 + sweep * k / n), cy + radius * math.sin(a0 + sweep * k / n))
+           for k in range(n)]
+    pts.append((nx, ny))  # the end the firmware reaches, even if I/J were rounded
+    return pts

@@ -9,7 +9,7 @@ from PIL import Image, ImageDraw
 
 from slicer.gcode_read import Extrusions
 
-__all__ = ["COLOURS", "contact_sheet", "draw_layer", "parse_layer_spec"]
+__all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_layer", "legend_rows", "parse_layer_spec"]
 
 #: Feature colours, close to what PrusaSlicer's preview uses so users recognise them.
 COLOURS: dict[str, tuple[int, int, int]] = {
@@ -64,7 +64,8 @@ def _nice_length(span_mm: float) -> float:
 
 
 def draw_layer(layer: Extrusions, bounds: Sequence[float], size: int = 800,
-               travel: bool = False, legend: bool = True) -> Image.Image:
+               travel: bool = False, legend: bool = True,
+               categories: Sequence[str] | None = None) -> Image.Image:
     """Draw one layer to scale.
 
     Parameters
@@ -74,6 +75,11 @@ def draw_layer(layer: Extrusions, bounds: Sequence[float], size: int = 800,
         ``x0, y0, x1, y1`` in mm: the area shown (the same for every layer of a set).
     size : int
         Height of the drawing in pixels; the legend adds a column on the right.
+    travel : bool
+        Draw travel moves, and list them in the legend.
+    categories : sequence of str, optional
+        Features the legend lists (default: those in this layer); pass those of a
+        whole set so every image of it has the same legend.
     """
     x0, y0, x1, y1 = bounds
     margin = 30
@@ -104,7 +110,8 @@ def draw_layer(layer: Extrusions, bounds: Sequence[float], size: int = 800,
     d.line([(bx, by), (bx + bar * scale, by)], fill=(0, 0, 0), width=3)
     d.text((bx + bar * scale + 6, by - 6), f"{bar:g} mm", fill=(0, 0, 0))
     if legend:
-        _legend(d, size, sorted(set(layer.categories), key=_order), travel)
+        shown = set(layer.categories) if categories is None else set(categories)
+        _legend(d, size, sorted(shown, key=_order), travel)
     return img
 
 
@@ -113,10 +120,15 @@ def _order(cat: str) -> int:
     return names.index(cat) if cat in names else len(names)
 
 
+def legend_rows(cats: Sequence[str], travel: bool) -> list[tuple[str, tuple[int, int, int]]]:
+    """The legend's rows, top to bottom: (label, colour), features in the usual order."""
+    rows = [(cat, COLOURS.get(cat, OTHER)) for cat in sorted(set(cats), key=_order)]
+    return rows + ([("Travel", TRAVEL)] if travel else [])
+
+
 def _legend(d: ImageDraw.ImageDraw, left: int, cats: list[str], travel: bool) -> None:
     y = 30
-    for cat in cats + (["Travel"] if travel else []):
-        colour = TRAVEL if cat == "Travel" else COLOURS.get(cat, OTHER)
+    for cat, colour in legend_rows(cats, travel):
         d.rectangle([left + 8, y, left + 22, y + 12], fill=colour)
         d.text((left + 28, y), cat, fill=(0, 0, 0))
         y += 20

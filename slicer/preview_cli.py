@@ -49,20 +49,25 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
     except ValueError as exc:
         raise ModelError(f"--layers {spec}: {exc}") from None
     bounds = _bounds(layers)
+    cats = sorted({c for i in chosen for c in layers[i].categories})
+
+    def draw(i: int) -> Image.Image:
+        return draw_layer(layers[i], bounds, size, travel, categories=cats)
+
     if out.suffix.lower() == ".png":
         if not out.parent.exists():
             raise ModelError(f"{out}: the output folder does not exist")
         if len(chosen) == 1:
-            img = draw_layer(layers[chosen[0]], bounds, size, travel)
+            img = draw(chosen[0])
         else:
-            img = contact_sheet([draw_layer(layers[i], bounds, size, travel) for i in chosen])
+            img = contact_sheet([draw(i) for i in chosen])
         _save_png(img, out)
         return [out]
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for i in chosen:
         path = out / f"layer_{i:04d}.png"
-        _save_png(draw_layer(layers[i], bounds, size, travel), path)
+        _save_png(draw(i), path)
         written.append(path)
     return written
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from frep.box import Box
@@ -200,6 +202,7 @@ def _bisect(tape: Tape, o: _Arr, d: _Arr, found: _Arr, ta: _Arr, tb: _Arr) -> _A
     return t
 
 
+@lru_cache(maxsize=16)  # thumbnails render one model at several sizes
 def tight_box(shape: Shape, depth: int = 7) -> Box:
     """A box round the solid, from an interval octree ``depth`` levels deep.
 

@@ -1,0 +1,78 @@
+"""The ``frepslice render`` subcommand: a shaded image of a model on the build plate."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
+from slicer.preview_cli import _save_png
+from slicer.render import VIEWS, parse_size, render_shape
+from slicer.settings import apply_overrides, load_profile
+
+__all__ = ["add_commands", "cmd_render"]
+
+
+def _hf_options(args: argparse.Namespace) -> HyperFunOptions:
+    params = tuple(parse_floats(args.param, None, "--param")) if args.param else None
+    bbox = tuple(parse_floats(args.bbox, 6, "--bbox")) if args.bbox else None
+    if args.units <= 0:
+        raise ModelError(f"--units: must be positive (got {args.units:g})")
+    return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
+                           units=args.units)
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Render a model to a PNG file."""
+    started = time.monotonic()
+    out = Path(args.output)
+    if out.suffix.lower() != ".png":
+        raise ModelError(f"{out}: the output must be a .png file")
+    if not out.resolve().parent.is_dir():
+        raise ModelError(f"{out}: the output folder does not exist")
+    try:
+        width, height = parse_size(args.size)
+    except ValueError as exc:
+        raise ModelError(f"--size {args.size}: {exc}") from None
+    if not 1 <= args.supersample <= 4:
+        raise ModelError(f"--supersample: must be 1..4 (got {args.supersample})")
+    profile = apply_overrides(load_profile(args.profile), args.set)
+    shape, name = load_model(args.model, _hf_options(args))
+    bed = (profile.machine.bed_x, profile.machine.bed_y)
+    try:
+        result = render_shape(shape, width, height, args.view, bed=bed,
+                              keep_position=args.keep_position, plate=not args.no_plate,
+                              shadows=not args.no_shadows, supersample=args.supersample)
+    except ValueError as exc:  # an empty or unbounded model
+        raise ModelError(f"{name}: {exc}") from None
+    _save_png(result.image, out)
+    print(f"wrote {out} ({width} x {height}, {args.view} view) in "
+          f"{time.monotonic() - started:.1f} s")
+    return 0
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Add ``render`` to the main parser."""
+    p = sub.add_parser("render", help="render a model's surface to PNG",
+                       description="Shade the model's surface, placed on the build plate as "
+                                   "the slicer places it, with the plate's grid for scale.")
+    p.add_argument("model", help="gallery:NAME, a Python model file or a HyperFun .hf file")
+    p.add_argument("-o", "--output", required=True, help="the .png file to write")
+    p.add_argument("--view", choices=sorted(VIEWS), default="iso", help="default iso")
+    p.add_argument("--size", default="400", metavar="PX|WxH",
+                   help="image size in pixels, e.g. 400 or 640x480 (default 400)")
+    p.add_argument("--supersample", type=int, default=2,
+                   help="rays per pixel side, 1..4 (default 2: smooth edges)")
+    p.add_argument("--no-plate", action="store_true",
+                   help="no build plate; transparent background")
+    p.add_argument("--no-shadows", action="store_true", help="faster, flatter")
+    p.add_argument("--keep-position", action="store_true",
+                   help="keep the model's own coordinates instead of centring it on the bed")
+    p.add_argument("-p", "--profile", default="prusa-mk3s", help="profile (for the bed size)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--object", help="HyperFun object name")
+    p.add_argument("--param", help="HyperFun parameters a1,a2,...")
+    p.add_argument("--bbox", help="HyperFun bounding box x0,y0,z0,x1,y1,z1 (model units)")
+    p.add_argument("--units", type=float, default=1.0, help="HyperFun mm per model unit")
+    p.set_defaults(func=cmd_render)

@@ -1,0 +1,104 @@
+"""PNG thumbnails of the model as G-code comment blocks, the form printers and hosts show."""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import io
+import re
+from collections.abc import Sequence
+
+from frep.shape import Shape
+from slicer.render import render_shape
+
+__all__ = ["parse_sizes", "read_thumbnails", "thumbnail_block", "thumbnail_png"]
+
+#: Base64 characters per comment line, as PrusaSlicer writes them (printers expect short lines).
+LINE = 78
+MAX_SIDE = 1024
+_BEGIN = re.compile(r";\s*thumbnail begin (\d+)x(\d+) (\d+)\s*$")
+
+
+def parse_sizes(text: str) -> list[tuple[int, int]]:
+    """Sizes from ``"16x16,220x124"`` (empty text: none); ValueError naming the bad item."""
+    sizes: list[tuple[int, int]] = []
+    for item in text.split(","):
+        item = item.strip().lower()
+        if not item:
+            continue
+        m = re.fullmatch(r"(\d+)\s*x\s*(\d+)", item)
+        if m is None:
+            raise ValueError(f"thumbnail size {item!r}: expected WIDTHxHEIGHT, e.g. 220x124")
+        w, h = int(m.group(1)), int(m.group(2))
+        if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
+            raise ValueError(f"thumbnail size {item!r}: each side must be 1..{MAX_SIDE} px")
+        sizes.append((w, h))
+    return sizes
+
+
+def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
+    """PNG bytes of an iso view of ``shape``, ``width x height``, transparent background."""
+    # Small images need more rays per pixel to read as a shape rather than noise.
+    ss = 4 if max(width, height) <= 64 else 2
+    img = render_shape(shape, width, height, "iso", bed=None, plate=False, shadows=False,
+                       supersample=ss, margin=0.04).image
+    buf = io.BytesIO()
+    img.save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
+
+
+def thumbnail_block(shape: Shape, sizes: Sequence[tuple[int, int]]) -> str:
+    """G-code comments holding one PNG thumbnail per size (PrusaSlicer's format).
+
+    Each is ``; thumbnail begin WxH LEN``, the base64 text (LEN characters) in
+    lines of at most 78, then ``; thumbnail end``, framed by ``;`` lines. Empty
+    ``sizes`` give an empty string.
+
+    Parameters
+    ----------
+    shape : Shape
+        The model, in its own coordinates (only the view matters).
+    sizes : sequence of (width, height) int
+        Pixels; see :func:`parse_sizes`.
+    """
+    out: list[str] = []
+    for w, h in sizes:
+        if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
+            raise ValueError(f"thumbnail size {w}x{h}: each side must be 1..{MAX_SIDE} px")
+        text = base64.b64encode(thumbnail_png(shape, w, h)).decode("ascii")
+        out.append(";")
+        out.append(f"; thumbnail begin {w}x{h} {len(text)}")
+        out.extend(f"; {text[i:i + LINE]}" for i in range(0, len(text), LINE))
+        out.append("; thumbnail end")
+        out.append(";")
+    return "".join(line + "\n" for line in out)
+
+
+def read_thumbnails(gcode: str) -> list[tuple[int, int, bytes]]:
+    """The thumbnails in G-code text as ``(width, height, png_bytes)``, in file order.
+
+    ValueError when a block is unterminated, or its length or base64 is wrong.
+    """
+    found: list[tuple[int, int, bytes]] = []
+    lines = iter(gcode.splitlines())
+    for line in lines:
+        m = _BEGIN.match(line)
+        if m is None:
+            continue
+        w, h, length = (int(g) for g in m.groups())
+        chunks: list[str] = []
+        for body in lines:
+            if body.strip().startswith("; thumbnail end"):
+                break
+            chunks.append(body.lstrip(";").strip())
+        else:
+            raise ValueError(f"thumbnail {w}x{h} has no end line")
+        text = "".join(chunks)
+        if len(text) != length:
+            raise ValueError(f"thumbnail {w}x{h}: {len(text)} base64 characters, header says "
+                             f"{length}")
+        try:
+            found.append((w, h, base64.b64decode(text, validate=True)))
+        except binascii.Error as exc:
+            raise ValueError(f"thumbnail {w}x{h}: bad base64 ({exc})") from None
+    return found
