@@ -7,6 +7,7 @@ import os
 import sys
 import tempfile
 import time
+from datetime import UTC, datetime
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -17,7 +18,14 @@ from slicer.gcode import format_duration
 from slicer.layers import LayerStack, narrow_layers
 from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
 from slicer.pipeline import slice_model
-from slicer.settings import ProfileError, apply_overrides, builtin_profiles, load_profile
+from slicer.raster.settings import profile_process
+from slicer.settings import (
+    ProfileError,
+    apply_overrides,
+    builtin_profiles,
+    load_profile,
+    read_profile_data,
+)
 
 __all__ = ["main"]
 
@@ -73,11 +81,21 @@ def _hf_options(args: argparse.Namespace) -> HyperFunOptions:
 
 
 def cmd_slice(args: argparse.Namespace) -> int:
-    """Slice a model to a G-code file."""
+    """Slice a model for the profile's process: G-code (fdm), CLI, bitmaps or SL1 (sls, msla)."""
+    data, source = read_profile_data(args.profile)
+    process = profile_process(data, source)
+    if process != "fdm":
+        return _slice_raster(args, data, source)
+    for flag in ("antialias", "binary"):
+        if getattr(args, flag):
+            raise ProfileError(f"--{flag}: {source} is an FDM profile, which writes G-code")
     started = time.monotonic()
     profile = apply_overrides(load_profile(args.profile), args.set)
     shape, name = load_model(args.model, _hf_options(args))
     out = Path(args.output) if args.output else Path(_default_output(args.model))
+    if out.suffix.lower() in _LAYER_FORMATS:
+        raise SlicingError(f"{out}: {source} is an FDM profile, which writes G-code; "
+                           f"{out.suffix} files need a powder-bed or resin profile")
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
     result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
@@ -88,6 +106,34 @@ def cmd_slice(args: argparse.Namespace) -> int:
     print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
           f"({st.filament_g:.1f} g), estimated print time {format_duration(st.time_s)}, "
           f"sliced in {time.monotonic() - started:.1f} s")
+    return 0
+
+
+#: Extensions of the layer formats that only powder-bed and resin profiles write.
+_LAYER_FORMATS = (".cli", ".zip", ".sl1", ".sl1s")
+
+
+def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
+    """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
+    from slicer.raster.run import default_extension, output_format, slice_raster
+    from slicer.raster.settings import apply_raster_overrides, profile_from_data
+
+    started = time.monotonic()
+    profile = apply_raster_overrides(profile_from_data(data, source), args.set)
+    shape, name = load_model(args.model, _hf_options(args))
+    out = Path(args.output) if args.output else \
+        Path(_default_output(args.model)).with_suffix(default_extension(profile.process))
+    output_format(profile.process, out, binary=args.binary, antialias=args.antialias)
+    if out.parent and not out.parent.exists():
+        raise ModelError(f"{out}: the output folder does not exist")
+    epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
+    stamp = datetime.fromtimestamp(int(epoch), UTC) if epoch.isdigit() else None
+    result = slice_raster(shape, profile, out, name=name, keep_position=args.keep_position,
+                          antialias=args.antialias, binary=args.binary, timestamp=stamp,
+                          progress=ProgressBar())
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    print(f"{result.summary}, sliced in {time.monotonic() - started:.1f} s")
     return 0
 
 
@@ -129,17 +175,25 @@ def cmd_gallery(args: argparse.Namespace) -> int:
 
 
 def _add_slice(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("slice", help="slice a model to G-code",
+    p = sub.add_parser("slice", help="slice a model to G-code or layer files",
                        description="Slice MODEL (gallery:NAME, a .py file defining 'model', "
-                                   "or a HyperFun .hf file) for a printer profile.")
+                                   "or a HyperFun .hf file) for a printer profile. FDM "
+                                   "profiles write G-code; powder-bed (sls) profiles .cli "
+                                   "or .zip (PNG stack); resin (msla) profiles .sl1 or .zip.")
     p.add_argument("model", help="gallery:NAME, model.py or model.hf")
     p.add_argument("-p", "--profile", default="prusa-mk3s",
                    help="built-in profile name or TOML file (default: prusa-mk3s)")
-    p.add_argument("-o", "--output", help="output G-code file (default: MODEL.gcode)")
+    p.add_argument("-o", "--output", help="output file (default: MODEL.gcode, MODEL.cli for "
+                                          "sls, MODEL.sl1 for msla profiles)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a profile setting, e.g. --set infill_density=0.3")
     p.add_argument("--keep-position", action="store_true",
                    help="keep the model's coordinates instead of centring it on the bed")
+    p.add_argument("--antialias", action="store_true",
+                   help="layer images (.zip, .sl1): 8-bit grey edges from each pixel's "
+                        "coverage instead of 1-bit pixels")
+    p.add_argument("--binary", action="store_true",
+                   help="CLI output (.cli): binary geometry instead of ASCII")
     hf = p.add_argument_group("HyperFun models")
     hf.add_argument("--object", help="object of the .hf file to slice (default: the last)")
     hf.add_argument("--param", help="the parameter array a, as a1,a2,...")
