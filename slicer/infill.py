@@ -1,4 +1,4 @@
-"""Rectilinear infill: parallel lines clipped to an area, ordered to shorten travel."""
+"""Infill: parallel lines clipped to an area (rectilinear, monotonic), line ordering, patterns."""
 
 from __future__ import annotations
 
@@ -7,48 +7,82 @@ import math
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import LineString, MultiLineString
+from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
 from slicer.toolpaths import Feature, Path
 
-__all__ = ["hatch", "order_lines"]
+__all__ = ["fill_pattern", "hatch", "hatch_rows", "order_lines", "segments_of"]
 
 
-def _segments(geom: BaseGeometry) -> list[np.ndarray]:
+def segments_of(geom: BaseGeometry) -> list[np.ndarray]:
+    """Every line part of ``geom`` as an (n, 2) array (points and empty parts dropped)."""
     if geom.is_empty:
         return []
-    parts = getattr(geom, "geoms", [geom])
     out = []
-    for g in parts:
-        if isinstance(g, LineString) and g.length > 1e-6:
-            out.append(np.asarray(g.coords)[:, :2])
+    for g in shapely.get_parts(geom):
+        if isinstance(g, LineString):
+            if g.length > 1e-6:
+                out.append(np.asarray(g.coords)[:, :2])
         elif hasattr(g, "geoms"):
-            out.extend(_segments(g))
+            out.extend(segments_of(g))
     return out
 
 
-def hatch(area: BaseGeometry, spacing: float, angle: float, feature: Feature,
-          width: float, start: tuple[float, float] = (0.0, 0.0)) -> list[Path]:
-    """Lines ``spacing`` mm apart at ``angle`` degrees, clipped to ``area``.
+def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[int, np.ndarray]]:
+    """Lines ``spacing`` mm apart at ``angle`` degrees clipped to ``area``, with their row.
 
     Lines lie on a grid fixed in bed coordinates (multiples of ``spacing`` across
-    the direction), so sparse infill stacks from layer to layer.
+    the direction), so sparse infill stacks from layer to layer. Each (2, 2) line
+    runs in the direction of ``angle``; its row counts across.
     """
     if area.is_empty or spacing <= 0:
         return []
     rotated = affinity.rotate(area, -angle, origin=(0, 0))
     x0, y0, x1, y1 = rotated.bounds
     k0, k1 = math.floor(y0 / spacing), math.ceil(y1 / spacing)
-    ys = np.arange(k0, k1 + 1) * spacing
-    ys = ys[(ys > y0) & (ys < y1)]
-    if ys.size == 0:
+    ks = np.arange(k0, k1 + 1)
+    ks = ks[(ks * spacing > y0) & (ks * spacing < y1)]
+    if ks.size == 0:
         return []
-    lines = MultiLineString([[(x0 - 1, y), (x1 + 1, y)] for y in ys])
+    lines = shapely.linestrings([[(x0 - 1, k * spacing), (x1 + 1, k * spacing)] for k in ks])
     clipped = shapely.intersection(lines, rotated)
-    segs = [affinity.rotate(LineString(s), angle, origin=(0, 0)) for s in _segments(clipped)]
-    arrays = [np.asarray(s.coords)[:, :2] for s in segs]
-    return [Path(feature, a, False, width) for a in order_lines(arrays, start)]
+    c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+    rot = np.array([[c, s], [-s, c]])
+    out = []
+    for k, geom in zip(ks, clipped, strict=True):
+        for seg in segments_of(geom):
+            out.append((int(k), seg @ rot))
+    return out
+
+
+def hatch(area: BaseGeometry, spacing: float, angle: float, feature: Feature,
+          width: float, start: tuple[float, float] = (0.0, 0.0), *,
+          monotonic: bool = False, area_mm2: float = 0.0) -> list[Path]:
+    """Parallel lines over ``area`` as paths: nearest-first, or ``monotonic``.
+
+    Monotonic order prints the lines strictly across the area, row after row
+    (alternating direction), so each line is laid against the one printed just
+    before it and top surfaces look uniform.
+    """
+    rows = hatch_rows(area, spacing, angle)
+    if not rows:
+        return []
+    if monotonic:
+        c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+        rows.sort(key=lambda r: (r[0], float(r[1][0] @ (c, s))))
+        if rows and _dist(rows[-1][1][-1], start) < _dist(rows[0][1][0], start):
+            rows.reverse()
+        arrays = []
+        for n, (_, seg) in enumerate(rows):
+            arrays.append(seg if n % 2 == 0 else seg[::-1])
+    else:
+        arrays = order_lines([r[1] for r in rows], start)
+    return [Path(feature, a, False, width, area_mm2) for a in arrays]
+
+
+def _dist(p: np.ndarray, q: tuple[float, float]) -> float:
+    return math.hypot(float(p[0]) - q[0], float(p[1]) - q[1])
 
 
 def order_lines(lines: list[np.ndarray], start: tuple[float, float]) -> list[np.ndarray]:
@@ -72,3 +106,36 @@ def order_lines(lines: list[np.ndarray], start: tuple[float, float]) -> list[np.
         out.append(line)
         pos = line[-1]
     return out
+
+
+def fill_pattern(area: BaseGeometry, pattern: str, density: float, width: float,
+                 angle: float, layer: int, z: float, start: tuple[float, float],
+                 feature: Feature = Feature.INTERNAL_INFILL) -> list[Path]:
+    """Sparse infill of ``area`` in ``pattern`` at ``density`` (0..1 of the area covered).
+
+    Line spacings are chosen so that lines of ``width`` cover ``density`` of the
+    area: ``width / density`` for one family of parallel lines, ``k`` times that
+    for ``k`` families (grid, triangles); honeycomb and gyroid by their line length
+    per unit area.
+    """
+    from slicer import infill_patterns as ip
+
+    if area.is_empty or density <= 0:
+        return []
+    if pattern == "rectilinear":
+        return hatch(area, width / density, angle + 90.0 * (layer % 2), feature, width, start)
+    if pattern in ("grid", "triangles"):
+        k = 2 if pattern == "grid" else 3
+        rows: list[np.ndarray] = []
+        for j in range(k):
+            rows.extend(seg for _, seg in hatch_rows(area, k * width / density,
+                                                     angle + j * 180.0 / k))
+        return [Path(feature, a, False, width) for a in order_lines(rows, start)]
+    if pattern == "concentric":
+        loops = ip.concentric(area, width / density)
+        return [Path(feature, p, True, width) for p in ip.order_loops(loops, start)]
+    if pattern == "honeycomb":
+        lines = ip.honeycomb(area, width, density)
+    else:
+        lines = ip.gyroid(area, width, density, z)
+    return [Path(feature, a, False, width) for a in order_lines(lines, start)]

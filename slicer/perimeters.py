@@ -1,15 +1,21 @@
-"""Perimeters: closed loops by inward offsets of a layer region."""
+"""Walls: perimeter loops by inward offsets, thin walls and gap fill on medial lines, seams."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-from shapely.geometry import MultiPolygon, Polygon
+import shapely
+from shapely.geometry import LineString, MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from slicer.toolpaths import Feature, Path
 
-__all__ = ["loops_of", "plan_perimeters", "polygons_of"]
+__all__ = ["Walls", "centerlines", "loops_of", "opening", "place_seam", "plan_perimeters",
+           "plan_walls", "polygons_of"]
+
+_MITRE = {"join_style": "mitre", "mitre_limit": 3.0}
 
 
 def polygons_of(geom: BaseGeometry) -> list[Polygon]:
@@ -20,7 +26,10 @@ def polygons_of(geom: BaseGeometry) -> list[Polygon]:
         return [geom]
     if isinstance(geom, MultiPolygon):
         return list(geom.geoms)
-    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and not g.is_empty]
+    out: list[Polygon] = []
+    for g in getattr(geom, "geoms", []):
+        out.extend(polygons_of(g))
+    return out
 
 
 def loops_of(geom: BaseGeometry, feature: Feature, width: float) -> list[Path]:
@@ -35,27 +44,159 @@ def loops_of(geom: BaseGeometry, feature: Feature, width: float) -> list[Path]:
     return out
 
 
-def plan_perimeters(region: Polygon, count: int, width: float) -> tuple[list[Path], BaseGeometry]:
-    """Perimeter loops of ``region`` and the area left inside them.
+def opening(geom: BaseGeometry, radius: float) -> BaseGeometry:
+    """``geom`` without its parts narrower than ``2 radius`` (erode, then dilate)."""
+    if geom.is_empty or radius <= 0:
+        return geom
+    return geom.buffer(-radius, **_MITRE).buffer(radius, **_MITRE)
 
-    The external loop runs half a width inside the contour, so the printed edge
-    lies on the model's surface; each further loop is one width further in.
 
-    Returns
-    -------
-    paths : list of Path
-        Innermost loops first, external loops last (the outer surface is laid
-        against already printed material).
-    inner : shapely geometry
-        The area inside the innermost loop's extrusion, for infill.
+def centerlines(area: BaseGeometry, min_width: float, max_width: float,
+                feature: Feature) -> list[Path]:
+    """Medial lines of a thin ``area``, each as a path as wide as the area around it.
+
+    The centre line is traced through a constrained Delaunay triangulation (the
+    midpoints of the edges between triangles); each line's width is twice the
+    median distance of its points to the area's boundary, clamped to
+    ``[min_width, max_width]``. Lines narrower than ``min_width`` are dropped.
     """
-    paths_by_depth: list[list[Path]] = []
+    out: list[Path] = []
+    for poly in polygons_of(area):
+        if poly.area < min_width * min_width:
+            continue
+        dense = shapely.segmentize(poly, max(min_width / 2, 0.05))
+        tris = shapely.get_parts(shapely.constrained_delaunay_triangles(dense))
+        if len(tris) == 0:
+            continue
+        boundary = dense.boundary
+        c = shapely.get_coordinates(tris).reshape(len(tris), 4, 2)[:, :3]
+        mids = (c + np.roll(c, -1, axis=1)) / 2  # (t, 3, 2): edges 01, 12, 20
+        # An edge between two triangles has its midpoint off the boundary.
+        inner = shapely.distance(boundary, shapely.points(mids.reshape(-1, 2))) \
+            .reshape(-1, 3) > 1e-7
+        n_in = inner.sum(axis=1)
+        two = mids[n_in == 2][inner[n_in == 2]].reshape(-1, 2, 2)
+        three = mids[n_in == 3]
+        centre = c[n_in == 3].mean(axis=1, keepdims=True)
+        spokes = np.stack([three, np.broadcast_to(centre, three.shape)], axis=2).reshape(-1, 2, 2)
+        segs = list(two) + list(spokes)
+        if not segs:
+            continue
+        merged = shapely.get_parts(shapely.line_merge(shapely.MultiLineString(segs)))
+        lines = [np.asarray(g.coords)[:, :2] for g in merged]
+        widths = [2.0 * float(np.median(shapely.distance(boundary, shapely.points(pts))))
+                  for pts in lines]
+        lengths = [float(g.length) for g in merged]
+        # Branches towards corners are shorter than the strip is wide: not worth a line,
+        # unless nothing else would print the area.
+        main = max(widths)
+        keep = [i for i in range(len(lines)) if lengths[i] >= main and widths[i] >= min_width]
+        if not keep and main >= min_width:
+            keep = [int(np.argmax(lengths))]
+        for i in keep:
+            pts = np.asarray(LineString(lines[i]).simplify(0.01).coords)[:, :2]
+            out.append(Path(feature, pts, False, max(min(widths[i], max_width), min_width)))
+    return out
+
+
+@dataclass(frozen=True)
+class Walls:
+    """The walls of one region.
+
+    ``paths`` are the loops in print order, then thin walls and gap fill;
+    ``inner`` is the area inside the innermost loop's extrusion (for infill),
+    ``infill_edge`` the inner edge of the innermost loop's centre line (infill
+    may overlap up to there).
+    """
+
+    paths: list[Path]
+    inner: BaseGeometry
+    infill_edge: BaseGeometry
+
+
+def plan_walls(region: Polygon, count: int, width: float, outer_width: float | None = None, *,
+               external_first: bool = False, thin_walls: bool = True, gap_fill: bool = True,
+               min_width: float = 0.2, max_width: float | None = None) -> Walls:
+    """Perimeter loops of ``region``, its thin walls and gaps, and the area left inside.
+
+    The external loop runs half its width inside the contour, so the printed edge
+    lies on the model's surface; each further loop is one width further in. A
+    loop is laid only where the band it would print is at least its width (an
+    opening), so no loop doubles back on itself; what is left, where the region is
+    too narrow for a loop (a thin wall) or between loops (a gap), is printed as
+    medial lines of the local width, within ``[min_width, max_width]``.
+    """
+    we = outer_width or width
+    wmax = max_width if max_width is not None else 2.0 * width
+    loops_by_depth: list[list[Path]] = []
+    areas: list[BaseGeometry] = []
+    edge = region  # the inner edge of the material printed so far
+    spacing = we / 2
     for k in range(count):
-        ring_area = region.buffer(-(0.5 + k) * width, join_style="mitre", mitre_limit=3.0)
-        if ring_area.is_empty:
+        wk = we if k == 0 else width
+        raw = edge.buffer(-(spacing if k == 0 else wk / 2), **_MITRE)
+        area = opening(raw, 0.45 * wk)
+        if area.is_empty:
             break
         feature = Feature.EXTERNAL_PERIMETER if k == 0 else Feature.PERIMETER
-        paths_by_depth.append(loops_of(ring_area, feature, width))
-    inner = region.buffer(-count * width, join_style="mitre", mitre_limit=3.0)
-    paths = [p for depth in reversed(paths_by_depth) for p in depth]
-    return paths, inner
+        loops_by_depth.append(loops_of(area, feature, wk))
+        areas.append(area)
+        edge = area.buffer(-wk / 2, **_MITRE)
+    extra: list[Path] = []
+    if areas:
+        inner = edge
+        infill_edge = areas[-1]
+        if thin_walls:
+            thin = region.difference(areas[0].buffer(we / 2, **_MITRE))
+            extra += centerlines(opening(thin, min_width / 2), min_width, wmax, Feature.GAP_FILL)
+        if gap_fill:
+            for k in range(1, len(areas)):
+                inside_prev = areas[k - 1].buffer(-(we if k == 1 else width) / 2, **_MITRE)
+                gap = inside_prev.difference(areas[k].buffer(width / 2, **_MITRE))
+                extra += centerlines(opening(gap, min_width / 2), min_width, wmax,
+                                     Feature.GAP_FILL)
+            if len(areas) < count:
+                # The loops ran out: the rest is too narrow for a loop.
+                leftover = opening(inner, min_width / 2)
+                extra += centerlines(leftover, min_width, wmax, Feature.GAP_FILL)
+                inner = shapely.Polygon()
+                infill_edge = shapely.Polygon()
+    else:
+        inner = shapely.Polygon()
+        infill_edge = shapely.Polygon()
+        if thin_walls:
+            extra += centerlines(opening(region, min_width / 2), min_width, wmax,
+                                 Feature.GAP_FILL)
+    depths = loops_by_depth if external_first else list(reversed(loops_by_depth))
+    paths = [p for depth in depths for p in depth] + extra
+    return Walls(paths, inner, infill_edge)
+
+
+def plan_perimeters(region: Polygon, count: int, width: float) -> tuple[list[Path], BaseGeometry]:
+    """Perimeter loops of ``region`` (innermost first) and the area left inside them."""
+    walls = plan_walls(region, count, width, thin_walls=False, gap_fill=False)
+    return walls.paths, walls.inner
+
+
+def place_seam(points: np.ndarray, mode: str, nozzle: tuple[float, float],
+               previous: np.ndarray | None, rng: np.random.Generator) -> np.ndarray:
+    """``points`` (n, 2) of a closed loop rolled to start at its seam.
+
+    ``aligned`` starts at the vertex nearest to the seams of the layer below
+    (``previous``, (m, 2)), else at the rear, so seams line up in a column; ``nearest`` at the vertex nearest the nozzle; ``rear`` at the
+    vertex of largest y; ``random`` anywhere.
+    """
+    n = len(points)
+    if mode == "nearest":
+        k = int(np.argmin(np.hypot(*(points - np.asarray(nozzle)).T)))
+    elif mode == "rear":
+        k = int(np.argmax(points[:, 1] - 1e-3 * np.abs(points[:, 0] - points[:, 0].mean())))
+    elif mode == "random":
+        k = int(rng.integers(n))
+    elif previous is not None and len(previous):
+        d = np.hypot(points[:, None, 0] - previous[None, :, 0],
+                     points[:, None, 1] - previous[None, :, 1]).min(axis=1)
+        k = int(np.argmin(d))
+    else:
+        k = int(np.argmax(points[:, 1]))
+    return np.roll(points, -k, axis=0)

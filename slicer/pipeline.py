@@ -44,7 +44,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     layers = slice_layers(shape, layer_height=profile.print.layer_height,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                           keep_position=keep_position, progress=stage("sampling"))
-    toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"))
+    toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
+                            nozzle=m.nozzle_diameter)
     _check_skirt(toolpaths, m.bed_x, m.bed_y)
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"))
     return SliceResult(layers, toolpaths, gcode)

@@ -1,27 +1,34 @@
-"""Stage 2: layer regions to toolpaths (perimeters, skins, infill, skirt, order)."""
+"""Stage 2: layer regions to toolpaths (walls, skins, bridges, infill, support, skirt, order)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from slicer.infill import hatch
+from slicer.infill import fill_pattern, hatch, hatch_rows
 from slicer.layers import LayerStack
-from slicer.perimeters import loops_of, plan_perimeters
+from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
 from slicer.settings import Process
+from slicer.support import SupportLayer, plan_support, support_islands
 from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 
-__all__ = ["plan_layers", "skin_areas"]
+__all__ = ["bridge_direction", "plan_layers", "skin_areas"]
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
 
+#: Bridge beads are spaced this much wider than they are (PrusaSlicer's choice).
+BRIDGE_EXTRA_SPACING = 0.05
 
-def _union(polys: Sequence[Polygon]) -> BaseGeometry:
+
+def _union(polys: Sequence[BaseGeometry]) -> BaseGeometry:
+    polys = [p for p in polys if not p.is_empty]
     return shapely.union_all(list(polys)) if polys else _EMPTY
 
 
@@ -51,42 +58,126 @@ def skin_areas(regions: list[BaseGeometry], i: int, top: int,
     return exposed.intersection(solid) if top else _EMPTY, solid
 
 
-def _island_paths(region: Polygon, solid: BaseGeometry, exposed: BaseGeometry,
-                  proc: Process, index: int, start: tuple[float, float]) -> list[Path]:
-    w = proc.extrusion_width
-    paths, inner = plan_perimeters(region, proc.perimeters, w)
-    if inner.is_empty:
-        return paths
-    angle = proc.infill_angle + 90.0 * (index % 2)
-    last = paths[-1].points[0] if paths else np.asarray(start)
-    top_area = inner.intersection(exposed)
-    solid_area = inner.intersection(solid).difference(top_area)
-    sparse_area = inner.difference(solid)
+def bridge_direction(area: BaseGeometry, anchors: BaseGeometry, spacing: float) -> float:
+    """The line direction (degrees) that spans ``area`` from anchor to anchor.
+
+    Each candidate direction (every 15 degrees) is scored by the share of its
+    lines with both ends on ``anchors`` (the layer below); ties go to the
+    direction with the shorter lines.
+    """
+    best, best_key = 0.0, (-1.0, 0.0)
+    prepared = anchors.buffer(spacing / 2)
+    shapely.prepare(prepared)
+    for angle in range(0, 180, 15):
+        rows = hatch_rows(area, spacing, float(angle))
+        if not rows:
+            continue
+        ends = np.array([[seg[0], seg[-1]] for _, seg in rows]).reshape(-1, 2)
+        ok = shapely.contains_xy(prepared, ends[:, 0], ends[:, 1]).reshape(-1, 2).all(axis=1)
+        length = sum(float(np.hypot(*(seg[-1] - seg[0]))) for _, seg in rows)
+        key = (float(ok.mean()), -length)
+        if key > best_key:
+            best, best_key = float(angle), key
+    return best
+
+
+@dataclass(frozen=True)
+class _LayerCtx:
+    """What every island of one layer shares."""
+
+    index: int
+    z: float
+    width: float
+    exposed: BaseGeometry
+    solid: BaseGeometry
+    carried: BaseGeometry | None  # the layer below and its support top; None on the bed
+    nozzle: float
+
+
+def _infill_areas(fill: BaseGeometry, ctx: _LayerCtx, w: float,
+                  ) -> tuple[BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry]:
+    """(bridge, solid, top, sparse) parts of the infill area ``fill``.
+
+    Solid and top areas narrower than an extrusion width (the slivers a sloped
+    surface leaves) are not worth a zigzag: they join the sparse infill, which
+    the walls of the layers above and below already cover.
+    """
+    top = fill.intersection(ctx.exposed)
+    solid = fill.intersection(ctx.solid).difference(top)
+    bridge: BaseGeometry = _EMPTY
+    if ctx.carried is not None and not solid.is_empty:
+        air = opening(solid.difference(ctx.carried), w / 2)
+        if not air.is_empty:
+            # Lines run on into the supported area on both sides, to anchor.
+            bridge = air.buffer(2 * w).intersection(solid.union(top))
+            solid, top = solid.difference(bridge), top.difference(bridge)
+    top_ok, solid_ok = opening(top, w / 2), opening(solid, w / 2)
+    sparse = fill.difference(_union([bridge, top_ok, solid_ok]))
+    return bridge, solid_ok, top_ok, sparse
+
+
+def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
+                  start: tuple[float, float]) -> list[Path]:
+    w = ctx.width
+    walls = plan_walls(region, proc.perimeters, w,
+                       ctx.width if ctx.index == 0 and proc.first_layer_width else
+                       proc.outer_width,
+                       external_first=proc.wall_order == "external-first",
+                       thin_walls=proc.thin_walls, gap_fill=proc.gap_fill,
+                       min_width=proc.min_line_width, max_width=2 * w)
+    out = list(walls.paths)
+    if walls.inner.is_empty:
+        return out
+    fill = walls.inner
+    if proc.infill_overlap > 0:
+        fill = fill.buffer(proc.infill_overlap * w).intersection(walls.infill_edge)
+    bridge, solid, top, sparse = _infill_areas(fill, ctx, w)
+    angle = proc.infill_angle + 90.0 * (ctx.index % 2)
+    last = out[-1].points[-1] if out else np.asarray(start)
     pos = (float(last[0]), float(last[1]))
-    out = list(paths)
-    for area, feature, spacing in (
-        (solid_area, Feature.SOLID_INFILL, w),
-        (top_area, Feature.TOP_SOLID_INFILL, w),
-        (sparse_area, Feature.INTERNAL_INFILL,
-         w / proc.infill_density if proc.infill_density > 0 else 0.0),
-    ):
-        lines = hatch(area, spacing, angle, feature, w, pos)
+    mono = proc.solid_pattern == "monotonic"
+    for area, feature in ((solid, Feature.SOLID_INFILL), (bridge, Feature.BRIDGE_INFILL),
+                          (top, Feature.TOP_SOLID_INFILL)):
+        if area.is_empty:
+            continue
+        if feature is Feature.BRIDGE_INFILL:
+            bw = ctx.nozzle * math.sqrt(proc.bridge_flow)
+            spacing = bw + BRIDGE_EXTRA_SPACING
+            a = proc.bridge_angle if proc.bridge_angle >= 0 else \
+                bridge_direction(area, ctx.carried or _EMPTY, spacing)
+            lines = hatch(area, spacing, a, feature, bw, pos, monotonic=True,
+                          area_mm2=proc.bridge_flow * math.pi * ctx.nozzle ** 2 / 4)
+        else:
+            lines = hatch(area, w, angle, feature, w, pos, monotonic=mono)
         if lines:
             out.extend(lines)
             pos = (float(lines[-1].points[-1][0]), float(lines[-1].points[-1][1]))
+    if proc.infill_density > 0 and not sparse.is_empty:
+        out.extend(fill_pattern(sparse, proc.infill_pattern, proc.infill_density, w,
+                                proc.infill_angle, ctx.index, ctx.z, pos))
     return out
 
 
-def _skirt(stack: LayerStack, proc: Process) -> tuple[Path, ...]:
-    if proc.skirt_loops == 0 or not stack.layers or not stack.layers[0].regions:
+def _first_layer_loops(stack: LayerStack, proc: Process, support: BaseGeometry,
+                       ) -> tuple[Path, ...]:
+    """Skirt loops (outermost first) and brim loops (outermost first, ending at the part)."""
+    if not stack.layers or not stack.layers[0].regions:
         return ()
-    hull = MultiPolygon(list(stack.layers[0].regions)).convex_hull
-    w = proc.extrusion_width
-    loops = []
-    for k in range(proc.skirt_loops):
-        ring = hull.buffer(proc.skirt_distance + w / 2 + k * w, quad_segs=8)
-        loops.extend(loops_of(ring, Feature.SKIRT, w))
-    return tuple(reversed(loops))  # outermost first, towards the part
+    w = proc.width_on(0)
+    base = _union([*stack.layers[0].regions, support])
+    brim: list[Path] = []
+    if proc.brim_width > 0:
+        for k in range(max(1, math.ceil(proc.brim_width / w))):
+            for p in polygons_of(base.buffer(w / 2 + k * w, quad_segs=8)):
+                brim.extend(loops_of(Polygon(p.exterior), Feature.SKIRT, w))
+        brim.reverse()
+    skirt: list[Path] = []
+    if proc.skirt_loops:
+        hull = MultiPolygon(polygons_of(base)).convex_hull
+        reach = proc.skirt_distance + w / 2 + (proc.brim_width if brim else 0.0)
+        for k in range(proc.skirt_loops):
+            skirt.extend(loops_of(hull.buffer(reach + k * w, quad_segs=8), Feature.SKIRT, w))
+    return tuple(reversed(skirt)) + tuple(brim)
 
 
 def _order_regions(regions: Sequence[Polygon], pos: tuple[float, float]) -> list[Polygon]:
@@ -101,40 +192,68 @@ def _order_regions(regions: Sequence[Polygon], pos: tuple[float, float]) -> list
     return out
 
 
-def _with_seams(paths: list[Path], pos: tuple[float, float]) -> list[Path]:
-    """Start each closed loop at its vertex nearest the nozzle (the "nearest" seam)."""
+def _with_seams(paths: list[Path], pos: tuple[float, float], mode: str,
+                previous: np.ndarray | None, rng: np.random.Generator,
+                seams: list[np.ndarray]) -> list[Path]:
+    """Start each closed loop at its seam; the seams chosen are appended to ``seams``."""
     out = []
-    cur = np.asarray(pos, dtype=float)
+    cur = pos
     for p in paths:
         if p.closed:
-            k = int(np.argmin(np.hypot(*(p.points - cur).T)))
-            p = Path(p.feature, np.roll(p.points, -k, axis=0), True, p.width)
-            cur = p.points[0]
+            pts = place_seam(p.points, mode, cur, previous, rng)
+            p = Path(p.feature, pts, True, p.width, p.area)
+            seams.append(pts[0])
+            cur = (float(pts[0][0]), float(pts[0][1]))
         else:
-            cur = p.points[-1]
+            cur = (float(p.points[-1][0]), float(p.points[-1][1]))
         out.append(p)
     return out
 
 
-def plan_layers(stack: LayerStack, proc: Process, progress: Progress | None = None,
-                ) -> ToolpathStack:
-    """Turn every layer's regions into ordered toolpaths."""
+def plan_layers(stack: LayerStack, proc: Process, progress: Progress | None = None, *,
+                nozzle: float = 0.4) -> ToolpathStack:
+    """Turn every layer's regions into ordered toolpaths.
+
+    ``nozzle`` (mm) sizes the round beads of bridges.
+    """
     regions = [_union(layer.regions) for layer in stack.layers]
+    height = stack.layers[0].height if stack.layers else proc.layer_height
+    support = plan_support(regions, height, proc)
     plans = []
     pos = (0.0, 0.0)
+    rng = np.random.default_rng(0)
+    previous: np.ndarray | None = None
     for i, layer in enumerate(stack.layers):
+        w = proc.width_on(i)
         exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
-        skirt = _skirt(stack, proc) if i == 0 else ()
+        carried = None
+        if i > 0:
+            sup = support[i - 1]
+            carried = _union([regions[i - 1], sup.interface, sup.body])
+        ctx = _LayerCtx(i, layer.z, w, exposed, solid, carried, nozzle)
+        skirt = _first_layer_loops(stack, proc, _support_area(support[0])) if i == 0 else ()
         if skirt:
             pos = tuple(skirt[-1].points[0])  # type: ignore[assignment]
+        sup_islands = support_islands(support[i], proc, i, w, pos) if support else []
+        if sup_islands:
+            end = sup_islands[-1].paths[-1].points[-1]
+            pos = (float(end[0]), float(end[1]))
         islands = []
+        seams: list[np.ndarray] = []
         for region in _order_regions(layer.regions, pos):
-            paths = _with_seams(_island_paths(region, solid, exposed, proc, i, pos), pos)
+            paths = _with_seams(_island_paths(region, ctx, proc, pos), pos, proc.seam,
+                                previous, rng, seams)
             if paths:
                 islands.append(Island(region, tuple(paths)))
                 end = paths[-1].points[-1 if not paths[-1].closed else 0]
                 pos = (float(end[0]), float(end[1]))
-        plans.append(LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands)))
+        previous = np.array(seams) if seams else previous
+        plans.append(LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
+                               tuple(sup_islands)))
         if progress is not None:
             progress(i + 1, len(stack.layers))
     return ToolpathStack(tuple(plans))
+
+
+def _support_area(layer: SupportLayer) -> BaseGeometry:
+    return _union([layer.body, layer.interface])

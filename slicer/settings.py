@@ -21,6 +21,7 @@ __all__ = [
     "Retraction",
     "Serial",
     "Speeds",
+    "Cooling",
     "Temperatures",
     "apply_overrides",
     "build_section",
@@ -49,9 +50,16 @@ class Machine:
     bed_y: float = _f(200.0, "bed size in y, mm", above=0, hi=2000)
     max_z: float = _f(200.0, "build height, mm", above=0, hi=2000)
     nozzle_diameter: float = _f(0.4, "nozzle diameter, mm", lo=0.05, hi=3.0)
-    flavor: str = _f("marlin2", "G-code flavour", choices=("marlin", "marlin2"))
-    max_acceleration: float = _f(1000.0, "acceleration used for time estimates, mm/s^2",
+    flavor: str = _f("marlin2", "G-code flavour",
+                     choices=("marlin", "marlin2", "klipper", "reprapfirmware"))
+    max_acceleration: float = _f(1000.0, "printing acceleration (time estimates), mm/s^2",
                                  above=0, hi=100000)
+    travel_acceleration: float = _f(0.0, "travel acceleration, mm/s^2 (0: max_acceleration)",
+                                    lo=0, hi=100000)
+    max_jerk: float = _f(8.0, "largest instantaneous speed change at a corner, mm/s",
+                         lo=0, hi=1000)
+    max_z_speed: float = _f(12.0, "z feed rate for layer changes and z-hop, mm/s",
+                            above=0, hi=1000)
 
 
 @dataclass(frozen=True)
@@ -88,6 +96,54 @@ class Process:
                              lo=-360, hi=360)
     skirt_loops: int = _f(1, "skirt loops around the first layer", lo=0, hi=20)
     skirt_distance: float = _f(3.0, "distance of the skirt from the model, mm", lo=0, hi=100)
+    external_perimeter_width: float = _f(0.0, "external perimeter width, mm "
+                                         "(0: extrusion_width)", lo=0, hi=5.0)
+    first_layer_width: float = _f(0.0, "extrusion width on the first layer, mm "
+                                  "(0: extrusion_width)", lo=0, hi=5.0)
+    wall_order: str = _f("internal-first", "which perimeter is printed first",
+                         choices=("internal-first", "external-first"))
+    seam: str = _f("aligned", "where closed loops start",
+                   choices=("aligned", "nearest", "rear", "random"))
+    thin_walls: bool = _f(True, "print parts narrower than two perimeters as single lines")
+    gap_fill: bool = _f(True, "fill gaps between perimeters with lines of the gap's width")
+    min_line_width: float = _f(0.2, "narrowest thin-wall or gap-fill line, mm", lo=0.01, hi=5.0)
+    infill_pattern: str = _f("rectilinear", "sparse infill pattern",
+                             choices=("rectilinear", "grid", "triangles", "honeycomb",
+                                      "concentric", "gyroid"))
+    solid_pattern: str = _f("monotonic", "solid infill pattern",
+                            choices=("rectilinear", "monotonic"))
+    infill_overlap: float = _f(0.0, "infill overlap with the innermost perimeter, fraction "
+                               "of the extrusion width", lo=0, hi=1)
+    bridge_flow: float = _f(1.0, "bridge flow ratio (a round bead of the nozzle's diameter)",
+                            lo=0.1, hi=2.0)
+    bridge_angle: float = _f(-1.0, "bridge direction in degrees (-1: the one that spans "
+                             "the gap)", lo=-1, hi=360)
+    brim_width: float = _f(0.0, "brim width around the first layer, mm", lo=0, hi=100)
+    support: str = _f("none", "support material",
+                      choices=("none", "build-plate", "everywhere"))
+    support_angle: float = _f(45.0, "overhangs steeper than this from vertical get support, "
+                              "degrees", lo=0, hi=89)
+    support_pattern: str = _f("rectilinear", "support pattern",
+                              choices=("rectilinear", "grid"))
+    support_spacing: float = _f(2.0, "distance between support lines, mm", lo=0.1, hi=50)
+    support_xy_gap: float = _f(0.4, "horizontal gap between support and model, mm",
+                               lo=0, hi=20)
+    support_z_gap: float = _f(0.2, "vertical gap between support and model, mm "
+                              "(rounded to layers)", lo=0, hi=5)
+    support_interface_layers: int = _f(2, "dense support layers under the model", lo=0, hi=50)
+    support_interface_spacing: float = _f(0.65, "distance between interface lines, mm",
+                                          lo=0.05, hi=20)
+
+    @property
+    def outer_width(self) -> float:
+        """The external perimeter's width, mm."""
+        return self.external_perimeter_width or self.extrusion_width
+
+    def width_on(self, layer: int) -> float:
+        """The extrusion width on layer ``layer`` (the first layer may differ), mm."""
+        if layer == 0 and self.first_layer_width > 0:
+            return self.first_layer_width
+        return self.extrusion_width
 
 
 @dataclass(frozen=True)
@@ -99,7 +155,11 @@ class Speeds:
     infill: float = _f(80.0, "sparse infill speed", above=0, hi=1000)
     solid_infill: float = _f(60.0, "solid infill speed", above=0, hi=1000)
     top_solid_infill: float = _f(40.0, "top solid infill speed", above=0, hi=1000)
-    skirt: float = _f(30.0, "skirt speed", above=0, hi=1000)
+    skirt: float = _f(30.0, "skirt and brim speed", above=0, hi=1000)
+    bridge: float = _f(25.0, "bridge infill speed", above=0, hi=1000)
+    gap_fill: float = _f(30.0, "gap fill and thin wall speed", above=0, hi=1000)
+    support: float = _f(50.0, "support speed", above=0, hi=1000)
+    support_interface: float = _f(40.0, "support interface speed", above=0, hi=1000)
     first_layer: float = _f(20.0, "speed cap on the first layer", above=0, hi=1000)
     travel: float = _f(150.0, "travel speed", above=0, hi=2000)
 
@@ -111,6 +171,23 @@ class Retraction:
     length: float = _f(0.8, "retraction length, mm", lo=0, hi=20)
     speed: float = _f(35.0, "retraction speed, mm/s", above=0, hi=500)
     z_hop: float = _f(0.0, "lift during retracted travel, mm", lo=0, hi=10)
+    min_travel: float = _f(1.0, "travels shorter than this never retract, mm", lo=0, hi=100)
+    firmware: bool = _f(False, "firmware retraction (G10/G11); the firmware sets length "
+                        "and speed")
+    combing: bool = _f(True, "keep travels inside the part, to avoid retracting")
+
+
+@dataclass(frozen=True)
+class Cooling:
+    """Part fan and slowing down for short layers."""
+
+    fan_speed: float = _f(1.0, "part fan, 0 to 1", lo=0, hi=1)
+    bridge_fan_speed: float = _f(1.0, "part fan on bridges, 0 to 1", lo=0, hi=1)
+    disable_fan_first_layers: int = _f(1, "layers printed with the fan off", lo=0, hi=1000)
+    min_layer_time: float = _f(10.0, "layers faster than this are slowed down, s",
+                               lo=0, hi=1000)
+    min_print_speed: float = _f(10.0, "slowing down stops at this speed, mm/s",
+                                above=0, hi=1000)
 
 
 @dataclass(frozen=True)
@@ -124,6 +201,10 @@ class GcodeSettings:
     start: str = _f("G28 ; home\n", "G-code before the print")
     end: str = _f("M104 S0\nM140 S0\nM84\n", "G-code after the print")
     absolute_extrusion: bool = _f(True, "absolute (M82) or relative (M83) E values")
+    arc_fitting: bool = _f(False, "write curved paths as G2/G3 arcs (the firmware must "
+                           "support them)")
+    arc_tolerance: float = _f(0.02, "largest distance of an arc from the path it replaces, mm",
+                              lo=0.001, hi=1.0)
 
 
 @dataclass(frozen=True)
@@ -141,6 +222,7 @@ _SECTIONS: dict[str, type] = {
     "print": Process,
     "speed": Speeds,
     "retraction": Retraction,
+    "cooling": Cooling,
     "gcode": GcodeSettings,
     "serial": Serial,
 }
@@ -157,6 +239,7 @@ class Profile:
     print: Process = field(default_factory=Process)
     speed: Speeds = field(default_factory=Speeds)
     retraction: Retraction = field(default_factory=Retraction)
+    cooling: Cooling = field(default_factory=Cooling)
     gcode: GcodeSettings = field(default_factory=GcodeSettings)
     serial: Serial = field(default_factory=Serial)
 

@@ -19,6 +19,11 @@ class Feature(enum.Enum):
     INTERNAL_INFILL = "Internal infill"
     SOLID_INFILL = "Solid infill"
     TOP_SOLID_INFILL = "Top solid infill"
+    OVERHANG_PERIMETER = "Overhang perimeter"
+    GAP_FILL = "Gap fill"
+    BRIDGE_INFILL = "Bridge infill"
+    SUPPORT = "Support material"
+    SUPPORT_INTERFACE = "Support material interface"
     SKIRT = "Skirt/Brim"
 
 
@@ -27,13 +32,16 @@ class Path:
     """One extrusion polyline.
 
     ``points`` is (n, 2) float in bed millimetres; a closed path returns to its first
-    point after the last. ``width`` is the extrusion width, mm.
+    point after the last. ``width`` is the extrusion width, mm. ``area`` is the
+    bead's cross-section in mm^2 when it is not the flat bead of ``width`` and the
+    layer height (a bridge is a round bead), else 0.
     """
 
     feature: Feature
     points: np.ndarray
     closed: bool
     width: float
+    area: float = 0.0
 
     @property
     def length(self) -> float:
@@ -54,13 +62,18 @@ class Island:
 
 @dataclass(frozen=True, eq=False)
 class LayerPlan:
-    """Everything printed on one layer: skirt first, then the islands in order."""
+    """Everything printed on one layer: skirt and brim first, support, then the islands.
+
+    ``support`` holds the support islands (printed before the part, whose
+    overhangs they carry).
+    """
 
     index: int
     z: float
     height: float
     skirt: tuple[Path, ...]
     islands: tuple[Island, ...]
+    support: tuple[Island, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,119 @@
+"""FDM support: overhangs steeper than a threshold, grown down to the bed or the model."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from slicer.infill import hatch_rows, order_lines
+from slicer.perimeters import opening, polygons_of
+from slicer.settings import Process
+from slicer.toolpaths import Feature, Island, Path
+
+__all__ = ["SupportLayer", "overhangs", "plan_support", "support_islands"]
+
+_EMPTY = Polygon()
+
+
+@dataclass(frozen=True)
+class SupportLayer:
+    """One layer's support: the sparse body and the dense interface under the model."""
+
+    body: BaseGeometry
+    interface: BaseGeometry
+
+
+def overhangs(regions: list[BaseGeometry], height: float, angle: float) -> list[BaseGeometry]:
+    """The part of each layer that overhangs more than ``angle`` degrees from vertical.
+
+    A point of layer ``i`` overhangs when it lies farther than ``height tan(angle)``
+    outside layer ``i - 1``; the first layer sits on the bed.
+    """
+    reach = height * math.tan(math.radians(angle))
+    out: list[BaseGeometry] = [_EMPTY]
+    for below, here in zip(regions[:-1], regions[1:], strict=True):
+        out.append(here.difference(below.buffer(reach)) if not here.is_empty else _EMPTY)
+    return out
+
+
+def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
+    geoms = [g for g in geoms if not g.is_empty]
+    return shapely.union_all(geoms) if geoms else _EMPTY
+
+
+def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:
+    """Support areas per layer, bottom up (empty when ``proc.support`` is ``none``).
+
+    Columns hang below every overhang, ``support_z_gap`` (in whole layers) under
+    it, and stop where they meet the model (``everywhere``); with ``build-plate``
+    a column that would meet the model anywhere below is dropped. Support keeps
+    ``support_xy_gap`` plus half a line from the model in every layer within the
+    z gap, so no support line overlaps the model; the top
+    ``support_interface_layers`` under the model are the dense interface.
+    """
+    n = len(regions)
+    if proc.support == "none" or n == 0:
+        return [SupportLayer(_EMPTY, _EMPTY) for _ in range(n)]
+    w = proc.extrusion_width
+    gap = round(proc.support_z_gap / height)
+    over = overhangs(regions, height, proc.support_angle)
+    clear = proc.support_xy_gap + w / 2
+    areas: list[BaseGeometry] = [_EMPTY] * n
+    col: BaseGeometry = _EMPTY
+    for k in range(n - 1, -1, -1):
+        j = k + 1 + gap
+        if j < n and not over[j].is_empty:
+            col = col.union(over[j])
+        if col.is_empty:
+            continue
+        col = col.difference(regions[k])  # a column ends on the model
+        near = _union(regions[max(0, k - gap):k + gap + 1])
+        areas[k] = col.difference(near.buffer(clear))
+    if proc.support == "build-plate":
+        shadow: BaseGeometry = _EMPTY
+        for k in range(n):
+            shadow = shadow.union(regions[k]) if not regions[k].is_empty else shadow
+            if not areas[k].is_empty:
+                areas[k] = areas[k].difference(shadow.buffer(clear))
+    out = []
+    for k in range(n):
+        area = opening(areas[k], w / 2)
+        if area.is_empty:
+            out.append(SupportLayer(_EMPTY, _EMPTY))
+            continue
+        above = _union(regions[k + 1 + gap:k + 1 + gap + proc.support_interface_layers])
+        interface = opening(area.intersection(above), w / 2) if not above.is_empty else _EMPTY
+        body = opening(area.difference(interface), w / 2) if not interface.is_empty else area
+        out.append(SupportLayer(body, interface))
+    return out
+
+
+def support_islands(layer: SupportLayer, proc: Process, index: int, width: float,
+                    start: tuple[float, float]) -> list[Island]:
+    """Support paths of one layer, by connected area, in print order.
+
+    The body is hatched at ``support_spacing`` (``grid``: both directions); the
+    interface at ``support_interface_spacing``, across the body's lines.
+    """
+    out = []
+    pos = np.asarray(start, dtype=float)
+    for geom, feature in ((layer.body, Feature.SUPPORT),
+                          (layer.interface, Feature.SUPPORT_INTERFACE)):
+        for poly in polygons_of(geom):
+            if feature is Feature.SUPPORT:
+                angles = [0.0, 90.0] if proc.support_pattern == "grid" else [0.0]
+                spacing = proc.support_spacing
+            else:
+                angles = [90.0 if index % 2 == 0 else 0.0]
+                spacing = proc.support_interface_spacing
+            rows = [seg for a in angles for _, seg in hatch_rows(poly, spacing, a)]
+            lines = order_lines(rows, (float(pos[0]), float(pos[1])))
+            if lines:
+                out.append(Island(poly, tuple(Path(feature, ln, False, width) for ln in lines)))
+                pos = lines[-1][-1]
+    return out
