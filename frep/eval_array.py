@@ -1,4 +1,8 @@
-"""Dense evaluator: runs a tape over arrays of points, one instruction at a time per block."""
+"""Dense evaluator: runs a tape over arrays of points, one instruction at a time per block.
+
+With numba installed the compiled interpreter of :mod:`frep.jit` runs instead;
+this numpy path is the reference and the fallback (tapes with externs).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from frep import jit
 from frep.tape import Tape
 
 __all__ = ["BLOCK", "evaluate_tape", "evaluate_xyz"]
@@ -128,6 +133,10 @@ def evaluate_xyz(tape: Tape, x: _Arr, y: _Arr, z: _Arr) -> _Arr:
     x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
     y = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
     z = np.ascontiguousarray(z, dtype=np.float64).reshape(-1)
+    if jit.enabled():
+        fast = jit.evaluate_points(tape, x, y, z)
+        if fast is not None:
+            return fast
     n = x.shape[0]
     out = np.zeros(n, dtype=np.float64)
     with np.errstate(all="ignore"):

@@ -1,4 +1,8 @@
-"""Interval evaluator: bounds of a tape over many axis-aligned boxes at once."""
+"""Interval evaluator: bounds of a tape over many axis-aligned boxes at once.
+
+With numba installed the compiled interpreter of :mod:`frep.jit` applies the same
+rules; this numpy path is the reference and the fallback (tapes with externs).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from frep import jit
 from frep.tape import Tape
 
 __all__ = ["Interval", "IntervalProgram", "evaluate_interval", "interval_sign", "prepare"]
@@ -337,9 +342,16 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _
         lies in ``[lo[k], hi[k]]``. Where a point may give NaN or an infinity
         (which the slicer reads as outside), ``lo`` is lowered to at most -1.
     """
-    lo, hi, nan = _run(tape, *(np.asarray(v, dtype=np.float64)
-                               for v in (xlo, xhi, ylo, yhi, zlo, zhi)))
-    n = np.broadcast(*(np.asarray(v) for v in (xlo, xhi, ylo, yhi, zlo, zhi))).shape
+    cols = [np.asarray(v, dtype=np.float64) for v in (xlo, xhi, ylo, yhi, zlo, zhi)]
+    n = np.broadcast(*cols).shape
+    if jit.enabled():
+        box = np.empty((6, math.prod(n)))
+        for k, c in enumerate(cols):
+            box[k] = np.broadcast_to(c, n).reshape(-1)
+        fast = jit.evaluate_boxes(tape.tape if isinstance(tape, IntervalProgram) else tape, box)
+        if fast is not None:
+            return fast[0].reshape(n), fast[1].reshape(n)
+    lo, hi, nan = _run(tape, *cols)
     lo = np.broadcast_to(lo, n).astype(np.float64)
     hi = np.broadcast_to(hi, n).astype(np.float64)
     bad = ~np.isfinite(lo) | ~np.isfinite(hi)

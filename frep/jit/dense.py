@@ -1,0 +1,197 @@
+"""Compiled dense interpreter: a register program over blocks of points (numba)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from frep.jit.opcodes import (ABS, ACOS, ADD, ADDC, ASIN, ATAN, ATAN2, CEIL, COPY, COS, DIV,
+                               DIVC, EQ, EXP, FLOOR, GE, GT, LE, LOG, LT, MAX, MIN, MOD, MUL,
+                               MULC, NE, NEG, POW, POWC, R_INTER, R_UNION, RDIVC, RSUBC, SELECT,
+                               SIGN, SIN, SQRT, SQUARE, SUB, SUBC, TAN, VAR)
+
+__all__ = ["BLK", "fmax", "fmin", "run_dense"]
+
+#: Points per block: a program's live registers stay in the L1/L2 cache.
+BLK = 512
+
+
+@njit(cache=True, inline="always")
+def fmin(a: float, b: float) -> float:
+    """np.minimum: NaN if either is NaN."""
+    if a < b:
+        return a
+    if b <= a:
+        return b
+    return a + b
+
+
+@njit(cache=True, inline="always")
+def fmax(a: float, b: float) -> float:
+    """np.maximum: NaN if either is NaN."""
+    if a > b:
+        return a
+    if b >= a:
+        return b
+    return a + b
+
+
+@njit(cache=True, inline="always")
+def _rfunc(a: float, b: float, alpha: float, s: float) -> float:
+    # The same operation order as frep.eval_array, so results agree bit for bit.
+    if alpha == 1.0:
+        return fmax(a, b) if s > 0 else fmin(a, b)
+    if alpha == 0.0:
+        return a + b + s * math.sqrt(a * a + b * b)
+    q = fmax(a * a + b * b - 2.0 * alpha * a * b, 0.0)
+    return (a + b + s * math.sqrt(q)) / (1.0 + alpha)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def run_dense(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray, const_val: np.ndarray,
+              nregs: int, out_reg: int, x: np.ndarray, y: np.ndarray, z: np.ndarray,
+              out: np.ndarray) -> None:
+    """Evaluate the program at points ``(x[i], y[i], z[i])`` into ``out`` (all (n,) float64)."""
+    n = x.shape[0]
+    buf = np.empty((nregs, BLK))
+    for k in range(const_reg.shape[0]):
+        buf[const_reg[k], :] = const_val[k]
+    for start in range(0, n, BLK):
+        m = min(BLK, n - start)
+        for k in range(code.shape[0]):
+            op = code[k, 0]
+            d = buf[code[k, 1]]
+            a = buf[code[k, 2]]
+            b = buf[code[k, 3]]
+            v = value[k]
+            if op == VAR:
+                src = x if v == 0.0 else (y if v == 1.0 else z)
+                for i in range(m):
+                    d[i] = src[start + i]
+            elif op == ADDC:
+                for i in range(m):
+                    d[i] = a[i] + v
+            elif op == SUBC:
+                for i in range(m):
+                    d[i] = a[i] - v
+            elif op == RSUBC:
+                for i in range(m):
+                    d[i] = v - a[i]
+            elif op == MULC:
+                for i in range(m):
+                    d[i] = a[i] * v
+            elif op == DIVC:
+                for i in range(m):
+                    d[i] = a[i] / v
+            elif op == RDIVC:
+                for i in range(m):
+                    d[i] = v / a[i]
+            elif op == POWC:
+                for i in range(m):
+                    d[i] = np.power(a[i], v)
+            elif op == ADD:
+                for i in range(m):
+                    d[i] = a[i] + b[i]
+            elif op == SUB:
+                for i in range(m):
+                    d[i] = a[i] - b[i]
+            elif op == MUL:
+                for i in range(m):
+                    d[i] = a[i] * b[i]
+            elif op == DIV:
+                for i in range(m):
+                    d[i] = a[i] / b[i]
+            elif op == SQUARE:
+                for i in range(m):
+                    d[i] = a[i] * a[i]
+            elif op == SQRT:
+                for i in range(m):
+                    d[i] = math.sqrt(a[i])
+            elif op == NEG:
+                for i in range(m):
+                    d[i] = -a[i]
+            elif op == ABS:
+                for i in range(m):
+                    d[i] = abs(a[i])
+            elif op == MIN:
+                for i in range(m):
+                    d[i] = fmin(a[i], b[i])
+            elif op == MAX:
+                for i in range(m):
+                    d[i] = fmax(a[i], b[i])
+            elif op == R_UNION or op == R_INTER:
+                s = 1.0 if op == R_UNION else -1.0
+                for i in range(m):
+                    d[i] = _rfunc(a[i], b[i], v, s)
+            elif op == COPY:
+                for i in range(m):
+                    d[i] = a[i]
+            elif op == SELECT:
+                c = buf[code[k, 4]]
+                for i in range(m):
+                    d[i] = b[i] if a[i] != 0.0 else c[i]
+            elif op == SIN:
+                for i in range(m):
+                    d[i] = math.sin(a[i])
+            elif op == COS:
+                for i in range(m):
+                    d[i] = math.cos(a[i])
+            elif op == TAN:
+                for i in range(m):
+                    d[i] = math.tan(a[i])
+            elif op == ASIN:
+                for i in range(m):
+                    d[i] = math.asin(a[i])
+            elif op == ACOS:
+                for i in range(m):
+                    d[i] = math.acos(a[i])
+            elif op == ATAN:
+                for i in range(m):
+                    d[i] = math.atan(a[i])
+            elif op == EXP:
+                for i in range(m):
+                    d[i] = math.exp(a[i])
+            elif op == LOG:
+                for i in range(m):
+                    d[i] = math.log(a[i])
+            elif op == FLOOR:
+                for i in range(m):
+                    d[i] = np.floor(a[i])
+            elif op == CEIL:
+                for i in range(m):
+                    d[i] = np.ceil(a[i])
+            elif op == SIGN:
+                for i in range(m):
+                    d[i] = np.sign(a[i])
+            elif op == POW:
+                for i in range(m):
+                    d[i] = np.power(a[i], b[i])
+            elif op == ATAN2:
+                for i in range(m):
+                    d[i] = math.atan2(a[i], b[i])
+            elif op == MOD:
+                for i in range(m):
+                    d[i] = np.fmod(a[i], b[i])
+            elif op == LT:
+                for i in range(m):
+                    d[i] = 1.0 if a[i] < b[i] else 0.0
+            elif op == LE:
+                for i in range(m):
+                    d[i] = 1.0 if a[i] <= b[i] else 0.0
+            elif op == GT:
+                for i in range(m):
+                    d[i] = 1.0 if a[i] > b[i] else 0.0
+            elif op == GE:
+                for i in range(m):
+                    d[i] = 1.0 if a[i] >= b[i] else 0.0
+            elif op == EQ:
+                for i in range(m):
+                    d[i] = 1.0 if a[i] == b[i] else 0.0
+            elif op == NE:
+                for i in range(m):
+                    d[i] = 1.0 if a[i] != b[i] else 0.0
+        o = buf[out_reg]
+        for i in range(m):
+            out[start + i] = o[i]

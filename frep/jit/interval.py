@@ -1,0 +1,387 @@
+"""Compiled interval interpreter: the rules of frep.eval_interval over blocks of boxes (numba)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from frep.jit.dense import fmax, fmin
+from frep.jit.opcodes import (ABS, ACOS, ADD, ADDC, ASIN, ATAN, ATAN2, CEIL, COPY, COS, DIV,
+                               DIVC, EQ, EXP, FLOOR, GE, GT, LE, LOG, LT, MAX, MIN, MOD, MUL,
+                               MULC, NE, NEG, POW, POWC, R_INTER, R_UNION, RDIVC, RSUBC, SELECT,
+                               SIGN, SIN, SQRT, SQUARE, SUB, SUBC, TAN, VAR)
+
+__all__ = ["run_interval"]
+
+#: Boxes per block (three rows per register: lo, hi, may-be-NaN).
+BLK = 256
+
+_INF = np.inf
+_PI = math.pi
+_TWO_PI = 2 * math.pi
+_HALF_PI = math.pi / 2
+_REL = 8 * np.finfo(np.float64).eps
+
+
+@njit(cache=True, inline="always")
+def _unb(lo: float, hi: float) -> bool:
+    return not (math.isfinite(lo) and math.isfinite(hi))
+
+
+@njit(cache=True, inline="always")
+def _down(v: float) -> float:
+    return np.nextafter(v, -_INF)
+
+
+@njit(cache=True, inline="always")
+def _up(v: float) -> float:
+    return np.nextafter(v, _INF)
+
+
+@njit(cache=True, inline="always")
+def _clip(v: float, lo: float, hi: float) -> float:
+    return fmin(fmax(v, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def _unary_fn(op: int, v: float) -> float:
+    if op == ASIN:
+        return math.asin(v)
+    if op == ACOS:
+        return math.acos(v)
+    if op == ATAN:
+        return math.atan(v)
+    if op == EXP:
+        return math.exp(v)
+    if op == LOG:
+        return math.log(v)
+    if op == FLOOR:
+        return np.floor(v)
+    if op == CEIL:
+        return np.ceil(v)
+    return np.sign(v)
+
+
+@njit(cache=True)
+def _monotone(op: int, lo: float, hi: float) -> tuple[float, float, bool]:
+    """asin, acos, atan, exp, log, floor, ceil, sign: monotone on their domain."""
+    dlo, dhi = -_INF, _INF
+    if op == ASIN or op == ACOS:
+        dlo, dhi = -1.0, 1.0
+    elif op == LOG:
+        dlo = 0.0
+    a = _unary_fn(op, _clip(lo, dlo, dhi))
+    b = _unary_fn(op, _clip(hi, dlo, dhi))
+    if op == ACOS:
+        a, b = b, a
+    if op != FLOOR and op != CEIL and op != SIGN:
+        a, b = _down(a), _up(b)
+    return a, b, (lo < dlo) or (hi > dhi)
+
+
+@njit(cache=True)
+def _periodic(lo: float, hi: float, phase: float) -> tuple[float, float, bool]:
+    """cos(t - phase): maxima at phase + 2k pi, minima at phase + pi + 2k pi."""
+    if phase == 0.0:
+        a, b = math.cos(lo), math.cos(hi)
+    else:
+        a, b = math.sin(lo), math.sin(hi)
+    out_lo, out_hi = _down(fmin(a, b)), _up(fmax(a, b))
+    k_max = np.ceil((lo - phase) / _TWO_PI)
+    has_max = phase + k_max * _TWO_PI <= hi
+    k_min = np.ceil((lo - phase - _PI) / _TWO_PI)
+    has_min = phase + _PI + k_min * _TWO_PI <= hi
+    unb = _unb(lo, hi)
+    wide = (hi - lo >= _TWO_PI) or unb
+    out_hi = 1.0 if (has_max or wide) else fmin(out_hi, 1.0)
+    out_lo = -1.0 if (has_min or wide) else fmax(out_lo, -1.0)
+    return out_lo, out_hi, unb
+
+
+@njit(cache=True)
+def _tan(lo: float, hi: float) -> tuple[float, float, bool]:
+    a, b = _down(math.tan(lo)), _up(math.tan(hi))
+    k = np.ceil((lo - _HALF_PI) / _PI)
+    unb = _unb(lo, hi)
+    if (_HALF_PI + k * _PI <= hi) or (hi - lo >= _PI) or (a > b) or unb:
+        return -_INF, _INF, unb
+    return a, b, unb
+
+
+@njit(cache=True, inline="always")
+def _mul(al: float, ah: float, bl: float, bh: float) -> tuple[float, float]:
+    if bl == bh:
+        return (al * bl, ah * bl) if bl >= 0 else (ah * bl, al * bl)
+    if al == ah:
+        return (bl * al, bh * al) if al >= 0 else (bh * al, bl * al)
+    p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
+    return fmin(fmin(p1, p2), fmin(p3, p4)), fmax(fmax(p1, p2), fmax(p3, p4))
+
+
+@njit(cache=True)
+def _div(al: float, ah: float, bl: float, bh: float) -> tuple[float, float, bool]:
+    if bl == bh and bl != 0:
+        if bl > 0:
+            return al / bl, ah / bl, False
+        return ah / bl, al / bl, False
+    if bl <= 0 and bh >= 0:
+        return -_INF, _INF, al <= 0 and ah >= 0
+    q1, q2, q3, q4 = al / bl, al / bh, ah / bl, ah / bh
+    return fmin(fmin(q1, q2), fmin(q3, q4)), fmax(fmax(q1, q2), fmax(q3, q4)), False
+
+
+@njit(cache=True)
+def _powc(lo: float, hi: float, e: float) -> tuple[float, float, bool]:
+    if e == np.floor(e) and abs(e) < 2.0 ** 31:
+        if e == 0.0:
+            return 1.0, 1.0, False
+        a, b = np.power(lo, e), np.power(hi, e)
+        out_lo, out_hi = _down(fmin(a, b)), _up(fmax(a, b))
+        spans = lo <= 0 and hi >= 0
+        if e > 0:
+            if spans and np.fmod(e, 2.0) == 0.0:
+                out_lo = 0.0
+            return out_lo, out_hi, False
+        if spans:
+            return -_INF, _INF, False
+        return out_lo, out_hi, False
+    a, b = np.power(fmax(lo, 0.0), e), np.power(fmax(hi, 0.0), e)
+    out_lo, out_hi = _down(fmin(a, b)), _up(fmax(a, b))
+    return fmax(out_lo, 0.0), out_hi, lo < 0
+
+
+@njit(cache=True)
+def _pow(al: float, ah: float, bl: float, bh: float) -> tuple[float, float, bool]:
+    # Variable exponent: a^b = exp(b log a) where a > 0; otherwise unknown.
+    if not al > 0:
+        return -_INF, _INF, True
+    ll, lh, _ = _monotone(LOG, al, ah)
+    ml, mh = _mul(ll, lh, bl, bh)
+    el, eh, _ = _monotone(EXP, ml, mh)
+    return el * (1 - _REL * (1 + abs(ml))), eh * (1 + _REL * (1 + abs(mh))), False
+
+
+@njit(cache=True)
+def _mod(al: float, ah: float, bl: float, bh: float) -> tuple[float, float, bool]:
+    m = fmax(abs(bl), abs(bh))
+    lo = 0.0 if al >= 0 else fmax(al, -m)
+    hi = 0.0 if ah <= 0 else fmin(ah, m)
+    if bl == bh:
+        kl, kh = np.trunc(al / bl), np.trunc(ah / bl)
+        if kl == kh and math.isfinite(kl):
+            slack = _REL * (fmax(abs(al), abs(ah)) + abs(kl * bl))
+            lo = fmax(al - kl * bl - slack, lo)
+            hi = fmin(ah - kl * bl + slack, hi)
+    return lo, hi, (bl <= 0 and bh >= 0) or _unb(al, ah)
+
+
+@njit(cache=True)
+def _atan2(yl: float, yh: float, xl: float, xh: float) -> tuple[float, float]:
+    c0, c1 = math.atan2(yl, xl), math.atan2(yl, xh)
+    c2, c3 = math.atan2(yh, xl), math.atan2(yh, xh)
+    lo = _down(fmin(fmin(c0, c1), fmin(c2, c3)))
+    hi = _up(fmax(fmax(c0, c1), fmax(c2, c3)))
+    if xl <= 0 and yl <= 0 and yh >= 0:
+        return -_PI, _PI
+    return fmax(lo, -_PI), fmin(hi, _PI)
+
+
+@njit(cache=True, inline="always")
+def _r(a: float, b: float, alpha: float, s: float) -> float:
+    if alpha == 0.0:
+        return a + b + s * math.sqrt(a * a + b * b)
+    q = fmax(a * a + b * b - 2.0 * alpha * a * b, 0.0)
+    return (a + b + s * math.sqrt(q)) / (1.0 + alpha)
+
+
+@njit(cache=True)
+def _compare(op: int, al: float, ah: float, bl: float, bh: float) -> tuple[float, float]:
+    if op == LT:
+        yes, no = ah < bl, al >= bh
+    elif op == LE:
+        yes, no = ah <= bl, al > bh
+    elif op == GT:
+        yes, no = al > bh, ah <= bl
+    elif op == GE:
+        yes, no = al >= bh, ah < bl
+    else:
+        point = al == ah and bl == bh and al == bl
+        apart = ah < bl or bh < al
+        yes, no = (point, apart) if op == EQ else (apart, point)
+    return (1.0 if yes else 0.0), (0.0 if no else 1.0)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
+                 const_val: np.ndarray, nregs: int, out_reg: int, box: np.ndarray,
+                 lo_out: np.ndarray, hi_out: np.ndarray) -> None:
+    """Bounds of the program over boxes ``box[:, k] = (xlo, xhi, ylo, yhi, zlo, zhi)``.
+
+    ``box`` is (6, n); results go to ``lo_out``, ``hi_out`` (n,), with the final
+    rule of :func:`frep.eval_interval.evaluate_interval`: where a point may give
+    NaN or an infinity, ``lo`` is at most -1.
+    """
+    n = box.shape[1]
+    L = np.empty((nregs, BLK))
+    H = np.empty((nregs, BLK))
+    N = np.zeros((nregs, BLK), dtype=np.bool_)
+    for k in range(const_reg.shape[0]):
+        L[const_reg[k], :] = const_val[k]
+        H[const_reg[k], :] = const_val[k]
+    for start in range(0, n, BLK):
+        m = min(BLK, n - start)
+        for k in range(code.shape[0]):
+            op = code[k, 0]
+            dl, dh, dn = L[code[k, 1]], H[code[k, 1]], N[code[k, 1]]
+            al, ah, an = L[code[k, 2]], H[code[k, 2]], N[code[k, 2]]
+            bl, bh, bn = L[code[k, 3]], H[code[k, 3]], N[code[k, 3]]
+            v = value[k]
+            if op == VAR:
+                ax = 2 * int(v)
+                for i in range(m):
+                    dl[i] = box[ax, start + i]
+                    dh[i] = box[ax + 1, start + i]
+                    dn[i] = False
+            elif op == ADDC or op == SUBC or op == RSUBC or op == MULC or op == DIVC:
+                cinf = not math.isfinite(v)
+                for i in range(m):
+                    x0, x1 = al[i], ah[i]
+                    if op == ADDC:
+                        r0, r1 = x0 + v, x1 + v
+                    elif op == SUBC:
+                        r0, r1 = x0 - v, x1 - v
+                    elif op == RSUBC:
+                        r0, r1 = v - x1, v - x0
+                    elif op == MULC:
+                        r0, r1 = (x0 * v, x1 * v) if v >= 0 else (x1 * v, x0 * v)
+                    else:
+                        r0, r1 = (x0 / v, x1 / v) if v > 0 else (x1 / v, x0 / v)
+                    dl[i], dh[i] = r0, r1
+                    dn[i] = an[i] or cinf or _unb(x0, x1)
+            elif op == ADD or op == SUB or op == MUL:
+                for i in range(m):
+                    x0, x1, y0, y1 = al[i], ah[i], bl[i], bh[i]
+                    if op == ADD:
+                        r0, r1 = x0 + y0, x1 + y1
+                    elif op == SUB:
+                        r0, r1 = x0 - y1, x1 - y0
+                    else:
+                        r0, r1 = _mul(x0, x1, y0, y1)
+                    dl[i], dh[i] = r0, r1
+                    dn[i] = an[i] or bn[i] or _unb(x0, x1) or _unb(y0, y1)
+            elif op == R_UNION or op == R_INTER:
+                union = op == R_UNION
+                s = 1.0 if union else -1.0
+                for i in range(m):
+                    x0, x1, y0, y1 = al[i], ah[i], bl[i], bh[i]
+                    if not (-1.0 < v <= 1.0):  # outside the monotone family: know nothing
+                        dl[i], dh[i], dn[i] = -_INF, _INF, False
+                        continue
+                    if v == 1.0:
+                        if union:
+                            dl[i], dh[i] = fmax(x0, y0), fmax(x1, y1)
+                        else:
+                            dl[i], dh[i] = fmin(x0, y0), fmin(x1, y1)
+                    else:
+                        dl[i] = _r(x0, y0, v, s) - _REL * (abs(x0) + abs(y0))
+                        dh[i] = _r(x1, y1, v, s) + _REL * (abs(x1) + abs(y1))
+                    dn[i] = an[i] or bn[i] or _unb(x0, x1) or _unb(y0, y1)
+            elif op == MIN or op == MAX:
+                for i in range(m):
+                    if op == MIN:
+                        dl[i], dh[i] = fmin(al[i], bl[i]), fmin(ah[i], bh[i])
+                    else:
+                        dl[i], dh[i] = fmax(al[i], bl[i]), fmax(ah[i], bh[i])
+                    dn[i] = an[i] or bn[i]
+            elif op == SQUARE or op == ABS or op == NEG or op == COPY:
+                for i in range(m):
+                    x0, x1 = al[i], ah[i]
+                    if op == SQUARE:
+                        l2, h2 = x0 * x0, x1 * x1
+                        dl[i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
+                        dh[i] = fmax(l2, h2)
+                    elif op == ABS:
+                        dl[i] = x0 if x0 >= 0 else (-x1 if x1 <= 0 else 0.0)
+                        dh[i] = fmax(abs(x0), abs(x1))
+                    elif op == NEG:
+                        dl[i], dh[i] = -x1, -x0
+                    else:
+                        dl[i], dh[i] = x0, x1
+                    dn[i] = an[i]
+            elif op == SQRT:
+                for i in range(m):
+                    x0, x1 = al[i], ah[i]
+                    dl[i] = fmax(_down(math.sqrt(fmax(x0, 0.0))), 0.0)
+                    dh[i] = _up(math.sqrt(fmax(x1, 0.0)))
+                    dn[i] = an[i] or x0 < 0
+            elif op == COS or op == SIN or op == TAN:
+                phase = 0.0 if op == COS else _HALF_PI
+                for i in range(m):
+                    if op == TAN:
+                        r0, r1, nan = _tan(al[i], ah[i])
+                    else:
+                        r0, r1, nan = _periodic(al[i], ah[i], phase)
+                    dl[i], dh[i], dn[i] = r0, r1, an[i] or nan
+            elif op == ASIN or op == ACOS or op == ATAN or op == EXP or op == LOG \
+                    or op == FLOOR or op == CEIL or op == SIGN:
+                for i in range(m):
+                    r0, r1, nan = _monotone(op, al[i], ah[i])
+                    dl[i], dh[i], dn[i] = r0, r1, an[i] or nan
+            elif op == SELECT:
+                cl, ch, cn = al, ah, an  # condition; then-branch in b, else-branch in c
+                el, eh, en = L[code[k, 4]], H[code[k, 4]], N[code[k, 4]]
+                for i in range(m):
+                    # NaN != 0 is true: a NaN condition picks the first branch.
+                    take_a = cl[i] > 0 or ch[i] < 0
+                    take_b = cl[i] == 0 and ch[i] == 0 and not cn[i]
+                    if take_a:
+                        dl[i], dh[i] = bl[i], bh[i]
+                    elif take_b:
+                        dl[i], dh[i] = el[i], eh[i]
+                    else:
+                        dl[i], dh[i] = fmin(bl[i], el[i]), fmax(bh[i], eh[i])
+                    dn[i] = bn[i] or en[i]
+            elif op == LT or op == LE or op == GT or op == GE or op == EQ or op == NE:
+                for i in range(m):
+                    if an[i] or bn[i]:  # NaN compares false (ne: true): anything in [0, 1]
+                        dl[i], dh[i] = 0.0, 1.0
+                    else:
+                        dl[i], dh[i] = _compare(op, al[i], ah[i], bl[i], bh[i])
+                    dn[i] = False
+            elif op == POWC:
+                for i in range(m):
+                    x0, x1 = al[i], ah[i]
+                    r0, r1, nan = _powc(x0, x1, v)
+                    dl[i], dh[i] = r0, r1
+                    dn[i] = an[i] or nan or _unb(x0, x1) or not math.isfinite(v)
+            elif op == RDIVC:
+                cinf = not math.isfinite(v)
+                for i in range(m):
+                    r0, r1, nan = _div(v, v, al[i], ah[i])
+                    dl[i], dh[i] = r0, r1
+                    dn[i] = an[i] or nan or cinf or _unb(al[i], ah[i])
+            elif op == DIV or op == POW or op == MOD or op == ATAN2:
+                for i in range(m):
+                    x0, x1, y0, y1 = al[i], ah[i], bl[i], bh[i]
+                    if op == DIV:
+                        r0, r1, nan = _div(x0, x1, y0, y1)
+                    elif op == POW:
+                        r0, r1, nan = _pow(x0, x1, y0, y1)
+                    elif op == MOD:
+                        r0, r1, nan = _mod(x0, x1, y0, y1)
+                    else:
+                        r0, r1 = _atan2(x0, x1, y0, y1)
+                        nan = False
+                    dl[i], dh[i] = r0, r1
+                    dn[i] = an[i] or bn[i] or nan or _unb(x0, x1) or _unb(y0, y1)
+        ol, oh, on = L[out_reg], H[out_reg], N[out_reg]
+        for i in range(m):
+            lo, hi = ol[i], oh[i]
+            if on[i] or not math.isfinite(lo) or not math.isfinite(hi):
+                lo = min(-_INF if math.isnan(lo) else lo, -1.0)
+                if math.isnan(hi):
+                    hi = _INF
+            lo_out[start + i] = lo
+            hi_out[start + i] = hi

@@ -1,0 +1,12 @@
+"""Opcode numbers of the register programs, shared by the encoder and the kernels."""
+
+# The kernels read these as compile-time constants, and numba's disk cache does not
+# notice when an imported constant changes: renumbering needs the cache cleared
+# (delete frep/jit/__pycache__/*.nbi and *.nbc).
+VAR, COPY = 1, 2
+NEG, ABS, SQRT, SQUARE, SIN, COS, TAN, ASIN, ACOS, ATAN, EXP, LOG, FLOOR, CEIL, SIGN = range(3, 18)
+ADD, SUB, MUL, DIV, POW, MIN, MAX, ATAN2, MOD = range(20, 29)
+LT, LE, GT, GE, EQ, NE = range(30, 36)
+SELECT, R_UNION, R_INTER = 40, 41, 42
+# One operand is a constant (in ``value``): no register, no per-point load.
+ADDC, SUBC, RSUBC, MULC, DIVC, RDIVC, POWC = range(50, 57)
