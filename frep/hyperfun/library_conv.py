@@ -11,8 +11,9 @@ import math
 from typing import Any
 
 from frep.expr import BinOp, UnOp
-from frep.hyperfun.domain import EPS
+from frep.hyperfun.domain import EPS, HFExtern, NotLowerable
 from frep.hyperfun.library import LIBRARY_IMPL, _Degenerate, _Ops, _x3
+from frep.hyperfun.sardf import int_sardf, uni_sardf
 
 __all__: list[str] = []
 
@@ -370,3 +371,36 @@ def hf_bezier_volume(d: Any, x: list[V], l: V, m: V, n: V, bbox: list[V], w: lis
 
 
 LIBRARY_IMPL["hfbeziervolume"] = hf_bezier_volume
+
+
+def _sardf(d: Any, fn: Any, f1: V, f2: V, r: V, alpha: V) -> V:
+    if not d.symbolic:
+        return fn(f1, f2, r, alpha)
+    rc, ac = d.const_of(r), d.const_of(alpha)
+    if rc is None or ac is None:
+        raise NotLowerable("a SARDF operation with a point-dependent radius or angle")
+    c1, c2 = d.const_of(f1), d.const_of(f2)
+    if c1 is not None and c2 is not None:
+        return d.const(float(fn(c1, c2, rc, ac)[0]))
+    # Its branches and quartic roots are evaluated by numpy, outside the tape.
+    return d.count(HFExtern(lambda x, y, z: fn(x, y, rc, ac), name=fn.__name__, x=f1, y=f2))
+
+
+def hf_duni(d: Any, f1: V, f2: V, r: V, alpha: V) -> V:
+    """``hfDUni(f1, f2, r, alpha)``: SARDF union."""
+    return _sardf(d, uni_sardf, f1, f2, r, alpha)
+
+
+def hf_dint(d: Any, f1: V, f2: V, r: V, alpha: V) -> V:
+    """``hfDInt(f1, f2, r, alpha)``: SARDF intersection."""
+    return _sardf(d, int_sardf, f1, f2, r, alpha)
+
+
+def hf_dsub(d: Any, f1: V, f2: V, r: V, alpha: V) -> V:
+    """``hfDSub(f1, f2, r, alpha)``: SARDF intersection with the negated second field."""
+    return _sardf(d, int_sardf, f1, _Ops(d).neg(f2), r, alpha)
+
+
+LIBRARY_IMPL["hfduni"] = hf_duni
+LIBRARY_IMPL["hfdint"] = hf_dint
+LIBRARY_IMPL["hfdsub"] = hf_dsub

@@ -196,3 +196,40 @@ def test_bezier_volume_is_trilinear_for_degree_one():
     cube = slab[:, 0] + slab[:, 1] - np.hypot(slab[:, 0], slab[:, 1])
     cube = cube + slab[:, 2] - np.hypot(cube, slab[:, 2])
     assert np.allclose(got, cube + value - np.hypot(cube, value))
+
+
+from frep.hyperfun.sardf import int_sardf, uni_sardf  # noqa: E402
+from tests.frep import sardf_scalar  # noqa: E402
+
+
+@pytest.mark.parametrize(("vector", "scalar"), [(uni_sardf, sardf_scalar.uni),
+                                                (int_sardf, sardf_scalar.inter)])
+@pytest.mark.parametrize(("r", "alpha"), [(1.0, 0.3), (0.5, 0.0), (2.0, 0.6)])
+def test_sardf_masks_follow_the_reference_control_flow(vector, scalar, r, alpha):
+    rng = np.random.default_rng(11)
+    x = np.concatenate([rng.uniform(-5, 5, 3000), [0.0, 1e-8, -2.0, 3.0]])
+    y = np.concatenate([rng.uniform(-5, 5, 3000), [0.0, 2.0, -1e-9, 3.0]])
+    got = vector(x, y, r, alpha)
+    want = np.array([scalar(a, b, r, alpha) for a, b in zip(x, y)])
+    both = np.isfinite(want)
+    assert np.array_equal(np.isfinite(got), both)
+    assert np.allclose(got[both], want[both], rtol=1e-12, atol=1e-12)
+
+
+def test_sardf_is_max_and_min_where_the_fields_disagree_in_sign():
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(-5, 5, 2000), rng.uniform(-5, 5, 2000)
+    far = x * y < 0
+    assert np.allclose(uni_sardf(x, y, 0.5, 0.2)[far], np.maximum(x, y)[far])
+    assert np.allclose(int_sardf(x, y, 0.5, 0.2)[far], np.minimum(x, y)[far])
+
+
+@pytest.mark.parametrize("name", ["hfDUni", "hfDInt", "hfDSub"])
+def test_sardf_from_hyperfun_source(name):
+    src = f"my_model(x[3], a[1]) {{ my_model = {name}(x[1], x[2], 1, 0.3); }}"
+    lowered = hyperfun.loads(src).evaluate(PTS)
+    interpreted = hyperfun.loads(src, strategy="interpret").evaluate(PTS)
+    assert np.allclose(lowered, interpreted, rtol=1e-13, atol=1e-13)
+    fn = uni_sardf if name == "hfDUni" else int_sardf
+    second = -PTS[:, 1] if name == "hfDSub" else PTS[:, 1]
+    assert np.allclose(lowered, fn(PTS[:, 0], second, 1.0, 0.3), rtol=1e-13, atol=1e-13)
