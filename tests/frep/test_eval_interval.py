@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -10,10 +11,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import frep
+from frep import jit
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import evaluate_interval, interval_sign
 from frep.expr import X, Y, Z, BinOp, Expr, RFunc, RKind, Select, UnOp, binary, unary
 from frep.tape import Extern, compile_expr
+
+
+@pytest.fixture(autouse=True, scope="module", params=[
+    "numpy", pytest.param("numba", marks=pytest.mark.skipif(not jit.AVAILABLE,
+                                                            reason="numba is not installed"))])
+def backend(request: pytest.FixtureRequest) -> Iterator[str]:
+    """Every test runs on the numpy evaluators and, when installed, on the compiled ones."""
+    with jit.use(request.param == "numba"):
+        yield request.param
 
 
 

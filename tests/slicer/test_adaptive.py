@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -10,11 +11,22 @@ import shapely
 from shapely.geometry import MultiPolygon
 
 import frep
+from frep import jit
 from frep.expr import X, Y, UnOp, binary, unary
 from frep.expr import BinOp
 from frep.shape import Shape
 from slicer.adaptive import GridSpec, link_rings, refine_crossings, sample_adaptive
 from slicer.layers import lattice, narrow_features, section, slice_layers
+
+
+@pytest.fixture(autouse=True, scope="module", params=[
+    "numpy", pytest.param("numba", marks=pytest.mark.skipif(not jit.AVAILABLE,
+                                                            reason="numba is not installed"))])
+def backend(request: pytest.FixtureRequest) -> Iterator[str]:
+    """Every test runs on the numpy evaluators and, when installed, on the compiled ones."""
+    with jit.use(request.param == "numba"):
+        yield request.param
+
 
 BED = (250.0, 210.0, 210.0)
 
