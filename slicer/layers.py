@@ -1,4 +1,4 @@
-"""Stage 1: sample the model per layer at the machine's pitch into layer regions."""
+"""Stage 1: sample the model per layer at the machine's pitch (or cut a mesh) into layer regions."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from typing import Literal
+from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 import shapely
@@ -26,8 +26,8 @@ from slicer.contours import rings_to_polygons
 from slicer.errors import SlicingError
 from slicer.perimeters import polygons_of
 
-__all__ = ["Layer", "LayerStack", "Placement", "Sampler", "find_z_range", "lattice",
-           "narrow_features", "narrow_layers", "section", "slice_layers"]
+__all__ = ["Layer", "LayerStack", "Placement", "Sampler", "SelfSectioning", "find_z_range",
+           "lattice", "narrow_features", "narrow_layers", "section", "slice_layers"]
 
 Progress = Callable[[int, int], None]
 
@@ -46,6 +46,19 @@ SIMPLIFY = 0.005
 
 #: Samples per axis of the coarse look at a model larger than its bed.
 COARSE = 48
+
+
+@runtime_checkable
+class SelfSectioning(Protocol):
+    """A shape that cuts itself exactly (a mesh) instead of being sampled.
+
+    Its ``bbox`` is its exact extent; ``section_polygons(z)`` gives the section
+    at height ``z`` (model coordinates) as polygons, outer rings CCW.
+    """
+
+    def section_polygons(self, z: float) -> list[Polygon]:
+        """The exact section at ``z``."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -187,7 +200,13 @@ def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
     multiples of ``pitch``, crossings refined to 1% of the pitch along cell edges.
     The adaptive sampler with ``subpitch`` also keeps features thinner than the
     pitch that fall between samples (found by intervals, contoured finer).
+    A :class:`SelfSectioning` shape (a mesh) is cut exactly instead, and only
+    thinned to the same tolerance.
     """
+    tol = min(SIMPLIFY, pitch / 4)
+    if isinstance(shape, SelfSectioning):
+        exact = shape.section_polygons(z)
+        return [q for p in exact for q in polygons_of(p.simplify(tol)) if q.area > 0]
     grid = lattice(bbox, z, pitch)
     add: tuple[Polygon, ...] = ()
     cut: tuple[Polygon, ...] = ()
@@ -207,7 +226,6 @@ def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
         polys = _merge_subpitch(polys, add, cut, pitch)
     # Drop the vertices that marching squares leaves every half pitch on
     # smooth curves; the tolerance is far below what a nozzle resolves.
-    tol = min(SIMPLIFY, pitch / 4)
     return [q for p in polys for q in polygons_of(p.simplify(tol)) if q.area > 0]
 
 
@@ -285,6 +303,8 @@ def find_z_range(shape: Shape, bbox: Box, pitch: float, step: float,
     sampler an empty plane usually costs a few interval evaluations.
     """
     lo, hi = bbox.lo[2], bbox.hi[2]
+    if isinstance(shape, SelfSectioning):
+        return lo, hi  # the box of an exactly cut shape is exact
     below = lo - MARGIN * pitch
     above = hi + MARGIN * pitch
 
@@ -423,6 +443,12 @@ def _worker(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sam
 def _early_size_check(shape: Shape, bbox: Box, bed: tuple[float, float, float]) -> None:
     """Refuse a model far larger than the bed before sampling it at full resolution."""
     if all(s <= b for s, b in zip(bbox.size, bed, strict=True)):
+        return
+    if isinstance(shape, SelfSectioning):  # exact box: no need to look closer
+        for name, e, b in zip("xyz", bbox.size, bed, strict=True):
+            if e > b:
+                raise SlicingError(f"the model is {e:.0f} mm in {name}; the build "
+                                   f"volume is {b:g} mm")
         return
     axes = [np.linspace(lo, hi, COARSE) for lo, hi in zip(bbox.lo, bbox.hi, strict=True)]
     g = np.meshgrid(*axes, indexing="ij")

@@ -1,4 +1,4 @@
-"""Resolve a MODEL argument (gallery name, Python file or HyperFun file) to a shape."""
+"""Resolve a MODEL argument (gallery name, Python, HyperFun or mesh file) to a shape."""
 
 from __future__ import annotations
 
@@ -11,7 +11,10 @@ from frep import gallery
 from frep.box import Box
 from frep.shape import Shape
 
-__all__ = ["HyperFunOptions", "ModelError", "load_model"]
+__all__ = ["MESH_FORMATS", "HyperFunOptions", "ModelError", "load_model"]
+
+#: Mesh file suffixes (read by :func:`frep.mesh.load_mesh`).
+MESH_FORMATS = (".stl", ".obj", ".ply", ".off", ".3mf")
 
 
 class ModelError(Exception):
@@ -32,7 +35,12 @@ class HyperFunOptions:
 
 
 def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shape, str]:
-    """The shape named by ``spec`` and a display name for it."""
+    """The shape named by ``spec`` and a display name for it.
+
+    Mesh files (STL, OBJ, PLY, OFF, 3MF) give a :class:`frep.mesh.MeshShape`,
+    repaired where possible (repairs are logged on ``frep.mesh`` and kept in
+    ``shape.repair``); unreadable ones raise :class:`frep.mesh.MeshError`.
+    """
     if spec.startswith("gallery:"):
         name = spec.split(":", 1)[1]
         try:
@@ -49,7 +57,12 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
         return _load_python(path), path.name
     if path.suffix.lower() == ".hf":
         return _load_hyperfun(path, hf), path.name
-    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py or .hf)")
+    if path.suffix.lower() in MESH_FORMATS:
+        from frep.mesh import load_mesh  # trimesh is imported only for meshes
+
+        return load_mesh(path), path.name
+    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py, .hf or a mesh: "
+                     f"{', '.join(MESH_FORMATS)})")
 
 
 def _load_python(path: Path) -> Shape:

@@ -1,0 +1,120 @@
+"""Mend a loaded triangle mesh: merge, drop bad faces, fix winding, fill small holes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from frep.mesh import MeshRepair
+
+__all__ = ["boundary_loops", "repair_mesh"]
+
+
+def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
+    """Loops of edges used by one face only, as vertex indices in face-winding order.
+
+    Parameters
+    ----------
+    faces : (F, 3) int
+
+    Returns
+    -------
+    list of (k,) int64
+        Each loop's vertices; the edge ``loop[i] -> loop[i + 1]`` runs as in its face.
+    """
+    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    und = np.sort(edges, axis=1)
+    _, inv, counts = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    lone = edges[counts[inv.reshape(-1)] == 1]
+    if len(lone) == 0:
+        return []
+    nxt: dict[int, list[int]] = {}
+    for a, b in lone.tolist():
+        nxt.setdefault(a, []).append(b)
+    loops = []
+    while nxt:
+        start = next(iter(nxt))
+        loop = [start]
+        v = start
+        while True:
+            outs = nxt.get(v)
+            if not outs:
+                break
+            w = outs.pop()
+            if not outs:
+                del nxt[v]
+            if w == start:
+                break
+            loop.append(w)
+            v = w
+        loops.append(np.array(loop, dtype=np.int64))
+    return loops
+
+
+def _fill(mesh: Any, loops: list[np.ndarray], max_hole: float) -> tuple[int, list[np.ndarray]]:
+    """Close loops with a perimeter up to ``max_hole`` by a fan from their centroid."""
+    v = np.asarray(mesh.vertices)
+    new_v, new_f, left = [], [], []
+    n = len(v)
+    for loop in loops:
+        pts = v[loop]
+        perim = float(np.linalg.norm(pts - np.roll(pts, -1, axis=0), axis=1).sum())
+        if len(loop) < 3 or perim > max_hole:
+            left.append(loop)
+            continue
+        c = n + len(new_v)
+        new_v.append(pts.mean(axis=0))
+        a, b = loop, np.roll(loop, -1)
+        # The boundary edge a -> b is wound by its face; the patch runs it back.
+        new_f.append(np.column_stack((b, a, np.full(len(loop), c))))
+    if new_f:
+        mesh.vertices = np.vstack((v, np.array(new_v)))
+        mesh.faces = np.vstack((np.asarray(mesh.faces), *new_f))
+    return len(new_f), left
+
+
+def repair_mesh(mesh: Any, name: str, *, max_hole: float | None = None,
+                enabled: bool = True) -> MeshRepair:
+    """Repair ``mesh`` (trimesh.Trimesh) in place and say what was done.
+
+    Coincident vertices are always merged (sections chain on shared vertices);
+    with ``enabled`` also: degenerate and duplicate faces dropped, winding made
+    consistent, holes up to ``max_hole`` mm of perimeter filled (default: a
+    fifth of the bounding-box diagonal), every closed body turned outward.
+    """
+    import trimesh
+
+    n0 = len(mesh.vertices)
+    mesh.merge_vertices()
+    merged = n0 - len(mesh.vertices)
+    if not enabled:
+        loops = boundary_loops(np.asarray(mesh.faces))
+        return _report(mesh, name, merged, 0, 0, False, 0, loops)
+    f0 = len(mesh.faces)
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    removed = f0 - len(mesh.faces)
+    if len(mesh.faces) == 0:
+        return _report(mesh, name, merged, removed, 0, False, 0, [])
+    before = np.asarray(mesh.faces).copy()
+    trimesh.repair.fix_winding(mesh)
+    flipped = int(np.count_nonzero(np.any(np.asarray(mesh.faces) != before, axis=1)))
+    diag = float(np.linalg.norm(mesh.extents))
+    filled, left = _fill(mesh, boundary_loops(np.asarray(mesh.faces)),
+                         0.2 * diag if max_hole is None else max_hole)
+    inverted = False
+    if mesh.is_winding_consistent and mesh.volume < 0:
+        mesh.invert()
+        inverted = True
+    return _report(mesh, name, merged, removed, flipped, inverted, filled, left)
+
+
+def _report(mesh: Any, name: str, merged: int, removed: int, flipped: int, inverted: bool,
+            filled: int, left: list[np.ndarray]) -> MeshRepair:
+    vz = np.asarray(mesh.vertices)[:, 2]
+    open_z = tuple((float(vz[loop].min()), float(vz[loop].max())) for loop in left)
+    consistent = bool(mesh.is_winding_consistent) if len(mesh.faces) else True
+    return MeshRepair(name, int(len(mesh.faces)), merged, removed, flipped, inverted, filled,
+                      open_z, consistent, int(mesh.body_count) if len(mesh.faces) else 0)
