@@ -233,3 +233,28 @@ def test_sardf_from_hyperfun_source(name):
     fn = uni_sardf if name == "hfDUni" else int_sardf
     second = -PTS[:, 1] if name == "hfDSub" else PTS[:, 1]
     assert np.allclose(lowered, fn(PTS[:, 0], second, 1.0, 0.3), rtol=1e-13, atol=1e-13)
+
+
+def test_dellipsoid_is_the_distance_outside_a_sphere_and_an_ellipsoid():
+    src = """
+    my_model(x[3], a[1]) {
+      array c[3];
+      c = [1, 2, 3];
+      my_model = hfDEllipsoid(x, c, A, B, C);
+    }"""
+    sphere = hyperfun.loads(src.replace("A, B, C", "2, 2, 2"))
+    rng = np.random.default_rng(9)
+    p = rng.uniform(-8, 8, size=(300, 3))
+    r = np.linalg.norm(p - (1, 2, 3), axis=1)
+    out = r > 2.01
+    # Outside, Newton converges to the closest point: the distance to the sphere.
+    assert np.allclose(sphere.evaluate(p)[out], 2 - r[out], atol=1e-6)
+    ell = hyperfun.loads(src.replace("A, B, C", "4, 2, 1"))
+    f = ell.evaluate(p)
+    inside = ((p - (1, 2, 3)) / (4, 2, 1)) ** 2
+    assert np.array_equal(f[inside.sum(axis=1) < 0.99] >= 0, np.ones((inside.sum(1) < 0.99).sum(), bool))
+    assert np.all(f[inside.sum(axis=1) > 1.01] < 0)
+    # The distance outside never exceeds the distance to the bounding sphere's centre.
+    assert np.all(-f[inside.sum(axis=1) > 1.01] <= r[inside.sum(axis=1) > 1.01])
+    interpreted = hyperfun.loads(src.replace("A, B, C", "4, 2, 1"), strategy="interpret")
+    assert np.allclose(interpreted.evaluate(p), f, rtol=1e-13, atol=1e-13)
