@@ -13,10 +13,11 @@ AddCommand = Callable[[argparse._SubParsersAction], None]
 def registered() -> list[AddCommand]:
     """Functions that each add subcommands to the main parser."""
     from printers import cli as printers_cli
-    from slicer import mesh_export, preview_cli
+    from slicer import mesh_export, preview_cli, render_cli
     from slicer.print_job import open_model
 
     def add_printing(sub: argparse._SubParsersAction) -> None:
         printers_cli.add_commands(sub, open_model=open_model)
 
-    return [preview_cli.add_commands, mesh_export.add_commands, add_printing]
+    return [preview_cli.add_commands, render_cli.add_commands, mesh_export.add_commands,
+            add_printing]
