@@ -49,13 +49,20 @@ def ray_box(origins: _Arr, direction: _Arr, box: Box) -> tuple[_Arr, _Arr]:
     return t0, t1
 
 
-def _segment_sign(prog: IntervalProgram, olo: _Arr, ohi: _Arr, d: _Arr, a: _Arr,
+def _segment_sign(prog: IntervalProgram, lo: list[_Arr], hi: list[_Arr], d: _Arr, a: _Arr,
                   b: _Arr) -> _Arr:
-    """Interval sign over the boxes swept by origin boxes moved from ``t = a`` to ``t = b``."""
-    pa_lo, pb_lo = olo + a[:, None] * d, olo + b[:, None] * d
-    pa_hi, pb_hi = ohi + a[:, None] * d, ohi + b[:, None] * d
-    lo, hi = np.minimum(pa_lo, pb_lo), np.maximum(pa_hi, pb_hi)
-    return interval_sign(prog, lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1], lo[:, 2], hi[:, 2])
+    """Interval sign over the boxes swept by origin boxes moved from ``t = a`` to ``t = b``.
+
+    ``lo``, ``hi`` are the origin boxes' corners per axis, three (k,) arrays each;
+    with ``a <= b`` the sign of ``d`` says which end of the segment bounds which side.
+    """
+    box: list[_Arr] = []
+    for k in range(3):
+        if d[k] >= 0:
+            box += [lo[k] + a * d[k], hi[k] + b * d[k]]
+        else:
+            box += [lo[k] + b * d[k], hi[k] + a * d[k]]
+    return interval_sign(prog, *box)
 
 
 def _sweep(prog: IntervalProgram, tape: Tape | None, olo: _Arr, ohi: _Arr, d: _Arr, t0: _Arr,
@@ -80,64 +87,57 @@ def _sweep(prog: IntervalProgram, tape: Tape | None, olo: _Arr, ohi: _Arr, d: _A
         is the start of the undecided leaf.
     """
     n = len(t0)
-    t = t0.astype(np.float64).copy()
-    step = np.maximum((t1 - t0) / 4, leaf)
     found = np.zeros(n, dtype=bool)
     ta, tb = np.full(n, np.inf), np.full(n, np.inf)
-    active = np.nonzero(t0 <= t1)[0]
-    while active.size:
-        a = t[active]
-        b = np.minimum(a + step[active], t1[active])
-        sign = _segment_sign(prog, olo[active], ohi[active], d, a, b)
-        outside, inside = sign < 0, sign > 0
-        undecided = sign == 0
-        is_leaf = undecided & (b - a <= leaf * 1.0001)
-        split = undecided & ~is_leaf
-        done = np.zeros(active.size, dtype=bool)
-        # proven outside: skip it, and try a longer step next
-        t[active[outside]] = b[outside]
-        step[active[outside]] *= 2
-        # proven inside right after an outside stretch: the surface is at a
-        hit_in = active[inside]
-        found[hit_in], ta[hit_in], tb[hit_in] = True, a[inside], a[inside]
-        done |= inside
-        step[active[split]] /= 2
+    # State of the rays still walking, kept compact (no gathers through an index per step).
+    ids = np.nonzero(t0 <= t1)[0]
+    t = t0[ids].astype(np.float64)
+    end = t1[ids].astype(np.float64)
+    step = np.maximum((end - t) / 4, leaf)
+    lo = [np.ascontiguousarray(olo[ids, k]) for k in range(3)]
+    hi = lo if ohi is olo else [np.ascontiguousarray(ohi[ids, k]) for k in range(3)]
+    while ids.size:
+        b = np.minimum(t + step, end)
+        sign = _segment_sign(prog, lo, hi, d, t, b)
+        inside, undecided = sign > 0, sign == 0
+        is_leaf = undecided & (b - t <= leaf * 1.0001)
+        # proven inside right after an outside stretch: the surface is at t
+        done = inside.copy()
         if tape is None:
-            hit = active[is_leaf]
-            found[hit], ta[hit], tb[hit] = True, a[is_leaf], a[is_leaf]
             done |= is_leaf
-        else:
+        hit = ids[done]
+        found[hit], ta[hit], tb[hit] = True, t[done], t[done]
+        advance = sign < 0  # proven outside: skip it, and try a longer step next
+        step = np.where(advance, step * 2, np.where(undecided & ~is_leaf, step / 2, step))
+        if tape is not None and is_leaf.any():
             li = np.nonzero(is_leaf)[0]
-            if li.size:
-                done |= _sample_leaves(tape, olo, d, active, li, a, b, t, found, ta, tb)
-        done |= t[active] >= t1[active]
-        active = active[~done]
+            in_leaf, bra, brb = _sample_leaves(tape, [v[li] for v in lo], d, t[li], b[li])
+            got = li[in_leaf]
+            found[ids[got]], ta[ids[got]], tb[ids[got]] = True, bra[in_leaf], brb[in_leaf]
+            done[got] = True
+            advance[li[~in_leaf]] = True  # nothing in the leaf: walk on
+        t = np.where(advance, b, t)
+        done |= t >= end
+        keep = ~done
+        ids, t, end, step = ids[keep], t[keep], end[keep], step[keep]
+        lo = [v[keep] for v in lo]
+        hi = lo if tape is not None else [v[keep] for v in hi]
     return found, ta, tb
 
 
-def _sample_leaves(tape: Tape, o: _Arr, d: _Arr, active: _Arr, li: _Arr, a: _Arr, b: _Arr,
-                   t: _Arr, found: _Arr, ta: _Arr, tb: _Arr) -> _Arr:
-    """Sample undecided leaves at start, middle and end; record brackets. Returns done flags."""
-    rays = active[li]
-    la, lb = a[li], b[li]
-    ts = np.stack([la, (la + lb) / 2, lb], axis=1)  # (k, 3)
-    pts = o[rays][:, None, :] + ts[..., None] * d  # (k, 3, 3)
-    f = evaluate_xyz(tape, pts[..., 0].ravel(), pts[..., 1].ravel(),
-                     pts[..., 2].ravel()).reshape(-1, 3)
-    ins = f >= 0
-    any_in = ins.any(axis=1)
+def _sample_leaves(tape: Tape, o: list[_Arr], d: _Arr, a: _Arr,
+                   b: _Arr) -> tuple[_Arr, _Arr, _Arr]:
+    """Sample leaves ``[a, b]`` at start, middle and end.
+
+    Returns, per leaf, whether a sample is inside and the bracket ``(ta, tb)``
+    round the first inside sample (``ta == tb`` when it is the start).
+    """
+    ts = np.stack([a, (a + b) / 2, b], axis=1)  # (k, 3)
+    f = evaluate_xyz(tape, *((o[k][:, None] + ts * d[k]).ravel() for k in range(3)))
+    ins = f.reshape(-1, 3) >= 0
     first = np.argmax(ins, axis=1)
-    hit = rays[any_in]
-    k = first[any_in]
-    rows = np.nonzero(any_in)[0]
-    found[hit] = True
-    tb[hit] = ts[rows, k]
-    ta[hit] = np.where(k == 0, ts[rows, 0], ts[rows, np.maximum(k - 1, 0)])
-    miss = rays[~any_in]
-    t[miss] = lb[~any_in]
-    done = np.zeros(len(active), dtype=bool)
-    done[li[any_in]] = True
-    return done
+    rows = np.arange(len(a))
+    return ins.any(axis=1), ts[rows, np.maximum(first - 1, 0)], ts[rows, first]
 
 
 def first_hits(shape: Shape, origins: _Arr, direction: _Arr, box: Box, pixel: float,

@@ -154,18 +154,20 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     origins = cam.rays(s).reshape(-1, 3)
     hs, ws = height * s, width * s
     fine = cam.pixel / s
-    hit, t = first_hits(model, origins, d, box, fine, _beams(cam, s, origins))
+    owner = _owners(cam, s)
+    hit, t = first_hits(model, origins, d, box, fine, _group(owner, origins))
     pts = origins + np.where(hit, t, 0.0)[:, None] * d
     rgb = np.broadcast_to(BACKGROUND_RGB, (len(origins), 3)).copy()
     alpha = np.zeros(len(origins))
     normals = _normals(model, pts[hit], d, fine)
     lit = np.ones(hit.sum())
     if shadows:
-        lit = 1 - 0.55 * _shadowed(model, box, pts[hit] + normals * 2 * fine, fine)
+        lit = 1 - 0.55 * _shadowed(model, box, pts[hit] + normals * 2 * fine, fine, owner[hit])
     rgb[hit] = _shade(normals, d, lit)
     alpha[hit] = 1
     if plate and bed is not None:
-        on_plate, prgb = _plate(origins[~hit], d, bed, box, fine, model if shadows else None)
+        on_plate, prgb = _plate(origins[~hit], d, bed, box, fine, model if shadows else None,
+                                owner[~hit])
         sub = np.nonzero(~hit)[0]
         rgb[sub[on_plate]] = prgb[on_plate]
         alpha[:] = 1
@@ -184,20 +186,24 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     return Render(img, cam, cover)
 
 
-def _beams(cam: Camera, s: int, origins: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Group rays into square beams of ``_BEAM`` pixels; each beam's origin box."""
+def _owners(cam: Camera, s: int) -> np.ndarray:
+    """Each ray's beam: squares of ``_BEAM`` pixels, row by row; (h*s * w*s,) int."""
     hs, ws = cam.height * s, cam.width * s
     side = _BEAM * s
     rows, cols = np.divmod(np.arange(hs * ws), ws)
-    gcols = -(-ws // side)
-    owner = (rows // side) * gcols + cols // side
-    g = int(owner.max()) + 1
+    return (rows // side) * -(-ws // side) + cols // side
+
+
+def _group(owner: np.ndarray, origins: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Beams for :func:`first_hits`: owners renumbered densely, and each beam's origin box."""
+    _, dense = np.unique(owner, return_inverse=True)
+    g = int(dense.max()) + 1 if dense.size else 0
     lo = np.full((g, 3), np.inf)
     hi = np.full((g, 3), -np.inf)
     for k in range(3):
-        np.minimum.at(lo[:, k], owner, origins[:, k])
-        np.maximum.at(hi[:, k], owner, origins[:, k])
-    return owner, lo, hi
+        np.minimum.at(lo[:, k], dense, origins[:, k])
+        np.maximum.at(hi[:, k], dense, origins[:, k])
+    return dense, lo, hi
 
 
 def _normals(shape: Shape, pts: np.ndarray, d: np.ndarray, h: float) -> np.ndarray:
@@ -231,7 +237,8 @@ def _shade(n: np.ndarray, d: np.ndarray, lit: np.ndarray) -> np.ndarray:
     return np.clip(c, 0, 1)
 
 
-def _shadowed(shape: Shape, box: Box, pts: np.ndarray, fine: float) -> np.ndarray:
+def _shadowed(shape: Shape, box: Box, pts: np.ndarray, fine: float,
+              owner: np.ndarray) -> np.ndarray:
     """1 where the way from ``pts`` (n, 3) to the light crosses the solid, else 0."""
     if not len(pts):
         return np.zeros(0)
@@ -240,12 +247,13 @@ def _shadowed(shape: Shape, box: Box, pts: np.ndarray, fine: float) -> np.ndarra
     # point is a blocker.
     far = 4 * max(box.size) + 10
     origins = pts + far * light
-    hit, t = first_hits(shape, origins, -light, box, fine * 2)
+    # Neighbouring pixels' shadow rays are walked as beams first, like primary rays.
+    hit, t = first_hits(shape, origins, -light, box, fine * 4, _group(owner, origins))
     return (hit & (t < far - fine)).astype(float)
 
 
 def _plate(origins: np.ndarray, d: np.ndarray, bed: tuple[float, float], box: Box, fine: float,
-           shadow_of: Shape | None) -> tuple[np.ndarray, np.ndarray]:
+           shadow_of: Shape | None, owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The build plate slab under z = 0: which rays meet it and their colours."""
     slab = Box.of((0.0, 0.0, -PLATE_THICKNESS), (bed[0], bed[1], 0.0))
     t0, t1 = ray_box(origins, d, slab)
@@ -266,7 +274,8 @@ def _plate(origins: np.ndarray, d: np.ndarray, bed: tuple[float, float], box: Bo
         shade = np.zeros(len(p))
         cand = np.nonzero(on & top)[0]
         if cand.size:
-            shade[cand] = _shadowed(shadow_of, box, p[cand] + np.array([0, 0, 1e-3]), fine)
+            shade[cand] = _shadowed(shadow_of, box, p[cand] + np.array([0, 0, 1e-3]), fine,
+                                    owner[cand])
         rgb = rgb * (1 - 0.35 * shade)[:, None]
     return on, rgb
 
