@@ -9,11 +9,11 @@ from pathlib import Path
 
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.raster.cli_format import write_cli
+from slicer.raster.cli_format import CliResult, write_cli
 from slicer.raster.placement import plan_layers
 from slicer.raster.settings import RasterProfile
-from slicer.raster.sl1 import write_sl1
-from slicer.raster.stack import write_png_stack
+from slicer.raster.sl1 import Sl1Result, write_sl1
+from slicer.raster.stack import StackResult, write_png_stack
 
 __all__ = ["FORMATS", "RasterResult", "default_extension", "output_format", "slice_raster"]
 
@@ -30,10 +30,21 @@ StageProgress = Callable[[str, int, int], None]
 
 @dataclass(frozen=True)
 class RasterResult:
-    """A one-line summary of what was written, and warnings for the user."""
+    """What was written: the writer's own result, a one-line summary, warnings for the user."""
 
+    detail: StackResult | CliResult | Sl1Result
     summary: str
     warnings: tuple[str, ...]
+
+    @property
+    def layers(self) -> int:
+        """Number of layers written."""
+        return self.detail.layers
+
+    @property
+    def islands(self) -> dict[int, int]:
+        """Regions starting in mid-air per layer index (SL1 output only, else empty)."""
+        return self.detail.islands if isinstance(self.detail, Sl1Result) else {}
 
 
 def default_extension(process: str) -> str:
@@ -87,21 +98,22 @@ def slice_raster(shape: Shape, profile: RasterProfile, out: Path, *, name: str =
 
     meta = {"profile": profile.name, "process": profile.process, "model": name}
     warnings: list[str] = []
+    detail: StackResult | CliResult | Sl1Result
     if kind == "stack":
-        r = write_png_stack(shape, plan, out, pitch=lay.pixel_pitch, antialias=antialias,
+        detail = r = write_png_stack(shape, plan, out, pitch=lay.pixel_pitch, antialias=antialias,
                             tile=lay.tile, max_px=profile.machine.max_image_px, meta=meta,
                             progress=stage)
         summary = (f"{out}: {r.layers} layers of {r.width} x {r.height} px at "
                    f"{lay.pixel_pitch:g} mm, solid {r.solid_mm3 / 1000:.2f} cm^3")
     elif kind == "cli":
         day = (timestamp or dt.datetime.now(dt.UTC)).date()
-        c = write_cli(shape, plan, out, scan=profile.scan, cli=profile.cli,
+        detail = c = write_cli(shape, plan, out, scan=profile.scan, cli=profile.cli,
                       pitch=lay.pixel_pitch, binary=binary, date=day, progress=stage)
         summary = (f"{out}: {c.layers} layers, {c.polylines} contours "
                    f"({c.contour_mm / 1000:.2f} m), {c.hatches} hatches "
                    f"({c.hatch_mm / 1000:.2f} m)")
     else:
-        s = write_sl1(shape, plan, out, profile, name=name, antialias=antialias,
+        detail = s = write_sl1(shape, plan, out, profile, name=name, antialias=antialias,
                       timestamp=timestamp, progress=stage)
         hours, rest = divmod(round(s.print_time_s), 3600)
         summary = (f"{out}: {s.layers} layers, resin {s.used_ml:.2f} ml, estimated print "
@@ -110,4 +122,4 @@ def slice_raster(shape: Shape, profile: RasterProfile, out: Path, *, name: str =
             warnings.append(f"{sum(s.islands.values())} islands start in mid-air and need "
                             f"supports (frepslice adds none): layers "
                             f"{_ranges(sorted(s.islands))}")
-    return RasterResult(summary, tuple(warnings))
+    return RasterResult(detail, summary, tuple(warnings))
