@@ -146,13 +146,20 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
     if areas:
         inner = edge
         infill_edge = areas[-1]
+        small = min_width * min_width  # less left over than this: no line fits
         if thin_walls:
-            thin = region.difference(areas[0].buffer(we / 2, **_MITRE))
-            extra += centerlines(opening(thin, min_width / 2), min_width, wmax, Feature.GAP_FILL)
+            printed = areas[0].buffer(we / 2, **_MITRE)
+            if region.area - printed.area > small:
+                thin = region.difference(printed)
+                extra += centerlines(opening(thin, min_width / 2), min_width, wmax,
+                                     Feature.GAP_FILL)
         if gap_fill:
             for k in range(1, len(areas)):
                 inside_prev = areas[k - 1].buffer(-(we if k == 1 else width) / 2, **_MITRE)
-                gap = inside_prev.difference(areas[k].buffer(width / 2, **_MITRE))
+                printed = areas[k].buffer(width / 2, **_MITRE)
+                if inside_prev.area - printed.area <= small:
+                    continue
+                gap = inside_prev.difference(printed)
                 extra += centerlines(opening(gap, min_width / 2), min_width, wmax,
                                      Feature.GAP_FILL)
             if len(areas) < count:
