@@ -223,7 +223,9 @@ def _check_volume(mesh: Any, name: str) -> None:
     if float(min(ext)) <= 1e-9 * max(float(max(ext)), 1e-300):
         raise MeshError(f"{name}: the mesh has no volume (it is flat: extents "
                         f"{ext[0]:g} x {ext[1]:g} x {ext[2]:g} mm)")
-    if mesh.is_watertight and abs(mesh.volume) <= 1e-9 * float(np.prod(ext)):
+    with np.errstate(all="ignore"):
+        volume = abs(float(mesh.volume))
+    if mesh.is_watertight and not volume > 1e-9 * float(np.prod(ext)):
         raise MeshError(f"{name}: the mesh has no volume (its faces enclose nothing)")
 
 

@@ -105,7 +105,9 @@ def repair_mesh(mesh: Any, name: str, *, max_hole: float | None = None,
     filled, left = _fill(mesh, boundary_loops(np.asarray(mesh.faces)),
                          0.2 * diag if max_hole is None else max_hole)
     inverted = False
-    if mesh.is_winding_consistent and mesh.volume < 0:
+    with np.errstate(all="ignore"):  # a flat mesh has zero volume: refused by the caller
+        volume = float(mesh.volume)
+    if mesh.is_winding_consistent and volume < 0:
         mesh.invert()
         inverted = True
     return _report(mesh, name, merged, removed, flipped, inverted, filled, left)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -13,7 +14,11 @@ from shapely.ops import unary_union
 
 from slicer.contours import rings_to_polygons
 
-__all__ = ["MeshSection", "MeshSlicer", "chain_segments", "cut_segments"]
+if TYPE_CHECKING:
+    from slicer.layers import LayerStack
+
+__all__ = ["MeshSection", "MeshSlicer", "affected_layers", "chain_segments", "close_gaps",
+           "cut_segments", "mesh_notes", "rings_by_winding"]
 
 log = logging.getLogger("frep.mesh")
 
@@ -181,11 +186,13 @@ def _walk(m: int, partner: list[int], xy: np.ndarray) -> Chains:
 
 
 def close_gaps(chains: Chains, tol: float) -> tuple[Chains, int, int]:
-    """Join open chains end to end across gaps up to ``tol`` mm, nearest first.
+    """Join open chains end to end: across gaps up to ``tol`` mm, then across openings.
 
-    Returns the chains with the joined ones as rings, the number of gaps closed,
-    and the number of chains still open (closed by a straight chord, so the
-    layer keeps its area; the caller reports them).
+    Ends closer than ``tol`` are joined nearest first (gaps). Ends still free
+    are then joined nearest first between different groups of chains, and each
+    group's last two ends to each other (chords: straight cuts across a hole
+    the mesh left open, so the layer keeps a closed region; the caller reports
+    them). Returns the chains, all closed, and the counts of gaps and chords.
     """
     if not chains.open:
         return chains, 0, 0
@@ -194,39 +201,47 @@ def close_gaps(chains: Chains, tol: float) -> tuple[Chains, int, int]:
     d = np.linalg.norm(ends[:, None] - ends[None], axis=2)
     np.fill_diagonal(d, np.inf)
     link = [-1] * len(ends)
-    pairs = np.argwhere(np.triu(d <= tol))
-    for a, b in sorted(pairs.tolist(), key=lambda ab: d[ab[0], ab[1]]):
+    group = list(range(len(parts)))
+
+    def find(i: int) -> int:
+        while group[i] != i:
+            group[i] = group[group[i]]
+            i = group[i]
+        return i
+
+    pairs = sorted(np.argwhere(np.triu(np.isfinite(d))).tolist(), key=lambda ab: d[ab[0], ab[1]])
+    gaps = chords = 0
+    for a, b in pairs:  # gaps first, any chains
+        if d[a, b] > tol:
+            break
         if link[a] < 0 and link[b] < 0:
             link[a], link[b] = b, a
+            group[find(a // 2)] = find(b // 2)
+            gaps += 1
+    for a, b in pairs:  # then across openings, joining separate groups
+        if link[a] < 0 and link[b] < 0 and find(a // 2) != find(b // 2):
+            link[a], link[b] = b, a
+            group[find(a // 2)] = find(b // 2)
+            chords += 1
+    free = [e for e in range(len(ends)) if link[e] < 0]
+    for a, b in zip(free[::2], free[1::2], strict=True):  # one group left: close it
+        link[a], link[b] = b, a
+        chords += 1
     rings, fwd = list(chains.rings), list(chains.forward)
     used = [False] * len(parts)
-    gaps = 0
-    chords = 0
     for start in range(len(parts)):
         if used[start]:
             continue
-        # Back from this chain's head to the first chain of its group (or round a cycle).
         e = 2 * start
-        while link[e] >= 0 and link[e] // 2 != start:
-            e = link[e] ^ 1
         seq: list[np.ndarray] = []
         along = 0
-        closed = False
-        while True:
+        while not used[e // 2]:
             c = e // 2
             used[c] = True
             seq.append(parts[c] if e % 2 == 0 else parts[c][::-1])
             along += chains.open_forward[c] * (1 if e % 2 == 0 else -1)
-            nxt = link[e ^ 1]
-            if nxt < 0:
-                break
-            gaps += 1
-            if used[nxt // 2]:
-                closed = True
-                break
-            e = nxt
+            e = link[e ^ 1]
         ring = np.vstack(seq)
-        chords += not closed
         rings.append(np.vstack((ring, ring[:1])))
         fwd.append(along >= 0)
     return Chains(rings, fwd, [], []), gaps, chords
@@ -326,3 +341,32 @@ class MeshSlicer:
                  if len(r) >= 4]
         polys = rings_by_winding(rings) if self.oriented else rings_to_polygons(rings)
         return MeshSection(polys, gaps, chords)
+
+
+def affected_layers(shape: object, stack: LayerStack) -> list[int]:
+    """Indices of the layers whose plane crosses a hole the mesh repair left open."""
+    repair = getattr(shape, "repair", None)
+    if repair is None or not repair.open_z:
+        return []
+    dz = stack.placement.offset[2]
+    return [layer.index for layer in stack.layers
+            if any(lo <= layer.z - layer.height / 2 - dz <= hi for lo, hi in repair.open_z)]
+
+
+def mesh_notes(shape: object, stack: LayerStack) -> list[str]:
+    """Lines for the user about a sliced mesh: its repairs and the layers open holes touch."""
+    repair = getattr(shape, "repair", None)
+    if repair is None:
+        return []
+    notes = repair.notes()
+    layers = affected_layers(shape, stack)
+    if layers:
+        spans: list[list[int]] = []
+        for i in layers:
+            if spans and spans[-1][1] == i - 1:
+                spans[-1][1] = i
+            else:
+                spans.append([i, i])
+        text = ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in spans)
+        notes.append(f"{repair.name}: layers {text} cross holes left open")
+    return notes
