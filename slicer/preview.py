@@ -9,7 +9,7 @@ from PIL import Image, ImageDraw
 
 from slicer.gcode_read import Extrusions
 
-__all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_layer", "legend_rows", "parse_layer_spec"]
+__all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_bitmap", "draw_layer", "legend_rows", "parse_layer_spec"]
 
 #: Feature colours, close to what PrusaSlicer's preview uses so users recognise them.
 COLOURS: dict[str, tuple[int, int, int]] = {
@@ -145,3 +145,33 @@ def contact_sheet(images: Sequence[Image.Image], columns: int | None = None) -> 
     for k, im in enumerate(images):
         sheet.paste(im, ((k % cols) * w, (k // cols) * h))
     return sheet
+
+
+def draw_bitmap(bitmap: Image.Image, pitch: float, index: int, z: float,
+                size: int = 800) -> Image.Image:
+    """Draw one layer of a bitmap stack to scale: solid dark on white, label and scale bar.
+
+    Parameters
+    ----------
+    bitmap : Image
+        The layer image as stored (row 0 the +y edge), any mode; non-zero is solid.
+    pitch : float
+        Millimetres per pixel.
+    """
+    margin = 30
+    grey = bitmap.convert("L")
+    w, h = grey.size
+    scale = (size - 2 * margin) / max(w, h, 1)  # screen pixels per bitmap pixel
+    shown = grey.resize((max(1, round(w * scale)), max(1, round(h * scale))),
+                        Image.Resampling.NEAREST if scale >= 1 else Image.Resampling.BOX)
+    img = Image.new("RGB", (size, size), BACKGROUND)
+    ink = Image.new("RGB", shown.size, COLOURS["External perimeter"])
+    img.paste(ink, (margin, size - margin - shown.height), shown)
+    d = ImageDraw.Draw(img)
+    d.text((8, 6), f"layer {index}   z = {z:.3f} mm", fill=(0, 0, 0))
+    mm_px = scale / pitch
+    bar = _nice_length(max(w, h) * pitch)
+    bx, by = margin, size - 12
+    d.line([(bx, by), (bx + bar * mm_px, by)], fill=(0, 0, 0), width=3)
+    d.text((bx + bar * mm_px + 6, by - 6), f"{bar:g} mm", fill=(0, 0, 0))
+    return img

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import io
+import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 from PIL import Image
@@ -12,7 +15,7 @@ from PIL import Image
 from slicer.gcode_read import Extrusions, read_extrusions
 from slicer.models import ModelError, load_model
 from slicer.pipeline import slice_model
-from slicer.preview import contact_sheet, draw_layer, parse_layer_spec
+from slicer.preview import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec
 from slicer.settings import apply_overrides, load_profile
 
 __all__ = ["add_commands", "write_previews"]
@@ -54,13 +57,40 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
     def draw(i: int) -> Image.Image:
         return draw_layer(layers[i], bounds, size, travel, categories=cats)
 
+    return _write_set(out, chosen, draw)
+
+
+def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[Path]:
+    """Draw layers of a bitmap stack (a .zip with ``manifest.json``) to ``out``."""
+    try:
+        with zipfile.ZipFile(stack) as zf:
+            manifest = json.loads(zf.read("manifest.json"))
+            if manifest.get("format") != "frepslice-bitmap-stack":
+                raise ModelError(f"{stack}: not a bitmap stack (manifest format "
+                                 f"{manifest.get('format')!r})")
+            layers = manifest["layers"]
+            pitch = float(manifest["pixel_pitch_mm"])
+            try:
+                chosen = parse_layer_spec(spec, len(layers))
+            except ValueError as exc:
+                raise ModelError(f"--layers {spec}: {exc}") from None
+
+            def draw(i: int) -> Image.Image:
+                entry = layers[i]
+                with Image.open(io.BytesIO(zf.read(entry["file"]))) as bmp:
+                    return draw_bitmap(bmp, pitch, int(entry["index"]), float(entry["z_mm"]),
+                                       size)
+
+            return _write_set(out, chosen, draw)
+    except (KeyError, ValueError, zipfile.BadZipFile) as exc:
+        raise ModelError(f"{stack}: not a readable bitmap stack ({exc})") from None
+
+
+def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignore[no-untyped-def]
     if out.suffix.lower() == ".png":
         if not out.parent.exists():
             raise ModelError(f"{out}: the output folder does not exist")
-        if len(chosen) == 1:
-            img = draw(chosen[0])
-        else:
-            img = contact_sheet([draw(i) for i in chosen])
+        img = draw(chosen[0]) if len(chosen) == 1 else contact_sheet([draw(i) for i in chosen])
         _save_png(img, out)
         return [out]
     out.mkdir(parents=True, exist_ok=True)
@@ -73,8 +103,15 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
 
 
 def cmd_preview(args: argparse.Namespace) -> int:
-    """Preview a model (sliced first) or a G-code file."""
+    """Preview a model (sliced first), a G-code file or a bitmap stack."""
     src = Path(args.input)
+    if src.suffix.lower() == ".zip":
+        if not src.is_file():
+            raise ModelError(f"{src}: no such bitmap stack")
+        written = write_bitmap_previews(src, Path(args.output), args.layers, args.size)
+        print(f"wrote {len(written)} image(s): {written[0]}"
+              + (" ..." if len(written) > 1 else ""))
+        return 0
     if src.suffix.lower() in GCODE_SUFFIXES:
         if not src.is_file():
             raise ModelError(f"{src}: no such G-code file")
@@ -95,7 +132,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     """Add ``preview`` to the main parser."""
     p = sub.add_parser("preview", help="draw layers of a model or G-code file to PNG",
                        description="Draw toolpaths layer by layer, coloured by feature type.")
-    p.add_argument("input", help="a .gcode file (any slicer's) or a model (sliced first)")
+    p.add_argument("input", help="a .gcode file (any slicer's), a bitmap stack .zip, or a "
+                                 "model (sliced first)")
     p.add_argument("-o", "--output", required=True,
                    help="a .png file (one layer or a contact sheet) or a folder")
     p.add_argument("--layers", default="every:10",

@@ -149,3 +149,32 @@ def test_support_and_bridge_reach_the_legend(annotation, category):
     rows = legend_rows(layer.categories, travel=True)
     assert rows == [(category, COLOURS[category]), ("Travel", TRAVEL)]
     assert legend_rows(layer.categories, travel=False) == [(category, COLOURS[category])]
+
+
+def test_bitmap_stack_preview_draws_layers_to_scale(tmp_path):
+    import json
+    import zipfile
+
+    from slicer.preview_cli import write_bitmap_previews
+
+    stack = tmp_path / "ball.zip"
+    r = subprocess.run([sys.executable, "-m", "slicer", "slice", "gallery:sphere", "-p",
+                        "sls-generic", "-o", str(stack)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(stack) as zf:
+        manifest = json.loads(zf.read("manifest.json"))
+    mid = len(manifest["layers"]) // 2
+    entry = manifest["layers"][mid]
+    size = 300
+    (out,) = write_bitmap_previews(stack, tmp_path / "mid.png", str(mid), size)
+    img = np.asarray(Image.open(out).convert("RGB"))
+    assert img.shape == (size, size, 3)
+    solid = np.all(img == COLOURS["External perimeter"], axis=2)
+    w, h = manifest["image_size_px"]
+    mm_px = (size - 60) / max(w, h) / manifest["pixel_pitch_mm"]
+    assert solid.sum() / mm_px ** 2 == pytest.approx(entry["area_mm2"], rel=0.03)
+    assert entry["area_mm2"] == pytest.approx(math.pi * (100 - (entry["z_sampled_mm"] - 10) ** 2),
+                                              rel=0.02)
+    folder = tmp_path / "layers"
+    written = write_bitmap_previews(stack, folder, "0,5", 120)
+    assert [p.name for p in written] == ["layer_0000.png", "layer_0005.png"]
