@@ -322,7 +322,7 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: _Nozzle, scale: float
             wr.out.append(_bed_temp(wr.flavor, t.bed) + " ; after the first layer")
     layer_fan = c.fan_speed if plan.index >= c.disable_fan_first_layers else 0.0
     wr.fan(layer_fan)
-    feature = None
+    feature, width = None, 0.0
     groups = [(None, plan.skirt)] + [(isl, isl.paths) for isl in (*plan.support, *plan.islands)]
     rc = profile.retraction
     for island, paths in groups:
@@ -341,10 +341,12 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: _Nozzle, scale: float
             short = math.hypot(start[0] - here[0], start[1] - here[1]) < rc.min_travel
             wr.travel(route if route is not None else np.array([here, start]),
                       retract=route is None and not (short and state.extruded))
-            if path.feature is not feature:
-                feature = path.feature
-                wr.out.append(f";TYPE:{feature.value}")
-                wr.out.append(f";WIDTH:{path.width:.3f}")
+            if path.feature is not feature or abs(path.width - width) > 5e-4:
+                if path.feature is not feature:
+                    feature = path.feature
+                    wr.out.append(f";TYPE:{feature.value}")
+                width = path.width
+                wr.out.append(f";WIDTH:{width:.3f}")
             if path.feature is Feature.BRIDGE_INFILL or path.feature is \
                     Feature.OVERHANG_PERIMETER:
                 wr.fan(c.bridge_fan_speed if plan.index >= c.disable_fan_first_layers else 0)
