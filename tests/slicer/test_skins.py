@@ -1,0 +1,87 @@
+"""Skins: top and bottom solid layers, monotonic solid infill, sliver-free slopes, bridges."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import frep
+from tests.slicer.test_walls import assert_flow, assert_inside, read_moves, slice_with
+
+
+def _kinds(moves, layer):
+    return {m.feature for m in moves if m.layer == layer and m.de > 0}
+
+
+def test_top_and_bottom_layers_are_solid():
+    prof, result, moves = slice_with(frep.box((20, 20, 4)), "top_layers=3", "bottom_layers=2")
+    n = len(result.layers.layers)
+    for i in range(n):
+        kinds = _kinds(moves, i)
+        if i < 2 or i >= n - 3:
+            assert "Internal infill" not in kinds
+            assert kinds & {"Solid infill", "Top solid infill"}
+        else:
+            assert "Internal infill" in kinds and "Solid infill" not in kinds
+    assert _kinds(moves, n - 1) >= {"Top solid infill"}
+    assert_flow(moves, prof)
+    assert_inside(result, moves)
+
+
+@pytest.mark.parametrize("pattern", ["monotonic", "rectilinear"])
+def test_solid_pattern(pattern):
+    prof, result, moves = slice_with(frep.box((20, 20, 1)), f"solid_pattern={pattern}")
+    lines = [p for p in result.toolpaths.layers[2].islands[0].paths
+             if p.feature.value == "Solid infill"]
+    a = math.radians(prof.print.infill_angle)
+    across = np.array([-math.sin(a), math.cos(a)])
+    offsets = np.array([float(p.points[0] @ across) for p in lines])
+    steps = np.diff(offsets)
+    if pattern == "monotonic":
+        assert np.all(steps > 0) or np.all(steps < 0)  # strictly across the area
+    assert len(lines) > 30
+    assert_flow(moves, prof)
+
+
+def test_sloped_skins_have_no_slivers():
+    prof, result, moves = slice_with(frep.sphere(10))
+    w = prof.print.extrusion_width
+    solid = [m for m in moves if 80 <= m.layer <= 97 and m.de > 0
+             and m.feature in ("Solid infill", "Top solid infill")]
+    short = [m for m in solid if m.length < w]
+    # Lines across narrow rings would all be shorter than a width; a few short
+    # chords remain where a wide ring's lines meet its curved edge.
+    assert solid and len(short) / len(solid) < 0.2
+    assert_inside(result, moves)
+
+
+def _bridge_model():
+    pillars = frep.box((3, 10, 5), (-8.5, 0, 2.5)) | frep.box((3, 10, 5), (8.5, 0, 2.5))
+    return pillars | frep.box((20, 10, 1.4), (0, 0, 5.7))
+
+
+def test_bridges_span_the_gap_with_bridge_flow_speed_and_fan():
+    prof, result, moves = slice_with(_bridge_model(), "fan_speed=0.5", "bridge_fan_speed=1.0")
+    bridge = [m for m in moves if m.feature == "Bridge infill" and m.de > 0]
+    assert bridge
+    layers = {m.layer for m in bridge}
+    assert layers == {25}  # the first layer of the deck, above z = 5
+    for m in bridge:
+        assert abs(m.x - m.x0) > 5 * abs(m.y - m.y0)  # pillar to pillar, along x
+        assert m.f == pytest.approx(prof.speed.bridge * 60)
+        assert m.width == pytest.approx(prof.machine.nozzle_diameter, abs=1e-3)
+    assert_flow(moves, prof)
+    fan, feature, layer = 0, None, -1
+    for line in result.gcode.text().splitlines():
+        if line.startswith("M106 S"):
+            fan = int(line.split()[1][1:])
+        elif line.startswith("M107"):
+            fan = 0
+        elif line.startswith(";TYPE:"):
+            feature = line[6:]
+        elif line.startswith(";LAYER:"):
+            layer = int(line[7:])
+        elif line.startswith("G1 X") and " E" in line and layer >= 1:
+            assert fan == (255 if feature == "Bridge infill" else 128), (layer, feature)
