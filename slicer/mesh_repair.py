@@ -24,8 +24,9 @@ def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
         Each loop's vertices; the edge ``loop[i] -> loop[i + 1]`` runs as in its face.
     """
     edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    und = np.sort(edges, axis=1)
-    _, inv, counts = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    nv = int(faces.max()) + 1 if len(faces) else 0
+    und = np.minimum(edges[:, 0], edges[:, 1]) * nv + np.maximum(edges[:, 0], edges[:, 1])
+    _, inv, counts = np.unique(und, return_inverse=True, return_counts=True)
     lone = edges[counts[inv.reshape(-1)] == 1]
     if len(lone) == 0:
         return []
