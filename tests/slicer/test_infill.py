@@ -1,0 +1,73 @@
+"""Sparse infill patterns: density, containment, overlap with the innermost perimeter."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, box
+
+import frep
+from slicer.infill import fill_pattern
+from slicer.toolpaths import Feature
+from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
+
+PATTERNS = ["rectilinear", "grid", "triangles", "honeycomb", "concentric", "gyroid"]
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+@pytest.mark.parametrize("density", [0.1, 0.25, 0.6])
+def test_pattern_covers_its_density(pattern, density):
+    area = box(0, 0, 30, 30)
+    w = 0.45
+    # A gyroid's sections vary with height: average over one period.
+    zs = np.linspace(0, 2.45 * w / density, 8, endpoint=False) if pattern == "gyroid" else [1.3]
+    covered = []
+    grown = area.buffer(1e-6)
+    for z in zs:
+        paths = fill_pattern(area, pattern, density, w, 45.0, 3, float(z), (0.0, 0.0))
+        covered.append(sum(p.length for p in paths) * w / area.area)
+        assert all(grown.covers(Point(*q)) for p in paths for q in p.points)
+    assert np.mean(covered) == pytest.approx(density, rel=0.1)
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_patterns_in_a_print(pattern):
+    prof, result, moves = slice_with(frep.cylinder(8, 3), f"infill_pattern={pattern}",
+                                     "infill_density=0.3")
+    sparse = [m for m in moves if m.feature == "Internal infill" and m.de > 0]
+    assert sparse
+    assert_flow(moves, prof)
+    assert_inside(result, moves)
+
+
+def test_gyroid_changes_with_height():
+    area = box(0, 0, 20, 20)
+    a = fill_pattern(area, "gyroid", 0.2, 0.45, 0, 0, 0.3, (0, 0))
+    b = fill_pattern(area, "gyroid", 0.2, 0.45, 0, 1, 1.5, (0, 0))
+    pa = np.vstack([p.points for p in a])
+    pb = np.vstack([p.points for p in b])
+    assert pa.shape != pb.shape or not np.allclose(pa, pb)
+
+
+@pytest.mark.parametrize("overlap", [0.0, 0.25, 0.5])
+def test_infill_overlaps_the_innermost_perimeter_by_the_fraction(overlap):
+    r = 8.0
+    prof, result, moves = slice_with(frep.cylinder(r, 2), f"infill_overlap={overlap}",
+                                     "infill_pattern=rectilinear")
+    cx, cy = prof.machine.bed_x / 2, prof.machine.bed_y / 2
+    w, n = prof.print.extrusion_width, prof.print.perimeters
+    inner_edge = r - n * w  # the inner edge of the innermost perimeter
+    reach = max(math.hypot(m.x - cx, m.y - cy) for m in moves
+                if m.feature == "Internal infill" and m.de > 0)
+    assert reach == pytest.approx(inner_edge + overlap * w, abs=0.03)
+
+
+def test_lines_are_ordered_to_shorten_travel():
+    area = box(0, 0, 30, 30)
+    paths = fill_pattern(area, "rectilinear", 0.2, 0.45, 0.0, 0, 0.2, (0.0, 0.0))
+    hops = [float(np.hypot(*(b.points[0] - a.points[-1]))) for a, b in zip(paths, paths[1:])]
+    # Nearest-end order: each next line starts one spacing from where the last ended.
+    assert max(hops) < 0.45 / 0.2 * 1.5
+    assert all(p.feature is Feature.INTERNAL_INFILL for p in paths)
