@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -13,7 +16,7 @@ import shapely
 from shapely.geometry import MultiPolygon
 
 import frep
-from frep import gallery
+from frep import gallery, jit
 from frep.expr import BinOp, UnOp, X, Y, Z, binary, unary
 from frep.shape import Shape
 from slicer.adaptive import sample_adaptive
@@ -68,10 +71,13 @@ def bench_model(name: str, shape: Shape, pitch: float, dense_layers: int) -> dic
     zs = np.linspace(bbox.lo[2] + 1.0, bbox.hi[2] - 1.0, dense_layers)
     grid0 = lattice(bbox, float(zs[0]), pitch)
     dense_samples = grid0.nx * grid0.ny
-    t_dense, t_adapt, ev, haus = [], [], [], []
+    t_dense, t_adapt, t_numpy, ev, haus = [], [], [], [], []
     for z in zs:
         td, d = _time(lambda z=z: section(shape, bbox, float(z), pitch, sampler="dense"))
         ta, a = _time(lambda z=z: section(shape, bbox, float(z), pitch))
+        with jit.use(False):
+            tn, _ = _time(lambda z=z: section(shape, bbox, float(z), pitch))
+        t_numpy.append(tn)
         ev.append(sample_adaptive(shape.tape, lattice(bbox, float(z), pitch)).evaluated)
         t_dense.append(td)
         t_adapt.append(ta)
@@ -84,6 +90,7 @@ def bench_model(name: str, shape: Shape, pitch: float, dense_layers: int) -> dic
         "layers": len(stack.layers),  # type: ignore[attr-defined]
         "dense_ms": 1e3 * statistics.median(t_dense),
         "adapt_ms": 1e3 * statistics.median(t_adapt),
+        "numpy_ms": 1e3 * statistics.median(t_numpy),
         "dense_samples": dense_samples,
         "adapt_frac": statistics.mean(ev) / dense_samples,
         "haus_pitch": max(haus) / pitch,
@@ -120,6 +127,40 @@ def thin_features(pitch: float) -> list[tuple[str, float, float]]:
     return out
 
 
+_STARTUP = """
+import time
+t = time.perf_counter()
+import numpy as np
+import frep
+from frep.eval_array import evaluate_xyz
+from frep.eval_interval import evaluate_interval
+tape = (frep.sphere(2.0) | frep.torus(3.0, 1.0)).tape
+a = np.linspace(-3, 3, 1000)
+evaluate_xyz(tape, a, a, a)
+t1 = time.perf_counter()
+evaluate_interval(tape, a, a + 0.1, a, a + 0.1, 0.0, 0.0)
+t2 = time.perf_counter()
+for _ in range(100):
+    evaluate_xyz(tape, a, a, a)
+t3 = time.perf_counter()
+for _ in range(100):
+    evaluate_interval(tape, a, a + 0.1, a, a + 0.1, 0.0, 0.0)
+t4 = time.perf_counter()
+print(t1 - t, t2 - t1, (t3 - t2) / 100, (t4 - t3) / 100)
+"""
+
+
+def startup() -> list[tuple[float, ...]]:
+    """First and warm call times of both evaluators in fresh processes (twice: the first
+    process may compile and fill the disk cache, the second loads it)."""
+    out = []
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", _STARTUP], capture_output=True, text=True,
+                           check=True, env=dict(os.environ))
+        out.append(tuple(float(v) for v in r.stdout.split()))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--dense-layers", type=int, default=3,
@@ -127,9 +168,15 @@ def main() -> None:
     ap.add_argument("--pitches", type=float, nargs="+", default=[0.05, 0.02])
     args = ap.parse_args()
     print(f"models: {', '.join(models())} (gallery: {', '.join(gallery.names())})")
+    print(f"evaluators: {'numba (frep.jit)' if jit.enabled() else 'numpy'}"
+          f" (numba installed: {jit.AVAILABLE}, FREPSLICE_JIT={os.environ.get('FREPSLICE_JIT')})")
+    for k, (imp, first_iv, warm_d, warm_iv) in enumerate(startup()):
+        print(f"fresh process {k + 1}: import + first dense call {imp:.2f} s, first interval "
+              f"call {first_iv:.3f} s; warm 1000 points {1e3 * warm_d:.3f} ms, "
+              f"1000 boxes {1e3 * warm_iv:.3f} ms")
     head = (f"{'model':15} {'pitch':>5} {'layers':>6} {'dense ms':>9} {'adapt ms':>9} {'ratio':>6} "
             f"{'dense samp':>10} {'adapt %':>8} {'haus/p':>8} {'whole 1t s':>10} "
-            f"{'whole 2t s':>10} {'2t/1t':>6} {'dense est s':>11}")
+            f"{'whole 2t s':>10} {'2t/1t':>6} {'dense est s':>11} {'numpy ms':>9} {'np/this':>7}")
     print(head)
     for name, build in models().items():
         shape = build()
@@ -139,7 +186,8 @@ def main() -> None:
                   f"{r['dense_ms'] / r['adapt_ms']:6.1f} {r['dense_samples']:10d} "
                   f"{100 * r['adapt_frac']:8.2f} {r['haus_pitch']:8.5f} {r['whole_1']:10.2f} "
                   f"{r['whole_2']:10.2f} {r['whole_2'] / r['whole_1']:6.2f} "
-                  f"{r['dense_whole_est']:11.1f}")
+                  f"{r['dense_whole_est']:11.1f} {r['numpy_ms']:9.1f} "
+                  f"{r['numpy_ms'] / r['adapt_ms']:7.2f}")
     for pitch in args.pitches:
         print(f"sphere r=20 analytic error at {pitch} mm: {sphere_error(pitch):.2e} of the pitch")
     for label, width, w, wd in thin_features(0.05):

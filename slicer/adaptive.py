@@ -328,17 +328,18 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     # Edge values from the edge's lower sample to its upper one.
     e_v0 = np.stack((va, vb, vd, va), axis=1)
     e_v1 = np.stack((vb, vc, vc, vd), axis=1)
-    starts, ends = [], []
+    starts, ends, where = [], [], []
     for s in range(2):
-        has = _SEG_COUNT[cases] > s
-        rows = np.flatnonzero(has)
-        starts.append(ids[rows, _SEG_START[cases[rows], s]])
+        rows = np.flatnonzero(_SEG_COUNT[cases] > s)
+        k = _SEG_START[cases[rows], s]
+        starts.append(ids[rows, k])
         ends.append(ids[rows, _SEG_END[cases[rows], s]])
+        where.append(4 * rows + k)
     start, end = np.concatenate(starts), np.concatenate(ends)
-    uniq, first = np.unique(ids.ravel(), return_index=True)
-    crossing = np.isin(uniq, start)
-    uniq, first = uniq[crossing], first[crossing]
-    pts = refine_crossings(tape, grid, uniq, e_v0.ravel()[first], e_v1.ravel()[first], tol)
+    # Every crossing edge starts a segment: refine each once, from its first cell.
+    uniq, first = np.unique(start, return_index=True)
+    at = np.concatenate(where)[first]
+    pts = refine_crossings(tape, grid, uniq, e_v0.ravel()[at], e_v1.ravel()[at], tol)
     pos = pts[np.searchsorted(uniq, start)]
     rings = link_rings(start, end, pos)
     add: list[Polygon] = []

@@ -27,7 +27,6 @@ def backend(request: pytest.FixtureRequest) -> Iterator[str]:
         yield request.param
 
 
-
 class _Extern(Extern):
     """Truthy, as ``frep.tape`` tests ``instr.fn`` for truth (see HFExtern)."""
 
