@@ -90,12 +90,12 @@ def cmd_slice(args: argparse.Namespace) -> int:
         if getattr(args, flag):
             raise ProfileError(f"--{flag}: {source} is an FDM profile, which writes G-code")
     started = time.monotonic()
-    profile = apply_overrides(load_profile(args.profile), args.set)
-    shape, name = load_model(args.model, _hf_options(args))
     out = Path(args.output) if args.output else Path(_default_output(args.model))
     if out.suffix.lower() in _LAYER_FORMATS:
         raise SlicingError(f"{out}: {source} is an FDM profile, which writes G-code; "
                            f"{out.suffix} files need a powder-bed or resin profile")
+    profile = apply_overrides(load_profile(args.profile), args.set)
+    shape, name = load_model(args.model, _hf_options(args))
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
     result = slice_model(shape, profile, keep_position=args.keep_position, name=name,

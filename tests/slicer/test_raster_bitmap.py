@@ -134,3 +134,17 @@ def test_coverage_is_the_area_under_a_straight_edge(d, theta):
     brute = np.mean(px * nx + py * ny <= d)
     got = coverage(np.array([d]), np.array([nx]), np.array([ny]))[0]
     assert got == pytest.approx(brute, abs=0.012)
+
+
+def test_keep_position_keeps_model_coordinates(tmp_path):
+    model = frep.box((10, 6, 2), center=(30, 40, 1))
+    prof = load_raster_profile("sls-generic")
+    out = tmp_path / "k.zip"
+    slice_raster(model, prof, out, keep_position=True)
+    with zipfile.ZipFile(out) as z:
+        man = json.loads(z.read("manifest.json"))
+        img = np.asarray(Image.open(io.BytesIO(z.read("layers/00010.png"))), dtype=bool)
+    assert man["model_offset_mm"] == [0, 0, 0] and man["layer_count"] == 20
+    gx, gy = _centres(man)
+    assert gx[img].min() == pytest.approx(25.025) and gx[img].max() == pytest.approx(34.975)
+    assert gy[img].min() == pytest.approx(37.025) and gy[img].max() == pytest.approx(42.975)
