@@ -434,7 +434,7 @@ def _header(profile: Profile, model_name: str) -> str:
         f"; perimeters = {pr.perimeters}",
         f"; fill_density = {pr.infill_density * 100:g}%",
         f"; fill_pattern = {pr.infill_pattern}",
-        f"; support_material = {pr.support}",
+        f"; support_material = {pr.support_material}",
         f"; resolution = {pr.resolution:g}",
     ]) + "\n"
 

@@ -123,7 +123,7 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
                        ctx.width if ctx.index == 0 and proc.first_layer_width else
                        proc.outer_width,
                        external_first=proc.wall_order == "external-first",
-                       thin_walls=proc.thin_walls, gap_fill=proc.gap_fill,
+                       thin_walls=proc.thin_walls, gap_fill=proc.fill_gaps,
                        min_width=proc.min_line_width, max_width=2 * w)
     out = list(walls.paths)
     if walls.inner.is_empty:

@@ -105,7 +105,7 @@ class Process:
     seam: str = _f("aligned", "where closed loops start",
                    choices=("aligned", "nearest", "rear", "random"))
     thin_walls: bool = _f(True, "print parts narrower than two perimeters as single lines")
-    gap_fill: bool = _f(True, "fill gaps between perimeters with lines of the gap's width")
+    fill_gaps: bool = _f(True, "fill gaps between perimeters with lines of the gap's width")
     min_line_width: float = _f(0.2, "narrowest thin-wall or gap-fill line, mm", lo=0.01, hi=5.0)
     infill_pattern: str = _f("rectilinear", "sparse infill pattern",
                              choices=("rectilinear", "grid", "triangles", "honeycomb",
@@ -119,7 +119,7 @@ class Process:
     bridge_angle: float = _f(-1.0, "bridge direction in degrees (-1: the one that spans "
                              "the gap)", lo=-1, hi=360)
     brim_width: float = _f(0.0, "brim width around the first layer, mm", lo=0, hi=100)
-    support: str = _f("none", "support material",
+    support_material: str = _f("none", "support material",
                       choices=("none", "build-plate", "everywhere"))
     support_angle: float = _f(45.0, "overhangs steeper than this from vertical get support, "
                               "degrees", lo=0, hi=89)

@@ -32,12 +32,19 @@ def overhangs(regions: list[BaseGeometry], height: float, angle: float) -> list[
     """The part of each layer that overhangs more than ``angle`` degrees from vertical.
 
     A point of layer ``i`` overhangs when it lies farther than ``height tan(angle)``
-    outside layer ``i - 1``; the first layer sits on the bed.
+    outside layer ``i - 1``; the result is the part of layer ``i`` outside layer
+    ``i - 1`` within that distance of such points. The first layer sits on the bed.
     """
     reach = height * math.tan(math.radians(angle))
     out: list[BaseGeometry] = [_EMPTY]
     for below, here in zip(regions[:-1], regions[1:], strict=True):
-        out.append(here.difference(below.buffer(reach)) if not here.is_empty else _EMPTY)
+        steep = here.difference(below.buffer(reach)) if not here.is_empty else _EMPTY
+        if steep.is_empty:
+            out.append(_EMPTY)
+            continue
+        # The whole unsupported band next to a steep edge, from the edge below out:
+        # the bands of successive layers then meet, and columns are solid.
+        out.append(steep.buffer(reach * 1.01).intersection(here.difference(below)))
     return out
 
 
@@ -47,7 +54,7 @@ def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
 
 
 def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:
-    """Support areas per layer, bottom up (empty when ``proc.support`` is ``none``).
+    """Support areas per layer, bottom up (empty when ``proc.support_material`` is ``none``).
 
     Columns hang below every overhang, ``support_z_gap`` (in whole layers) under
     it, and stop where they meet the model (``everywhere``); with ``build-plate``
@@ -57,7 +64,7 @@ def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> l
     ``support_interface_layers`` under the model are the dense interface.
     """
     n = len(regions)
-    if proc.support == "none" or n == 0:
+    if proc.support_material == "none" or n == 0:
         return [SupportLayer(_EMPTY, _EMPTY) for _ in range(n)]
     w = proc.extrusion_width
     gap = round(proc.support_z_gap / height)
@@ -74,7 +81,7 @@ def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> l
         col = col.difference(regions[k])  # a column ends on the model
         near = _union(regions[max(0, k - gap):k + gap + 1])
         areas[k] = col.difference(near.buffer(clear))
-    if proc.support == "build-plate":
+    if proc.support_material == "build-plate":
         shadow: BaseGeometry = _EMPTY
         for k in range(n):
             shadow = shadow.union(regions[k]) if not regions[k].is_empty else shadow
