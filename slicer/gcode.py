@@ -165,7 +165,7 @@ class _Writer:
             self.s.fan = speed
 
     def _z(self, z: float) -> None:
-        dz = abs(z - self.s.z)
+        dz = max(abs(z - self.s.z), 0.01)
         self.out.append(f"G1 Z{z:.3f}{self._f(self.p.machine.max_z_speed)}")
         self.log.pause(dz / self.p.machine.max_z_speed, "Layer change")
 
@@ -199,7 +199,8 @@ class _Writer:
         self.s.retracted = False
 
     def lift_to(self, z: float) -> None:
-        self._z(z)
+        hop = self.p.retraction.z_hop if self.s.retracted else 0.0
+        self._z(z + hop)
         self.s.z = z
 
     def travel(self, route: np.ndarray, retract: bool) -> None:
