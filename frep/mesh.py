@@ -21,6 +21,7 @@ from frep.tape import Extern
 __all__ = ["FORMATS", "MeshError", "MeshRepair", "MeshShape", "from_trimesh", "load_mesh"]
 
 log = logging.getLogger("frep.mesh")
+log.addHandler(logging.NullHandler())  # silent unless the application configures logging
 
 #: File suffixes read as meshes (trimesh, or the built-in 3MF reader).
 FORMATS = (".stl", ".obj", ".ply", ".off", ".3mf")
