@@ -18,6 +18,9 @@ __all__ = ["Grid", "Rasterizer", "RasterStats", "coverage"]
 #: Largest tile (pixels on a side) the quadtree starts from.
 TOP_TILE = 256
 
+#: Pixels evaluated per batch, bounding the memory of coordinate arrays.
+BATCH = 1 << 20
+
 
 @dataclass(frozen=True)
 class Grid:
@@ -122,7 +125,9 @@ class Rasterizer:
         out = np.zeros((grid.ny, grid.nx), dtype=np.uint8)
         self.stats.pixels += grid.nx * grid.ny
         if self.tile <= 0:
-            tiles = np.array([[0, 0, max(grid.nx, grid.ny)]], dtype=np.int64)
+            # Every pixel, in tiles that bound the size of the coordinate arrays.
+            ii, jj = np.meshgrid(np.arange(0, grid.nx, TOP_TILE), np.arange(0, grid.ny, TOP_TILE))
+            tiles = np.column_stack((ii.ravel(), jj.ravel(), np.full(ii.size, TOP_TILE)))
         else:
             tiles = self._prune(grid, z, out)
         if len(tiles):
@@ -169,16 +174,23 @@ class Rasterizer:
     def _dense(self, grid: Grid, z: float, tiles: np.ndarray, out: np.ndarray) -> None:
         """Evaluate every pixel of ``tiles`` (i, j, size) and write it into ``out``."""
         for s in np.unique(tiles[:, 2]):
-            group = tiles[tiles[:, 2] == s]
-            offs = np.arange(s)
-            ci = (group[:, 0:1, None] + offs[None, None, :]).repeat(s, axis=1)  # (t, s, s)
-            cj = (group[:, 1:2, None] + offs[None, :, None]).repeat(s, axis=2)
-            ok = (ci < grid.nx) & (cj < grid.ny)
-            ci, cj = ci[ok], cj[ok]
-            x = grid.x0 + (ci + 0.5) * grid.pitch
-            y = grid.y0 + (cj + 0.5) * grid.pitch
-            out[cj, ci] = self._values(x, y, z, grid.pitch)
-            self.stats.evaluated += int(ci.size)
+            same = tiles[tiles[:, 2] == s]
+            per = max(1, BATCH // int(s * s))
+            for k in range(0, len(same), per):
+                self._dense_batch(grid, z, same[k:k + per], int(s), out)
+
+    def _dense_batch(self, grid: Grid, z: float, group: np.ndarray, s: int,
+                     out: np.ndarray) -> None:
+        """Evaluate the pixels of tiles of one size ``s``."""
+        offs = np.arange(s)
+        ci = (group[:, 0:1, None] + offs[None, None, :]).repeat(s, axis=1)  # (t, s, s)
+        cj = (group[:, 1:2, None] + offs[None, :, None]).repeat(s, axis=2)
+        ok = (ci < grid.nx) & (cj < grid.ny)
+        ci, cj = ci[ok], cj[ok]
+        x = grid.x0 + (ci + 0.5) * grid.pitch
+        y = grid.y0 + (cj + 0.5) * grid.pitch
+        out[cj, ci] = self._values(x, y, z, grid.pitch)
+        self.stats.evaluated += int(ci.size)
 
     def _values(self, x: np.ndarray, y: np.ndarray, z: float, pitch: float) -> np.ndarray:
         zz = np.full(x.shape, z)

@@ -46,8 +46,9 @@ def layer_bitmaps(raster: Rasterizer, plan: LayerPlan, grid: Grid,
     mgrid = plan.model_grid(grid)
     for i, z in enumerate(plan.z_model):
         bmp = raster.layer(mgrid, z)
-        if check_edges and (bmp[0].any() or bmp[-1].any() or bmp[:, 0].any()
-                            or bmp[:, -1].any()):
+        # Only the centre's sign is exact: antialiased greys below 128 are estimates.
+        if check_edges and max(bmp[0].max(), bmp[-1].max(), bmp[:, 0].max(),
+                               bmp[:, -1].max()) >= 128:
             raise SlicingError(f"the solid reaches the edge of its layer image at z = "
                                f"{z:.3f} mm: give the model a larger bounding box "
                                "(Shape.bounded)")
