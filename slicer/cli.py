@@ -16,6 +16,7 @@ from frep.errors import FrepError
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
 from slicer.layers import LayerStack, narrow_layers
+from slicer.mesh_section import mesh_notes
 from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
 from slicer.pipeline import slice_model
 from slicer.raster.settings import profile_process
@@ -102,6 +103,8 @@ def cmd_slice(args: argparse.Namespace) -> int:
                          progress=ProgressBar())
     write_atomic(out, result.gcode.text())
     _report_narrow(result.layers, profile.print.extrusion_width)
+    for line in mesh_notes(shape, result.layers):
+        print(f"note: {line}", file=sys.stderr)
     st = result.gcode.stats
     print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
           f"({st.filament_g:.1f} g), estimated print time {format_duration(st.time_s)}, "
@@ -177,10 +180,11 @@ def cmd_gallery(args: argparse.Namespace) -> int:
 def _add_slice(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("slice", help="slice a model to G-code or layer files",
                        description="Slice MODEL (gallery:NAME, a .py file defining 'model', "
-                                   "or a HyperFun .hf file) for a printer profile. FDM "
+                                   "a HyperFun .hf file or a mesh) for a printer profile. FDM "
                                    "profiles write G-code; powder-bed (sls) profiles .cli "
                                    "or .zip (PNG stack); resin (msla) profiles .sl1 or .zip.")
-    p.add_argument("model", help="gallery:NAME, model.py or model.hf")
+    p.add_argument("model", help="gallery:NAME, model.py, model.hf or a mesh "
+                                 "(.stl, .obj, .ply, .off, .3mf)")
     p.add_argument("-p", "--profile", default="prusa-mk3s",
                    help="built-in profile name or TOML file (default: prusa-mk3s)")
     p.add_argument("-o", "--output", help="output file (default: MODEL.gcode, MODEL.cli for "
