@@ -18,14 +18,14 @@ from slicer.pipeline import slice_model
 from slicer.settings import apply_overrides, load_profile
 
 
-def _row(name: str, profile, arcs: bool) -> tuple[str, dict]:
+def _row(name: str, profile, arcs: bool, label: str) -> tuple[str, dict]:
     prof = apply_overrides(profile, ["arc_fitting=true"]) if arcs else profile
     t0 = time.perf_counter()
     result = slice_model(gallery.get(name).build(), prof, name=name)
     dt = time.perf_counter() - t0
     st = result.gcode.stats
     text = result.gcode.text()
-    return (f"{name:<22} {st.layers:>6} {dt:>8.1f} {st.lines:>9} {len(text) / 1e6:>7.2f} "
+    return (f"{label:<22} {st.layers:>6} {dt:>8.1f} {st.lines:>9} {len(text) / 1e6:>7.2f} "
             f"{st.filament_mm / 1000:>7.2f} {st.filament_g:>7.1f} "
             f"{format_duration(st.time_s):>11} {st.retractions:>6}"), \
         {"lines": st.lines, "bytes": len(text)}
@@ -42,11 +42,11 @@ def main() -> None:
     print(f"{'model':<22} {'layers':>6} {'slice s':>8} {'lines':>9} {'MB':>7} "
           f"{'fil m':>7} {'fil g':>7} {'est. time':>11} {'retr':>6}")
     for name in args.models:
-        line, plain = _row(name, profile, False)
+        line, plain = _row(name, profile, False, name)
         print(line, flush=True)
         if args.arcs:
-            line, arcs = _row(name, profile, True)
-            print(line.replace(name, f"  + arcs".ljust(len(name)), 1) +
+            line, arcs = _row(name, profile, True, "  + arcs")
+            print(line +
                   f"   lines x{arcs['lines'] / plain['lines']:.2f}, "
                   f"bytes x{arcs['bytes'] / plain['bytes']:.2f}", flush=True)
 
