@@ -385,7 +385,8 @@ def _expand(template: str, profile: Profile) -> str:
 
 
 def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "model",
-               progress: Callable[[int, int], None] | None = None) -> GcodeProgram:
+               progress: Callable[[int, int], None] | None = None,
+               thumbnails: str = "") -> GcodeProgram:
     """Write ``toolpaths`` as G-code for the profile's firmware, with viewer annotations,
     progress (M73), fan and cooling, and time and filament estimates."""
     state = _Nozzle()
@@ -414,7 +415,8 @@ def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "mo
     filament = sum(w.filament for w in writers)
     fil = profile.filament
     grams = filament * math.pi * fil.diameter ** 2 / 4 / 1000 * fil.density
-    header, start = _header(profile, model_name), _start(profile, len(writers))
+    # Thumbnail comments go first, where printers and print hosts look for them.
+    header, start = thumbnails + _header(profile, model_name), _start(profile, len(writers))
     stats = GcodeStats(len(writers), filament, grams, grams / 1000 * fil.cost, total,
                        sum(w.retractions for w in writers), by_feature)
     end = _end(profile, stats)

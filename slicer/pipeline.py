@@ -11,6 +11,7 @@ from slicer.gcode import GcodeProgram, emit_gcode
 from slicer.layers import LayerStack, slice_layers
 from slicer.plan import plan_layers
 from slicer.settings import Profile
+from slicer.thumbnails import parse_sizes, thumbnail_block
 from slicer.toolpaths import ToolpathStack
 
 __all__ = ["SliceResult", "slice_model"]
@@ -47,7 +48,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
                             nozzle=m.nozzle_diameter)
     _check_skirt(toolpaths, m.bed_x, m.bed_y)
-    gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"))
+    thumbs = thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
+    gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"), thumbnails=thumbs)
     return SliceResult(layers, toolpaths, gcode)
 
 

@@ -205,6 +205,8 @@ class GcodeSettings:
                            "support them)")
     arc_tolerance: float = _f(0.02, "largest distance of an arc from the path it replaces, mm",
                               lo=0.001, hi=1.0)
+    thumbnails: str = _f("", "PNG thumbnails embedded at the top, as WxH,WxH "
+                         "(e.g. 16x16,220x124); empty: none")
 
 
 @dataclass(frozen=True)
@@ -308,6 +310,12 @@ def _validate_whole(source: str, p: Profile) -> Profile:
                            f"diameter ({p.machine.nozzle_diameter:g} mm)")
     if p.print.layer_height >= p.print.extrusion_width:
         raise ProfileError(f"{source} [print] layer_height: must be below extrusion_width")
+    from slicer.thumbnails import parse_sizes  # imported late: it pulls in the renderer
+
+    try:
+        parse_sizes(p.gcode.thumbnails)
+    except ValueError as exc:
+        raise ProfileError(f"{source} [gcode] thumbnails: {exc}") from None
     known = p.values()
     for key in ("start", "end"):
         template = getattr(p.gcode, key)

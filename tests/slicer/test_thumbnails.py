@@ -85,3 +85,31 @@ def test_damaged_blocks_are_errors(block):
     length = int(head.split()[-1])
     with pytest.raises(ValueError, match="base64 characters"):
         read_thumbnails(one.replace(head, head.replace(str(length), str(length + 4))))
+
+
+def test_sliced_gcode_carries_the_profile_thumbnails_first():
+    import io
+
+    from PIL import Image
+
+    import frep
+    from slicer.pipeline import slice_model
+    from slicer.settings import apply_overrides, load_profile
+    from slicer.thumbnails import read_thumbnails
+
+    profile = apply_overrides(load_profile("prusa-mk3s"), ["thumbnails=16x16,64x48"])
+    text = slice_model(frep.sphere(5), profile).gcode.text()
+    assert text.startswith(";\n; thumbnail begin 16x16 ")
+    found = read_thumbnails(text)
+    assert [(w, h) for w, h, _ in found] == [(16, 16), (64, 48)]
+    for w, h, png in found:
+        assert Image.open(io.BytesIO(png)).size == (w, h)
+
+
+def test_bad_thumbnail_sizes_name_the_key():
+    import pytest
+
+    from slicer.settings import ProfileError, apply_overrides, load_profile
+
+    with pytest.raises(ProfileError, match=r"\[gcode\] thumbnails: thumbnail size 'big'"):
+        apply_overrides(load_profile("prusa-mk3s"), ['thumbnails="big"'])
