@@ -334,7 +334,8 @@ def _check_bbox(shape: Shape) -> Box:
 def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
                  bed: tuple[float, float, float], keep_position: bool = False,
                  progress: Progress | None = None, sampler: Sampler = "adaptive",
-                 workers: int | None = None) -> LayerStack:
+                 workers: int | None = None,
+                 first_layer_height: float | None = None) -> LayerStack:
     """Sample ``shape`` layer by layer into a :class:`LayerStack` on the bed.
 
     Parameters
@@ -355,6 +356,8 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     workers : int, optional
         Processes sampling layers at once; default: the CPU count, at most 2.
         The result does not depend on it.
+    first_layer_height : float, optional
+        Thickness of layer 0 (mm); the others are ``layer_height``. Default: the same.
     """
     bbox = _check_bbox(shape)
     _early_size_check(shape, bbox, bed)
@@ -370,8 +373,9 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     if height > bed[2] + 1e-9:
         raise SlicingError(f"the model is {height:.2f} mm tall; the build volume is "
                            f"{bed[2]:g} mm high")
-    count = max(1, math.ceil(height / layer_height - 1e-6))
-    zs = [base + (i + 0.5) * layer_height for i in range(count)]
+    tops, heights = layer_tops(height, layer_height, first_layer_height)
+    count = len(tops)
+    zs = [base + top - h / 2 for top, h in zip(tops, heights, strict=True)]
     raw: list[list[Polygon]] = []
     for polys in _sections(shape, bbox, zs, pitch, sampler, workers):
         raw.append(polys)
@@ -379,13 +383,28 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
             progress(len(raw), count)
     offset = _placement(raw, bed, keep_position, base)
     layers = tuple(
-        Layer(i, (i + 1) * layer_height, layer_height,
+        Layer(i, tops[i], heights[i],
               tuple(affinity.translate(p, offset[0], offset[1]) for p in polys))
         for i, polys in enumerate(raw)
     )
     bounds = _bounds([p for layer in layers for p in layer.regions])
     _check_fits(bounds, bed)
     return LayerStack(layers, Placement(offset), bounds)
+
+
+def layer_tops(height: float, layer_height: float,
+               first_layer_height: float | None = None) -> tuple[list[float], list[float]]:
+    """Top z and thickness of each layer covering ``height`` mm (at least one layer).
+
+    Layer 0 is ``first_layer_height`` thick (default ``layer_height``), the rest
+    ``layer_height``; tops are computed from the count, not accumulated, so they
+    carry no rounding drift.
+    """
+    h0 = layer_height if first_layer_height is None else first_layer_height
+    rest = max(0, math.ceil((height - h0) / layer_height - 1e-6))
+    tops = [h0] + [h0 + (i + 1) * layer_height for i in range(rest)]
+    heights = [h0] + [layer_height] * rest
+    return tops, heights
 
 
 def _sections(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,

@@ -44,7 +44,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     m = profile.machine
     layers = slice_layers(shape, layer_height=profile.print.layer_height,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
-                          keep_position=keep_position, progress=stage("sampling"))
+                          keep_position=keep_position, progress=stage("sampling"),
+                          first_layer_height=profile.print.first_layer_height)
     toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
                             nozzle=m.nozzle_diameter)
     _check_skirt(toolpaths, m.bed_x, m.bed_y)

@@ -86,6 +86,7 @@ class Process:
     """Layers, walls, skins and infill."""
 
     layer_height: float = _f(0.2, "layer height, mm", lo=0.01, hi=2.0)
+    first_layer_height: float = _f(0.2, "height of the first layer, mm", lo=0.01, hi=2.0)
     resolution: float = _f(0.05, "sampling pitch of the model per layer, mm", lo=0.001, hi=1.0)
     extrusion_width: float = _f(0.45, "extrusion width, mm", lo=0.05, hi=5.0)
     perimeters: int = _f(2, "number of perimeters", lo=0, hi=50)
@@ -307,6 +308,9 @@ def _validate_whole(source: str, p: Profile) -> Profile:
                            f"nozzle diameter ({p.machine.nozzle_diameter:g} mm)")
     if p.print.layer_height > p.machine.nozzle_diameter:
         raise ProfileError(f"{source} [print] layer_height: must not exceed the nozzle "
+                           f"diameter ({p.machine.nozzle_diameter:g} mm)")
+    if p.print.first_layer_height > p.machine.nozzle_diameter:
+        raise ProfileError(f"{source} [print] first_layer_height: must not exceed the nozzle "
                            f"diameter ({p.machine.nozzle_diameter:g} mm)")
     if p.print.layer_height >= p.print.extrusion_width:
         raise ProfileError(f"{source} [print] layer_height: must be below extrusion_width")

@@ -71,3 +71,37 @@ def test_keep_position_keeps_coordinates():
 def test_model_errors_say_which(shape, message):
     with pytest.raises(SlicingError, match=message):
         slice_layers(shape, layer_height=0.2, pitch=0.1, bed=BED)
+
+
+def test_first_layer_height():
+    stack = slice_layers(frep.sphere(10), layer_height=0.2, pitch=0.05, bed=BED,
+                         first_layer_height=0.3)
+    zs = [layer.z for layer in stack.layers]
+    assert zs[:3] == pytest.approx([0.3, 0.5, 0.7])
+    assert [layer.height for layer in stack.layers[:2]] == pytest.approx([0.3, 0.2])
+    assert zs[-1] >= 20.0 - 1e-6 and zs[-2] < 20.0
+    # Layer 0 is sampled at its own mid-height, 0.15 mm above the lowest point.
+    r0 = math.sqrt(100 - (10 - 0.15) ** 2)
+    assert stack.layers[0].regions[0].area == pytest.approx(math.pi * r0 * r0, rel=2e-3)
+
+
+def test_first_layer_height_reaches_the_gcode():
+    from slicer.gcode import extrusion_per_mm
+    from slicer.pipeline import slice_model
+    from slicer.settings import apply_overrides, load_profile
+    from tests.gcode_reader import read_gcode
+
+    profile = apply_overrides(load_profile("prusa-mk3s"), ["first_layer_height=0.3",
+                                                           "thumbnails=''"])
+    text = slice_model(frep.box((20, 20, 5)), profile).gcode.text()
+    prog = read_gcode(text)
+    assert [c for c in prog.comments if c.startswith("HEIGHT:")][:2] == ["HEIGHT:0.300",
+                                                                        "HEIGHT:0.200"]
+    first = [m for m in prog.moves if m.layer == 0 and m.de > 0
+             and m.feature == "External perimeter" and math.hypot(m.x - m.x0, m.y - m.y0) > 1]
+    assert first and all(m.z == pytest.approx(0.3) for m in first)
+    layer0 = text.split(";LAYER:0\n")[1].split(";LAYER:1\n")[0]
+    width = float(layer0.split(";TYPE:External perimeter\n;WIDTH:")[1].split()[0])
+    k = extrusion_per_mm(width, 0.3, profile.filament.diameter)
+    ratios = [m.de / math.hypot(m.x - m.x0, m.y - m.y0) for m in first]
+    assert np.median(ratios) == pytest.approx(k, rel=0.02)
