@@ -24,6 +24,7 @@ _LONG_DWELL_CODES = {"G28": None, "G29": 10.0}
 _SILENT_CODES = {
     "G21", "M18", "M84", "M73", "M106", "M107", "M117", "M201", "M203", "M204", "M205",
     "M221", "M300", "M302", "M500", "M108", "M413", "M900", "M907", "G80",
+    "G10", "G11",  # firmware retraction (FWRETRACT)
 }  # fmt: skip
 
 
@@ -327,7 +328,9 @@ class Firmware:
         code = command_word(command)
         params = words(command)
         self.next_keepalive = now + self.settings.keepalive
-        if code in ("G0", "G1"):
+        if code in ("G0", "G1", "G2", "G3"):
+            # Arcs (ARC_SUPPORT) are planned as their chord: the end point is exact,
+            # the move time a slight underestimate.
             self.current = _Running(command, code, _Wait.PLANNER_SLOT)
         elif code in ("G28", "G29", "G4", "M400"):
             dwell = self._dwell_of(code, params)
