@@ -34,6 +34,7 @@ CATEGORY = {
     "skirt": "Skirt/Brim",
     "brim": "Skirt/Brim",
     "bridge infill": "Bridge",
+    "gap fill": "Gap fill",
     "bridge": "Bridge",
     "internal bridge": "Bridge",
     "support interface": "Support interface",

@@ -19,6 +19,7 @@ COLOURS: dict[str, tuple[int, int, int]] = {
     "Solid infill": (150, 84, 204),
     "Top solid infill": (240, 64, 64),
     "Bridge": (77, 128, 186),
+    "Gap fill": (210, 160, 160),
     "Support": (0, 200, 0),
     "Support interface": (0, 110, 0),
     "Skirt/Brim": (0, 135, 135),

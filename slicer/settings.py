@@ -351,12 +351,16 @@ def profile_from_dict(data: dict[str, Any], source: str) -> Profile:
 
 
 def builtin_profiles() -> dict[str, str]:
-    """Names of the built-in profiles mapped to their description (the machine's name)."""
+    """Names of the built-in profiles mapped to their machine's name and process.
+
+    For example ``{"prusa-mk3s": "Original Prusa i3 MK3S (fdm)"}``.
+    """
     out = {}
     for entry in sorted(resources.files("profiles").iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".toml"):
             data = tomllib.loads(entry.read_text(encoding="utf-8"))
-            out[entry.name[:-5]] = str(data.get("machine", {}).get("name", ""))
+            machine = str(data.get("machine", {}).get("name", ""))
+            out[entry.name[:-5]] = f"{machine} ({data.get('process', 'fdm')})"
     return out
 
 
