@@ -99,9 +99,20 @@ def cmd_slice(args: argparse.Namespace) -> int:
     shape, name = load_model(args.model, _hf_options(args))
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
+    preview = Path(args.preview) if args.preview else None
+    if preview is not None:
+        _check_preview(preview, args.preview_layers)
     result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
                          progress=ProgressBar())
-    write_atomic(out, result.gcode.text())
+    text = result.gcode.text()
+    write_atomic(out, text)
+    if preview is not None:
+        from slicer.gcode_read import read_extrusions
+        from slicer.preview_cli import write_previews
+
+        written = write_previews(read_extrusions(text, profile.filament.diameter), preview,
+                                 args.preview_layers, args.preview_size, travel=False)
+        print(f"{preview}: {len(written)} layer preview(s)")
     _report_narrow(result.layers, profile.print.extrusion_width)
     for line in mesh_notes(shape, result.layers):
         print(f"note: {line}", file=sys.stderr)
@@ -116,12 +127,27 @@ def cmd_slice(args: argparse.Namespace) -> int:
 _LAYER_FORMATS = (".cli", ".zip", ".sl1", ".sl1s")
 
 
+def _check_preview(folder: Path, spec: str) -> None:
+    """Refuse a bad --preview folder or layer spec before any slicing is done."""
+    from slicer.preview import parse_layer_spec
+
+    if folder.exists() and not folder.is_dir():
+        raise ModelError(f"--preview {folder}: exists and is not a folder")
+    try:
+        parse_layer_spec(spec, 1_000_000)  # the syntax now; the range once layers are known
+    except ValueError as exc:
+        raise ModelError(f"--preview-layers {spec}: {exc}") from None
+
+
 def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
     from slicer.raster.run import default_extension, output_format, slice_raster
     from slicer.raster.settings import apply_raster_overrides, profile_from_data
 
     started = time.monotonic()
+    if args.preview:
+        raise SlicingError("--preview draws FDM toolpaths; for layer images use "
+                           "'frepslice preview OUT.zip -o sheet.png'")
     profile = apply_raster_overrides(profile_from_data(data, source), args.set)
     shape, name = load_model(args.model, _hf_options(args))
     out = Path(args.output) if args.output else \
@@ -193,6 +219,12 @@ def _add_slice(sub: argparse._SubParsersAction) -> None:
                    help="override a profile setting, e.g. --set infill_density=0.3")
     p.add_argument("--keep-position", action="store_true",
                    help="keep the model's coordinates instead of centring it on the bed")
+    p.add_argument("--preview", metavar="DIR",
+                   help="also draw layer previews (one PNG per layer) into DIR")
+    p.add_argument("--preview-layers", default="all", metavar="SPEC",
+                   help="layers to preview: N, A,B,C, A-B, every:N or all (default all)")
+    p.add_argument("--preview-size", type=int, default=600, metavar="PX",
+                   help="preview image height in pixels (default 600)")
     p.add_argument("--antialias", action="store_true",
                    help="layer images (.zip, .sl1): 8-bit grey edges from each pixel's "
                         "coverage instead of 1-bit pixels")

@@ -178,3 +178,19 @@ def test_bitmap_stack_preview_draws_layers_to_scale(tmp_path):
     folder = tmp_path / "layers"
     written = write_bitmap_previews(stack, folder, "0,5", 120)
     assert [p.name for p in written] == ["layer_0000.png", "layer_0005.png"]
+
+
+def test_slice_writes_layer_previews_beside_the_gcode(tmp_path):
+    run = [sys.executable, "-m", "slicer", "slice", "gallery:sphere"]
+    gcode, folder = tmp_path / "s.gcode", tmp_path / "previews"
+    r = subprocess.run([*run, "-o", str(gcode), "--preview", str(folder),
+                        "--preview-layers", "0-2", "--preview-size", "300",
+                        "--set", "thumbnails=''"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in folder.iterdir())
+    assert names == ["layer_0000.png", "layer_0001.png", "layer_0002.png"]
+    assert Image.open(folder / names[0]).size[1] == 300
+    bad = subprocess.run([*run, "-o", str(tmp_path / "t.gcode"), "--preview", str(folder),
+                          "--preview-layers", "3-1"], capture_output=True, text=True)
+    assert bad.returncode == 1 and "--preview-layers 3-1" in bad.stderr
+    assert not (tmp_path / "t.gcode").exists()
