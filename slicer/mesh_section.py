@@ -18,7 +18,8 @@ if TYPE_CHECKING:
     from slicer.layers import LayerStack
 
 __all__ = ["MeshSection", "MeshSlicer", "affected_layers", "chain_segments", "close_gaps",
-           "cut_segments", "mesh_notes", "rings_by_winding"]
+           "cut_segments", "mesh_notes", "ring_crossings", "rings_by_winding",
+           "self_intersecting_layers"]
 
 log = logging.getLogger("frep.mesh")
 
@@ -279,6 +280,22 @@ def rings_by_winding(rings: list[np.ndarray]) -> list[Polygon]:
     return [orient(p, sign=1.0) for p in out]
 
 
+def ring_crossings(rings: list[np.ndarray]) -> int:
+    """How many rings cross themselves or another ring.
+
+    Sections of a closed, non-self-intersecting mesh are disjoint simple rings;
+    any crossing means overlapping or self-penetrating shells at that height.
+    """
+    lines = [shapely.LineString(r) for r in rings]
+    if not lines:
+        return 0
+    bad = {i for i, ln in enumerate(lines) if not ln.is_simple}
+    tree = shapely.STRtree(lines)
+    a, b = tree.query(lines, predicate="intersects")
+    bad.update(int(i) for i, j in zip(a, b, strict=True) if i != j)
+    return len(bad)
+
+
 def _signed_area(ring: np.ndarray) -> float:
     x, y = ring[:, 0], ring[:, 1]
     return float(0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
@@ -291,6 +308,7 @@ class MeshSection:
     polygons: list[Polygon]
     gaps_closed: int = 0
     open_chains: int = 0
+    crossings: int = 0  # rings that cross themselves or another: the mesh self-intersects
 
 
 @dataclass(frozen=True, eq=False)
@@ -340,7 +358,7 @@ class MeshSlicer:
         rings = [r if f else r[::-1] for r, f in zip(chains.rings, chains.forward, strict=True)
                  if len(r) >= 4]
         polys = rings_by_winding(rings) if self.oriented else rings_to_polygons(rings)
-        return MeshSection(polys, gaps, chords)
+        return MeshSection(polys, gaps, chords, ring_crossings(rings))
 
 
 def affected_layers(shape: object, stack: LayerStack) -> list[int]:
@@ -353,20 +371,38 @@ def affected_layers(shape: object, stack: LayerStack) -> list[int]:
             if any(lo <= layer.z - layer.height / 2 - dz <= hi for lo, hi in repair.open_z)]
 
 
+def self_intersecting_layers(shape: object, stack: LayerStack) -> list[int]:
+    """Indices of the layers where the mesh's section rings cross (overlapping shells)."""
+    slicer = getattr(shape, "slicer", None)
+    if slicer is None:
+        return []
+    dz = stack.placement.offset[2]
+    return [layer.index for layer in stack.layers
+            if slicer.section(layer.z - layer.height / 2 - dz).crossings]
+
+
+def _spans(indices: list[int]) -> str:
+    spans: list[list[int]] = []
+    for i in indices:
+        if spans and spans[-1][1] == i - 1:
+            spans[-1][1] = i
+        else:
+            spans.append([i, i])
+    return ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in spans)
+
+
 def mesh_notes(shape: object, stack: LayerStack) -> list[str]:
-    """Lines for the user about a sliced mesh: its repairs and the layers open holes touch."""
+    """Lines for the user about a sliced mesh: its repairs, and the layers that open holes
+    or self-intersections touch."""
     repair = getattr(shape, "repair", None)
     if repair is None:
         return []
     notes = repair.notes()
     layers = affected_layers(shape, stack)
     if layers:
-        spans: list[list[int]] = []
-        for i in layers:
-            if spans and spans[-1][1] == i - 1:
-                spans[-1][1] = i
-            else:
-                spans.append([i, i])
-        text = ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in spans)
-        notes.append(f"{repair.name}: layers {text} cross holes left open")
+        notes.append(f"{repair.name}: layers {_spans(layers)} cross holes left open")
+    crossed = self_intersecting_layers(shape, stack)
+    if crossed:
+        notes.append(f"{repair.name}: self-intersecting (overlapping shells united) on "
+                     f"layers {_spans(crossed)}")
     return notes

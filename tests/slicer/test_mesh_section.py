@@ -159,3 +159,39 @@ def test_section_dispatches_to_the_mesh_and_thins_to_the_pitch():
     polys = section(shape, shape.bbox, 0.0, 0.1)
     assert only(polys).area == pytest.approx(100.0)
     assert len(polys[0].exterior.coords) == 5
+
+
+def test_overlapping_shells_are_reported_with_their_layers(tmp_path):
+    import trimesh
+
+    from frep.mesh import load_mesh
+    from slicer.layers import slice_layers
+    from slicer.mesh_section import mesh_notes, self_intersecting_layers
+
+    a = trimesh.creation.box((10, 10, 10))
+    b = trimesh.creation.box((10, 10, 10))
+    b.apply_translation((5, 5, 5))
+    path = tmp_path / "overlap.stl"
+    trimesh.util.concatenate([a, b]).export(path)
+    shape = load_mesh(path)
+    stack = slice_layers(shape, layer_height=0.2, pitch=0.1, bed=(250, 210, 210))
+    crossed = self_intersecting_layers(shape, stack)
+    # The shells overlap from z = 5 to z = 10 above the bed's lowest point (5 mm up).
+    assert crossed == list(range(25, 50))
+    assert any("self-intersecting" in n and "25-49" in n for n in mesh_notes(shape, stack))
+    # The union is printed: two 10 x 10 squares overlapping in a 5 x 5 corner.
+    assert sum(p.area for p in stack.layers[30].regions) == pytest.approx(175.0, rel=1e-6)
+
+
+def test_a_clean_mesh_reports_no_crossings(tmp_path):
+    import trimesh
+
+    from frep.mesh import load_mesh
+    from slicer.layers import slice_layers
+    from slicer.mesh_section import self_intersecting_layers
+
+    path = tmp_path / "ball.stl"
+    trimesh.creation.icosphere(subdivisions=3, radius=8).export(path)
+    shape = load_mesh(path)
+    stack = slice_layers(shape, layer_height=0.4, pitch=0.1, bed=(250, 210, 210))
+    assert self_intersecting_layers(shape, stack) == []
