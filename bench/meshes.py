@@ -88,12 +88,33 @@ def other_slicers(stl: Path, out: Path) -> dict[str, float]:
                "--output", str(out / "prusa.gcode"), str(stl)]
         found["PrusaSlicer"] = _timed(cmd)
     cura = shutil.which("CuraEngine")
-    if cura:
-        cmd = [cura, "slice", "-s", "layer_height=0.2", "-s", "wall_line_count=2", "-s",
-               "infill_sparse_density=20", "-s", "infill_pattern=lines", "-l", str(stl),
+    definitions = _cura_definitions()
+    if cura and definitions is not None:
+        # CuraEngine slices the mesh where it stands (its front end places it), so it gets
+        # a copy already centred on the bed and standing on z = 0.
+        placed = out / "placed.stl"
+        mesh = trimesh.load(stl, force="mesh")
+        lo, hi = mesh.bounds
+        mesh.apply_translation([125 - (lo[0] + hi[0]) / 2, 105 - (lo[1] + hi[1]) / 2, -lo[2]])
+        mesh.export(placed)
+        cmd = [cura, "slice", "-j", str(definitions), "-s", "layer_height=0.2",
+               "-s", "layer_height_0=0.2", "-s", "wall_line_count=2",
+               "-s", "infill_sparse_density=20", "-s", "infill_pattern=lines",
+               "-s", "machine_width=250", "-s", "machine_depth=210", "-s", "machine_height=210",
+               "-s", "material_diameter=1.75", "-e0", "-l", str(placed),
                "-o", str(out / "cura.gcode")]
         found["CuraEngine"] = _timed(cmd)
     return found
+
+
+def _cura_definitions() -> Path | None:
+    """fdmprinter.def.json from an installed Cura, which CuraEngine needs for its defaults."""
+    for folder in ("/usr/share/cura/resources/definitions",
+                   "/usr/local/share/cura/resources/definitions"):
+        path = Path(folder) / "fdmprinter.def.json"
+        if path.is_file():
+            return path
+    return None
 
 
 def _timed(cmd: list[str]) -> float:

@@ -19,7 +19,8 @@ from slicer.settings import Profile
 from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 from slicer.travel import comb_route
 
-__all__ = ["GcodeProgram", "GcodeStats", "emit_gcode", "extrusion_per_mm", "format_duration"]
+__all__ = ["GcodeProgram", "GcodeStats", "emit_gcode", "extrusion_per_mm", "format_duration",
+           "start_block"]
 
 VERSION = "0.2.0"
 
@@ -449,6 +450,11 @@ def _start(profile: Profile, layers: int = 0) -> str:
         if profile.machine.flavor == "klipper" and layers else ""
     return (_expand(profile.gcode.start, profile) + f"G21 ; millimetres\nG90\n{mode}\nG92 E0\n"
             + extra)
+
+
+def start_block(profile: Profile) -> str:
+    """The start G-code as far as it can be written before slicing (no layer count)."""
+    return _start(profile, 0)
 
 
 def _end(profile: Profile, stats: GcodeStats) -> str:

@@ -43,3 +43,26 @@ def test_sliced_gallery_model_arrives_whole(sets):
 
 def _end_of_layers(lines: list[str]) -> int:
     return next(i for i, line in enumerate(lines) if line.startswith("M73 P100"))
+
+
+def test_start_gcode_flows_while_the_model_is_sliced(monkeypatch):
+    import threading
+
+    from slicer import print_job
+
+    release = threading.Event()
+    real = print_job.slice_model
+
+    def slow(*args, **kwargs):
+        assert release.wait(timeout=30)  # cannot finish until the start block was taken
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(print_job, "slice_model", slow)
+    job = open_model("gallery:sphere", "prusa-mk3s", ["thumbnails=''"])
+    it = iter(job.lines)
+    first = [next(it) for _ in range(5)]
+    assert first[0].startswith("M862.3")  # the MK3S start script, sent before the slice
+    release.set()
+    rest = list(it)
+    assert any(line.startswith(";LAYER:99") for line in rest)
+    assert rest[-1].startswith("; estimated printing time")
