@@ -8,7 +8,7 @@ commented-out ones (``hfCubicBSpline``, ``hfVoxel``) are unknown functions.
 
 from __future__ import annotations
 
-__all__ = ["BUILTINS", "LIBRARY", "signature"]
+__all__ = ["BUILTINS", "LIBRARY", "VALUE_ATTRIBUTES", "signature"]
 
 BUILTINS: dict[str, str] = {
     **{name: "R" for name in (
@@ -42,6 +42,12 @@ hfdblenduni RRR; hfdblendint RRR; hfsawtooth RRRR
 LIBRARY: dict[str, str] = dict(
     item.split() for item in _LIB.replace("\n", " ").split(";") if item.strip()
 )
+
+
+#: Attribute functions that return a value used in expressions (modelled exactly); the
+#: other ``hfA_*`` functions only write colours into arrays.
+VALUE_ATTRIBUTES = frozenset(
+    ("hfa_clamp", "hfa_pulse", "hfa_step", "hfa_smoothstep", "hfa_modulo", "hfa_floor"))
 
 
 def signature(name: str) -> str | None:

@@ -17,7 +17,7 @@ from frep.hyperfun import ast
 from frep.hyperfun.catalog import BUILTINS
 from frep.hyperfun.domain import ArrDomain, NotLowerable
 from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
-from frep.hyperfun import library_conv, library_numeric  # noqa: F401  (register themselves)
+from frep.hyperfun import library_attr, library_conv, library_numeric  # noqa: F401  (register)
 from frep.hyperfun.library import LIBRARY_IMPL, _Degenerate
 from frep.hyperfun.ops import binop, builtin, hf_round, truth, unop
 

@@ -258,3 +258,26 @@ def test_dellipsoid_is_the_distance_outside_a_sphere_and_an_ellipsoid():
     assert np.all(-f[inside.sum(axis=1) > 1.01] <= r[inside.sum(axis=1) > 1.01])
     interpreted = hyperfun.loads(src.replace("A, B, C", "4, 2, 1"), strategy="interpret")
     assert np.allclose(interpreted.evaluate(p), f, rtol=1e-13, atol=1e-13)
+
+
+TOOLBOX = {
+    "hfA_Clamp(x[1], -1, 2)": lambda x, y: np.where(x < -1, -1, np.where(x > 2, 2, x)),
+    # The reference reads the bounds the other way round: 1 for 2 >= x >= -1 needs (x, 2, -1).
+    "hfA_Pulse(x[1], 2, -1)": lambda x, y: ((x >= -1) & (x <= 2)).astype(float),
+    "hfA_Step(x[1], 0.5)": lambda x, y: (x >= 0.5).astype(float),
+    "hfA_SmoothStep(x[1], -1, 3)": lambda x, y: np.where(
+        x > 3, 1.0, np.where(x < -1, 0.0, ((x + 1) / 4) ** 2 * (3 - 2 * (x + 1) / 4))),
+    "hfA_Modulo(x[1], 1.5)": lambda x, y: np.mod(x, 1.5),
+    "hfA_Floor(x[1])": lambda x, y: np.trunc(x),
+}
+
+
+@pytest.mark.parametrize("call", sorted(TOOLBOX))
+def test_value_returning_attribute_toolbox(call):
+    shape = hyperfun.loads(f"my_model(x[3], a[1]) {{ my_model = {call}; }}")
+    assert not shape.warnings
+    got = shape.evaluate(PTS)
+    assert np.allclose(got, TOOLBOX[call](PTS[:, 0], PTS[:, 1]), atol=1e-12)
+    interpreted = hyperfun.loads(f"my_model(x[3], a[1]) {{ my_model = {call}; }}",
+                                 strategy="interpret").evaluate(PTS)
+    assert np.allclose(interpreted, got, atol=1e-12)
