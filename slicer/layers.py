@@ -206,7 +206,7 @@ def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
     tol = min(SIMPLIFY, pitch / 4)
     if isinstance(shape, SelfSectioning):
         exact = shape.section_polygons(z)
-        return [q for p in exact for q in polygons_of(p.simplify(tol)) if q.area > 0]
+        return _thin(exact, tol)
     grid = lattice(bbox, z, pitch)
     add: tuple[Polygon, ...] = ()
     cut: tuple[Polygon, ...] = ()
@@ -226,7 +226,24 @@ def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
         polys = _merge_subpitch(polys, add, cut, pitch)
     # Drop the vertices that marching squares leaves every half pitch on
     # smooth curves; the tolerance is far below what a nozzle resolves.
-    return [q for p in polys for q in polygons_of(p.simplify(tol)) if q.area > 0]
+    return _thin(polys, tol)
+
+
+def _thin(polys: list[Polygon], tol: float) -> list[Polygon]:
+    """Polygons with vertices closer than ``tol`` to their neighbours' chord removed.
+
+    Plain Douglas-Peucker on all polygons at once is several times faster than the
+    topology-preserving kind; the few it makes invalid (a ring pinched shut or
+    crossing a hole) are redone the careful way.
+    """
+    if not polys:
+        return []
+    fast = shapely.simplify(np.asarray(polys, dtype=object), tol, preserve_topology=False)
+    ok = shapely.is_valid(fast) & ~shapely.is_empty(fast)
+    out = []
+    for p, q, good in zip(polys, fast, ok, strict=True):
+        out.extend(polygons_of(q if good else p.simplify(tol)))
+    return [q for q in out if q.area > 0]
 
 
 def _merge_subpitch(polys: list[Polygon], add: tuple[Polygon, ...], cut: tuple[Polygon, ...],
