@@ -17,6 +17,7 @@ from shapely.geometry import MultiPolygon
 
 import frep
 from frep import gallery, jit
+from frep.eval_array import evaluate_xyz
 from frep.expr import BinOp, UnOp, X, Y, Z, binary, unary
 from frep.shape import Shape
 from slicer.adaptive import sample_adaptive
@@ -161,11 +162,60 @@ def startup() -> list[tuple[float, ...]]:
     return out
 
 
+#: Voxels the STL route may hold at once (float32): about 4 GB.
+STL_VOXELS = 1_000_000_000
+
+
+def stl_route(shape: Shape, pitch: float) -> dict[str, float] | None:
+    """The mesh route at ``pitch``: marching cubes of the whole volume, then mesh sections.
+
+    Returns the time of each stage, the triangle count and the Hausdorff distance of
+    the mesh sections from the adaptive contours (over the pitch), or None when the
+    volume would not fit in memory.
+    """
+    from skimage import measure
+
+    from slicer.mesh_section import MeshSlicer
+
+    bbox = shape.bbox
+    assert bbox is not None
+    lo = np.array(bbox.lo) - 2 * pitch
+    n = np.ceil((np.array(bbox.hi) + 2 * pitch - lo) / pitch).astype(int) + 1
+    if int(np.prod(n)) > STL_VOXELS:
+        return None
+    xs, ys, zs = (lo[k] + pitch * np.arange(n[k]) for k in range(3))
+    t0 = time.perf_counter()
+    vol = np.zeros((n[2], n[1], n[0]), dtype=np.float32)
+    gx, gy = np.meshgrid(xs, ys)
+    for k, z in enumerate(zs):
+        vals = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z))
+        vol[k] = np.nan_to_num(vals, nan=-1.0).reshape(gx.shape)
+    t_field = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    verts, faces, _, _ = measure.marching_cubes(vol, 0.0, spacing=(pitch, pitch, pitch))
+    del vol
+    verts = verts[:, ::-1] + lo  # (z, y, x) -> (x, y, z)
+    t_mc = time.perf_counter() - t0
+    zmin, zmax = float(verts[:, 2].min()), float(verts[:, 2].max())
+    levels = zmin + LAYER * (np.arange(max(1, math.ceil((zmax - zmin) / LAYER - 1e-6))) + 0.5)
+    t0 = time.perf_counter()
+    mesher = MeshSlicer(verts.astype(np.float64), faces.astype(np.int64), oriented=False)
+    sections = [mesher.section(float(z)).polygons for z in levels]
+    t_sec = time.perf_counter() - t0
+    picks = levels[:: max(1, len(levels) // 8)]
+    haus = max(_hausdorff(mesher.section(float(z)).polygons,
+                          section(shape, bbox, float(z), pitch)) for z in picks)
+    return {"field": t_field, "mc": t_mc, "sections": t_sec, "triangles": len(faces),
+            "layers": len(sections), "haus_pitch": haus / pitch}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--dense-layers", type=int, default=3,
                     help="layers sampled densely per model and pitch (dense is slow)")
     ap.add_argument("--pitches", type=float, nargs="+", default=[0.05, 0.02])
+    ap.add_argument("--stl-route", action="store_true",
+                    help="also time the mesh route (marching cubes + sections); slow, GBs")
     args = ap.parse_args()
     print(f"models: {', '.join(models())} (gallery: {', '.join(gallery.names())})")
     print(f"evaluators: {'numba (frep.jit)' if jit.enabled() else 'numpy'}"
@@ -188,6 +238,20 @@ def main() -> None:
                   f"{r['whole_2']:10.2f} {r['whole_2'] / r['whole_1']:6.2f} "
                   f"{r['dense_whole_est']:11.1f} {r['numpy_ms']:9.1f} "
                   f"{r['numpy_ms'] / r['adapt_ms']:7.2f}")
+    if args.stl_route:
+        print(f"{'STL route':15} {'pitch':>5} {'field s':>8} {'mc s':>7} {'sect s':>7} "
+              f"{'total s':>8} {'triangles':>10} {'haus/p':>7}")
+        for name, build in models().items():
+            for pitch in args.pitches:
+                r = stl_route(build(), pitch)
+                if r is None:
+                    print(f"{name:15} {pitch:5.2f}  volume over {STL_VOXELS:.0e} voxels: "
+                          "does not fit in memory")
+                    continue
+                total = r["field"] + r["mc"] + r["sections"]
+                print(f"{name:15} {pitch:5.2f} {r['field']:8.2f} {r['mc']:7.2f} "
+                      f"{r['sections']:7.2f} {total:8.2f} {r['triangles']:10d} "
+                      f"{r['haus_pitch']:7.3f}")
     for pitch in args.pitches:
         print(f"sphere r=20 analytic error at {pitch} mm: {sphere_error(pitch):.2e} of the pitch")
     for label, width, w, wd in thin_features(0.05):
