@@ -61,7 +61,7 @@ def test_overrides_use_the_same_validation():
 
 
 def test_placeholders_expand_in_start_gcode():
-    from slicer.gcode import _start
+    from slicer.gcode.program import _start
 
     p = apply_overrides(load_profile("prusa-mk3s"), ["nozzle_first_layer=222"])
     assert "M109 S222" in _start(p)
