@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from frep.box import Box
 from frep.eval_array import evaluate_tape
-from frep.expr import Const, Expr, Select, Var
+from frep.expr import Const, Expr, Remap, Select, Var
 from frep.hyperfun import ast
 from frep.hyperfun.domain import ArrDomain, HFExtern, NotLowerable, SymDomain
 from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
@@ -29,7 +30,7 @@ from frep.hyperfun.execute import Executor
 from frep.hyperfun.library import _Degenerate
 from frep.hyperfun.parser import parse
 from frep.shape import Shape
-from frep.tape import compile_expr
+from frep.tape import Tape, compile_expr
 
 __all__ = ["ERROR_VALUE", "HyperFunShape", "load", "loads", "runtime_error_count",
            "runtime_errors"]
@@ -50,7 +51,9 @@ class HyperFunShape(Shape):
     ``error`` is a 0/1 field (None when the model can never fail): 1 where the
     reference interpreter reports a runtime error. ``lowered`` says whether the
     field is a plain expression (False: a masked interpreter inside an
-    :class:`~frep.tape.Extern`). ``attributes`` holds the final ``s`` array.
+    :class:`~frep.tape.Extern`). ``attributes`` holds the final ``s`` array, one
+    field per item; ``sets_s`` says whether the program writes ``s`` at all.
+    Moving or scaling the shape moves its attributes and error field with it.
     """
 
     error: Expr | None = None
@@ -58,6 +61,55 @@ class HyperFunShape(Shape):
     lowered: bool = True
     attributes: tuple[Expr, ...] = ()
     warnings: tuple[str, ...] = ()
+    sets_s: bool = False
+
+    @cached_property
+    def attribute_tapes(self) -> tuple[Tape, ...]:
+        """The attribute fields compiled once, one tape per item of ``s``."""
+        return tuple(compile_expr(a) for a in self.attributes)
+
+    def evaluate_attributes(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """The final ``s`` array at ``points`` (n, 3): (n, k), k = the size of ``s``.
+
+        NaN at runtime-error points, where the reference computes no attributes.
+        """
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.empty((len(pts), len(self.attributes)))
+        for i, tape in enumerate(self.attribute_tapes):
+            out[:, i] = evaluate_tape(tape, pts)
+        if out.size and self.error is not None:
+            out[self.runtime_errors(pts)] = np.nan
+        return out
+
+    @property
+    def has_colour(self) -> bool:
+        """True when the program writes ``s`` and ``s[1..3]`` exist: a colour, as ``hfp -ct``."""
+        return self.sets_s and len(self.attributes) >= 3
+
+    def evaluate_colour(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """RGB in 0..1 from ``s[1..3]`` at ``points`` (n, 3): (n, 3), clipped; NaN at errors.
+
+        ValueError if the model sets no colour (see :attr:`has_colour`).
+        """
+        if not self.has_colour:
+            raise ValueError(f"{self.object_name or 'the model'} sets no colour in s[1..3]")
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.empty((len(pts), 3))
+        for i, tape in enumerate(self.attribute_tapes[:3]):
+            out[:, i] = evaluate_tape(tape, pts)
+        if out.size and self.error is not None:
+            out[self.runtime_errors(pts)] = np.nan
+        return np.clip(out, 0.0, 1.0)
+
+    def affine(self, matrix: np.ndarray, offset: Sequence[float]) -> HyperFunShape:
+        """The moved model, its attributes and error field remapped with it."""
+        moved = super().affine(matrix, offset)
+        f = moved.field
+        assert isinstance(f, Remap)
+        remap: Callable[[Expr], Expr] = lambda e: Remap(e, f.x, f.y, f.z)  # noqa: E731
+        return dataclasses.replace(
+            self, field=f, bbox=moved.bbox, attributes=tuple(remap(a) for a in self.attributes),
+            error=None if self.error is None else remap(self.error))
 
     def evaluate(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
         """Field values at ``points`` (n, 3); error points (and NaN) give ERROR_VALUE."""
@@ -148,7 +200,8 @@ def loads(text: str, object: str | None = None, a: Sequence[float] | None = None
     for w in warnings:
         log.warning("%s", w)
     box = DEFAULT_BOX if bbox is None else _as_box(bbox)
-    common = dict(bbox=box, object_name=obj.name, warnings=tuple(warnings))
+    common = dict(bbox=box, object_name=obj.name, warnings=tuple(warnings),
+                  sets_s=_writes_s(obj))
     if strategy not in ("auto", "lower", "interpret"):
         raise ValueError(f"unknown strategy {strategy!r}")
     if strategy != "interpret":
@@ -193,26 +246,60 @@ def _lower(program: ast.Program, obj: ast.Object, avals: list[float], path: str,
     return HyperFunShape(field, error=err, lowered=True, attributes=attrs, **common)
 
 
+def _writes_s(obj: ast.Object) -> bool:
+    """Whether the object assigns ``s`` or passes it to a function (which may write it)."""
+    def walk(node: object) -> bool:
+        if isinstance(node, ast.AssignIndex | ast.AssignList) and node.array == "s":
+            return True
+        if isinstance(node, ast.Call) and any(isinstance(a, ast.ArrayArg) and a.name == "s"
+                                              for a in node.args):
+            return True
+        if isinstance(node, ast.BodyCall) and len(node.arrays) == 3 \
+                and node.arrays[2].name == "s":
+            return True
+        if isinstance(node, tuple):
+            return any(walk(n) for n in node)
+        if isinstance(node, ast.Node):
+            return any(walk(getattr(node, f.name)) for f in dataclasses.fields(node))
+        return False
+    return walk(obj.body) or walk(obj.result)
+
+
 def _interpreted(program: ast.Program, obj: ast.Object, avals: list[float], path: str,
                  common: dict) -> HyperFunShape:
-    def run(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    last: list[Any] = [None]  # one run remembered: the field, errors and attributes share it
+
+    def run(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                                   list[np.ndarray]]:
+        seen = last[0]  # read once: another thread may replace it
+        if seen is not None and all(a.shape == b.shape and np.array_equal(a, b)
+                                    for a, b in zip(seen[0], (x, y, z), strict=True)):
+            return seen[1]
         d = ArrDomain(x.shape[0])
         xs, aslots, s = _args(d, obj, [x, y, z], avals)
         value = Executor(d, program, path).run_object(obj, xs, aslots, s)
         value = np.broadcast_to(np.asarray(value, dtype=np.float64), x.shape)
-        return value, d.err
+        attrs = [np.broadcast_to(np.asarray(0.0 if v is None else v, dtype=np.float64), x.shape)
+                 for v, _ in s]
+        last[0] = (tuple(np.array(a, copy=True) for a in (x, y, z)), (value, d.err, attrs))
+        return value, d.err, attrs
 
     def field(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
-        value, err = run(x, y, z)
+        value, err, _ = run(x, y, z)
         return np.where(err, ERROR_VALUE, value)
 
     def error(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
         return run(x, y, z)[1].astype(np.float64)
 
+    def attribute(i: int) -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+        return lambda x, y, z: run(x, y, z)[2][i]
+
     try:  # wrong-size arrays are static: report them now, as the lowering does
         run(np.zeros(1), np.zeros(1), np.zeros(1))
     except _Degenerate as exc:
         raise HyperFunError(str(exc), path, obj.line, obj.col) from None
+    attrs = tuple(HFExtern(attribute(i), name=f"hyperfun-s{i + 1}:{obj.name}")
+                  for i in range(obj.sdim))
     return HyperFunShape(HFExtern(field, name=f"hyperfun:{obj.name}"),
                          error=HFExtern(error, name=f"hyperfun-errors:{obj.name}"),
-                         lowered=False, **common)
+                         lowered=False, attributes=attrs, **common)

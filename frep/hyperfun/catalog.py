@@ -8,7 +8,7 @@ commented-out ones (``hfCubicBSpline``, ``hfVoxel``) are unknown functions.
 
 from __future__ import annotations
 
-__all__ = ["BUILTINS", "LIBRARY", "VALUE_ATTRIBUTES", "signature"]
+__all__ = ["ATTRIBUTES", "BUILTINS", "LIBRARY", "QUIRK_NOTES", "VALUE_ATTRIBUTES", "signature"]
 
 BUILTINS: dict[str, str] = {
     **{name: "R" for name in (
@@ -44,10 +44,27 @@ LIBRARY: dict[str, str] = dict(
 )
 
 
-#: Attribute functions that return a value used in expressions (modelled exactly); the
-#: other ``hfA_*`` functions only write colours into arrays.
+#: Every attribute function (``hfA_*``, for colours and materials in ``s``).
+ATTRIBUTES = frozenset(name for name in LIBRARY if name.startswith("hfa_"))
+
+#: Attribute functions that only compute a value (Ebert's shading toolbox); the
+#: others write attribute arrays, and some return a value as well.
 VALUE_ATTRIBUTES = frozenset(
     ("hfa_clamp", "hfa_pulse", "hfa_step", "hfa_smoothstep", "hfa_modulo", "hfa_floor"))
+
+#: Attribute functions whose reference behaviour surprises: the parser notes each use.
+QUIRK_NOTES: dict[str, str] = {
+    "hfa_cerp": "hfA_Cerp interpolates linearly, as hfA_Lerp (the reference registers it "
+                "with hfA_Lerp's code)",
+    "hfa_noisep": "hfA_NoiseP uses fixed noise tables (seed 1); the reference seeds its "
+                  "tables from the clock, so its values change from run to run",
+    "hfa_turbulence": "hfA_Turbulence uses fixed noise tables (seed 1); the reference seeds "
+                      "its tables from the clock, so its values change from run to run",
+    "hfa_crackles": "hfA_Crackles sets the item after the bands of its attribute array to "
+                    "1.1 on every call, as the reference does",
+    "hfa_circles": "hfA_Circles sets the item after the bands of its attribute array to "
+                   "1.1 on every call, as the reference does",
+}
 
 
 def signature(name: str) -> str | None:

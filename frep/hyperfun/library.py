@@ -474,17 +474,6 @@ def hf_sawtooth(d: Any, t: V, n: V, a: V, f: V) -> V:
     return o.mul(o.div(o.c(2.0), o.mul(a, o.c(3.141592653589793))), o.sub(o.c(0.5), acc))
 
 
-# -- attribute functions: colour and material only --------------------------------------
-ATTRIBUTE_FUNCTIONS = frozenset(
-    "hfa_wave hfa_checkerboard hfa_union hfa_crackles hfa_circles hfa_noiseg hfa_noisep "
-    "hfa_turbulence hfa_setcolor hfa_setattributes hfa_lerp hfa_cerp hfa_clamp hfa_floor "
-    "hfa_pulse hfa_lookuptable hfa_smoothlookuptable hfa_step hfa_smoothstep hfa_modulo "
-    "hfa_spline hfa_rgbtohsv hfa_hsvtorgb".split())
-
-
-def _attribute_stub(d: Any, *args: V) -> V:
-    return d.const(1.0)
-
-
-for _name in ATTRIBUTE_FUNCTIONS:
-    LIBRARY_IMPL[_name] = _attribute_stub
+# -- attribute functions ----------------------------------------------------------------
+# The ``hfA_*`` toolbox lives in library_attr (values), library_colour (array writes) and
+# library_noise (textures); library_attr registers them all.

@@ -1,8 +1,9 @@
 """HyperFun's attribute toolbox functions that return values (Ebert's shading toolbox).
 
 These are used in expressions like any function, so they are modelled exactly,
-argument-order quirks included; the colour and texture functions that write the
-``s`` array only are not (see ``frep.hyperfun.library``).
+argument-order quirks included. This module also registers the colour functions
+that write arrays (:mod:`frep.hyperfun.library_colour`) and the procedural
+textures (:mod:`frep.hyperfun.library_noise`).
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ from typing import Any
 
 from frep.expr import BinOp
 from frep.hyperfun import ops
-from frep.hyperfun.catalog import VALUE_ATTRIBUTES
+from frep.hyperfun.catalog import ATTRIBUTES, VALUE_ATTRIBUTES
 from frep.hyperfun.library import LIBRARY_IMPL, _Ops
+from frep.hyperfun.library_colour import COLOUR
+from frep.hyperfun.library_noise import TEXTURES
 
 __all__ = ["MODELLED"]
 
@@ -72,4 +75,7 @@ MODELLED = {
     "hfa_floor": hfa_floor,
 }
 assert set(MODELLED) == VALUE_ATTRIBUTES
+assert set(MODELLED) | set(COLOUR) | set(TEXTURES) == ATTRIBUTES
 LIBRARY_IMPL.update(MODELLED)
+LIBRARY_IMPL.update(COLOUR)
+LIBRARY_IMPL.update(TEXTURES)

@@ -8,7 +8,7 @@ values), ``+ - | & \\ @`` (one level), ``* /``, ``^`` (left-associative), unary
 from __future__ import annotations
 
 from frep.hyperfun import ast
-from frep.hyperfun.catalog import VALUE_ATTRIBUTES, signature
+from frep.hyperfun.catalog import QUIRK_NOTES, signature
 from frep.hyperfun.errors import HyperFunLimitError, HyperFunSyntaxError
 from frep.hyperfun.lexer import Tok, Token, tokenize
 
@@ -397,9 +397,8 @@ class _Parser:
         kinds = signature(t.text)
         if kinds is None:
             raise self.error(f"Unknown function {t.text!r}", t)
-        if t.text.startswith("hfa_") and t.text not in VALUE_ATTRIBUTES:
-            self.warnings.append(f"{self.path}:{t.line}:{t.col}: attribute function {t.text} "
-                                 f"is not modelled (returns 1, arrays unchanged)")
+        if t.text in QUIRK_NOTES:
+            self.warnings.append(f"{self.path}:{t.line}:{t.col}: {QUIRK_NOTES[t.text]}")
         args: list[ast.Expr | ast.ArrayArg | ast.Str] = []
         for i, kind in enumerate(kinds):
             if i:
