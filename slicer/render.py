@@ -106,18 +106,20 @@ def placed(shape: Shape, bed: tuple[float, float]) -> tuple[Shape, Box]:
 class Render:
     """A rendered image with what it shows: RGBA pixels, the camera and the model mask.
 
-    ``coverage`` (h, w) float is the fraction of each pixel's samples that hit the model.
+    ``coverage`` (h, w) float is the fraction of each pixel's samples that hit the model;
+    ``coloured`` says whether the surface shows the model's own colours.
     """
 
     image: Image.Image
     camera: Camera
     coverage: np.ndarray
+    coloured: bool = False
 
 
 def render_shape(shape: Shape, width: int = 400, height: int | None = None, view: str = "iso",
                  *, bed: tuple[float, float] | None = (250.0, 210.0), keep_position: bool = False,
                  plate: bool = True, shadows: bool = True, supersample: int = 2,
-                 margin: float = 0.08) -> Render:
+                 margin: float = 0.08, colour: bool = True) -> Render:
     """Shade the surface of ``shape`` as seen from ``view``.
 
     Parameters
@@ -135,6 +137,9 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
         it the background is transparent.
     supersample : int
         Rays per pixel side, for smooth edges.
+    colour : bool
+        Paint the surface in the model's own colours where it has them (a HyperFun
+        model that writes ``s[1..3]``: RGB in 0..1, as ``hfp -ct``), else filament orange.
 
     Returns
     -------
@@ -163,7 +168,9 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     lit = np.ones(hit.sum())
     if shadows:
         lit = 1 - 0.55 * _shadowed(model, box, pts[hit] + normals * 2 * fine, fine, owner[hit])
-    rgb[hit] = _shade(normals, d, lit)
+    coloured = colour and bool(getattr(model, "has_colour", False))
+    base = _surface_rgb(model, pts[hit], normals, fine) if coloured else MODEL_RGB
+    rgb[hit] = _shade(normals, d, lit, base)
     alpha[hit] = 1
     if plate and bed is not None:
         on_plate, prgb = _plate(origins[~hit], d, bed, box, fine, model if shadows else None,
@@ -183,7 +190,18 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     img = Image.fromarray(np.clip(rgba * 255 + 0.5, 0, 255).astype(np.uint8), "RGBA")
     if plate and bed is not None and min(width, height) >= 120:
         _label(img, box, cam)
-    return Render(img, cam, cover)
+    return Render(img, cam, cover, coloured)
+
+
+def _surface_rgb(shape: Shape, pts: np.ndarray, normals: np.ndarray, h: float) -> np.ndarray:
+    """The model's own colours (n, 3) at surface points, orange where it gives none.
+
+    Sampled a little inside, as colours are usually set where ``f >= 0``.
+    """
+    if not len(pts):
+        return np.zeros((0, 3))
+    rgb = shape.evaluate_colour(pts - normals * (h / 2))  # type: ignore[attr-defined]
+    return np.where(np.isnan(rgb), MODEL_RGB, rgb)
 
 
 def _owners(cam: Camera, s: int) -> np.ndarray:
@@ -226,14 +244,16 @@ def _normals(shape: Shape, pts: np.ndarray, d: np.ndarray, h: float) -> np.ndarr
     return n
 
 
-def _shade(n: np.ndarray, d: np.ndarray, lit: np.ndarray) -> np.ndarray:
+def _shade(n: np.ndarray, d: np.ndarray, lit: np.ndarray,
+           base: np.ndarray = MODEL_RGB) -> np.ndarray:
+    """Lit colours (n, 3) of surface points with normals ``n``; ``base`` (3,) or (n, 3)."""
     light = LIGHT / np.linalg.norm(LIGHT)
     diffuse = np.clip(n @ light, 0, 1) * lit
     fill = np.clip(n @ -d, 0, 1)  # a weak light from the camera keeps shadowed sides readable
     half = light - d
     half /= np.linalg.norm(half)
     spec = np.clip(n @ half, 0, 1) ** 40 * lit
-    c = MODEL_RGB * (0.22 + 0.62 * diffuse + 0.22 * fill)[:, None] + 0.25 * spec[:, None]
+    c = base * (0.22 + 0.62 * diffuse + 0.22 * fill)[:, None] + 0.25 * spec[:, None]
     return np.clip(c, 0, 1)
 
 

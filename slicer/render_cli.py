@@ -43,11 +43,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     try:
         result = render_shape(shape, width, height, args.view, bed=bed,
                               keep_position=args.keep_position, plate=not args.no_plate,
-                              shadows=not args.no_shadows, supersample=args.supersample)
+                              shadows=not args.no_shadows, supersample=args.supersample,
+                              colour=not args.no_colour)
     except ValueError as exc:  # an empty or unbounded model
         raise ModelError(f"{name}: {exc}") from None
     _save_png(result.image, out)
-    print(f"wrote {out} ({width} x {height}, {args.view} view) in "
+    painted = ", the model's colours" if result.coloured else ""
+    print(f"wrote {out} ({width} x {height}, {args.view} view{painted}) in "
           f"{time.monotonic() - started:.1f} s")
     return 0
 
@@ -67,6 +69,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plate", action="store_true",
                    help="no build plate; transparent background")
     p.add_argument("--no-shadows", action="store_true", help="faster, flatter")
+    p.add_argument("--no-colour", action="store_true",
+                   help="ignore the model's own colours (HyperFun s[1..3]) and paint it orange")
     p.add_argument("--keep-position", action="store_true",
                    help="keep the model's own coordinates instead of centring it on the bed")
     p.add_argument("-p", "--profile", default="prusa-mk3s", help="profile (for the bed size)")
