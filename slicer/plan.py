@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,16 +12,17 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from slicer.infill import fill_pattern, hatch, hatch_rows
-from slicer.layers import LayerStack
+from slicer.layers import Layer, LayerStack
 from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
 from slicer.settings import Process
 from slicer.support import SupportLayer, plan_support, support_islands
 from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 
-__all__ = ["bridge_direction", "plan_layers", "skin_areas"]
+__all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
+_NO_SUPPORT = SupportLayer(_EMPTY, _EMPTY)
 
 #: Bridge beads are spaced this much wider than they are (PrusaSlicer's choice).
 BRIDGE_EXTRA_SPACING = 0.05
@@ -158,13 +159,13 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
     return out
 
 
-def _first_layer_loops(stack: LayerStack, proc: Process, support: BaseGeometry,
+def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeometry,
                        ) -> tuple[Path, ...]:
     """Skirt loops (outermost first) and brim loops (outermost first, ending at the part)."""
-    if not stack.layers or not stack.layers[0].regions:
+    if not first:
         return ()
     w = proc.width_on(0)
-    base = _union([*stack.layers[0].regions, support])
+    base = _union([*first, support])
     brim: list[Path] = []
     if proc.brim_width > 0:
         for k in range(max(1, math.ceil(proc.brim_width / w))):
@@ -216,22 +217,55 @@ def plan_layers(stack: LayerStack, proc: Process, progress: Progress | None = No
 
     ``nozzle`` (mm) sizes the round beads of bridges.
     """
-    regions = [_union(layer.regions) for layer in stack.layers]
-    height = stack.layers[0].height if stack.layers else proc.layer_height
-    support = plan_support(regions, height, proc)
     plans = []
+    for plan in iter_plans(stack.layers, len(stack.layers), proc, nozzle=nozzle):
+        plans.append(plan)
+        if progress is not None:
+            progress(len(plans), len(stack.layers))
+    return ToolpathStack(tuple(plans))
+
+
+def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
+               nozzle: float = 0.4) -> Iterator[LayerPlan]:
+    """Plan ``count`` layers as they arrive, bottom up, yielding each plan when it is ready.
+
+    A layer is planned once the ``top_layers`` above it are known (its top skins
+    depend on them); with support, all layers are read first, because a column
+    hangs from any overhang above. The plans equal :func:`plan_layers`'s.
+    """
+    source = iter(layers)
+    known: list[Layer] = []
+    regions: list[BaseGeometry] = []
+
+    def pull(upto: int) -> None:
+        while len(known) <= min(upto, count - 1):
+            layer = next(source, None)
+            if layer is None:
+                raise ValueError(f"{count} layers were announced, {len(known)} arrived")
+            known.append(layer)
+            regions.append(_union(layer.regions))
+
+    support: list[SupportLayer] | None = None
+    if proc.support_material != "none" and count:
+        pull(count - 1)
+        support = plan_support(regions, known[0].height, proc)
     pos = (0.0, 0.0)
     rng = np.random.default_rng(0)
     previous: np.ndarray | None = None
-    for i, layer in enumerate(stack.layers):
+    for i in range(count):
+        pull(i + max(1, proc.top_layers))
+        layer = known[i]
         w = proc.width_on(i)
         exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
         carried = None
         if i > 0:
-            sup = support[i - 1]
+            sup = support[i - 1] if support else _NO_SUPPORT
             carried = _union([regions[i - 1], sup.interface, sup.body])
         ctx = _LayerCtx(i, layer.z, w, exposed, solid, carried, nozzle)
-        skirt = _first_layer_loops(stack, proc, _support_area(support[0])) if i == 0 else ()
+        skirt = ()
+        if i == 0:
+            skirt = _first_layer_loops(layer.regions, proc,
+                                       _support_area(support[0]) if support else _EMPTY)
         if skirt:
             pos = tuple(skirt[-1].points[0])  # type: ignore[assignment]
         sup_islands = support_islands(support[i], proc, i, w, pos) if support else []
@@ -248,11 +282,8 @@ def plan_layers(stack: LayerStack, proc: Process, progress: Progress | None = No
                 end = paths[-1].points[-1 if not paths[-1].closed else 0]
                 pos = (float(end[0]), float(end[1]))
         previous = np.array(seams) if seams else previous
-        plans.append(LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
-                               tuple(sup_islands)))
-        if progress is not None:
-            progress(i + 1, len(stack.layers))
-    return ToolpathStack(tuple(plans))
+        yield LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
+                        tuple(sup_islands))
 
 
 def _support_area(layer: SupportLayer) -> BaseGeometry:

@@ -3,36 +3,36 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
 
 from printers.job import PrintJob
 from slicer.gcode import start_block
 from slicer.models import load_model
-from slicer.pipeline import slice_model
+from slicer.pipeline import StageProgress, stream_program
 from slicer.settings import apply_overrides, load_profile
 
 __all__ = ["open_model"]
 
 
-def open_model(spec: str, profile_name: str | None, sets: list[str]) -> PrintJob:
-    """Load ``spec`` and its profile now (so mistakes show before connecting), slice lazily.
+def open_model(spec: str, profile_name: str | None, sets: list[str], *,
+               progress: StageProgress | None = None) -> PrintJob:
+    """Load ``spec`` and its profile and place it on the bed now (so mistakes show
+    before connecting); slice lazily.
 
-    Slicing starts when the host starts pulling lines, after it has connected, and
-    runs in the background while the start G-code (homing, heating: minutes on a
-    real machine) is sent; the layers follow once they are sliced.
+    The job's lines are made as the host reads them (its producer thread reads a
+    few hundred lines ahead): first the start G-code (homing, heating), then each
+    layer as soon as it is sliced, so the printer starts on the first layer while
+    the layers above are still being sampled. No G-code file is written.
+    ``progress`` gets ``("sampling", done, total)`` as layers are sampled.
     """
     profile = apply_overrides(load_profile(profile_name or "prusa-mk3s"), sets)
     shape, name = load_model(spec)
 
+    # The z range, footprint and bed checks run now; the layers when read.
+    blocks = stream_program(shape, profile, name=name, start_sent=True, progress=progress)
+
     def lines() -> Iterator[str]:
-        early = start_block(profile)
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            sliced = pool.submit(slice_model, shape, profile, name=name)
-            yield from early.splitlines()
-            program = sliced.result().gcode
-        # The full start block may add what needed the slice (Klipper's layer count).
-        rest = program.start[len(early):] if program.start.startswith(early) else ""
-        for block in (rest, *program.layers, program.end):
+        yield from start_block(profile).splitlines()
+        for block in blocks:
             yield from block.splitlines()
 
     return PrintJob(lines=lines(), baud=profile.serial.baud, rx_buffer=profile.serial.rx_buffer,

@@ -8,7 +8,8 @@ from slicer.gcode.program import (
     emit_gcode,
     format_duration,
     start_block,
+    stream_gcode,
 )
 
 __all__ = ["VERSION", "GcodeProgram", "GcodeStats", "emit_gcode", "extrusion_per_mm",
-           "format_duration", "start_block"]
+           "format_duration", "start_block", "stream_gcode"]

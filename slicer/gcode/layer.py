@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from slicer.gcode.moves import _Nozzle, _Writer, _bed_temp, _nozzle_temp
+from slicer.gcode.moves import _bed_temp, _Nozzle, _nozzle_temp, _Writer
 from slicer.settings import Profile
 from slicer.toolpaths import Feature, Island, LayerPlan
 from slicer.travel import comb_route

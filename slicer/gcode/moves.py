@@ -12,6 +12,7 @@ from slicer.estimate import MotionLog
 from slicer.settings import Profile
 from slicer.toolpaths import Path
 
+
 def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> float:
     """Filament length per mm of an extruded line of ``width`` x ``height`` (mm).
 

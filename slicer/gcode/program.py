@@ -5,13 +5,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 from slicer.gcode.layer import _layer_marks, _timed_layer
-from slicer.gcode.moves import _fan, _Nozzle, _progress
+from slicer.gcode.moves import _fan, _Nozzle, _progress, _Writer
 from slicer.settings import Profile
-from slicer.toolpaths import ToolpathStack
+from slicer.toolpaths import LayerPlan, ToolpathStack
 
 VERSION = "0.2.0"
 
@@ -89,34 +89,66 @@ def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "mo
         writers.append(_timed_layer(plan, profile, state))
         if progress is not None:
             progress(i + 1, len(toolpaths.layers))
-    by_feature: dict[str, float] = {}
-    times = []
-    for wr in writers:
-        t = wr.log.times()
-        times.append(sum(t.values()))
-        for k, v in t.items():
-            by_feature[k] = by_feature.get(k, 0.0) + v
+    times = [sum(wr.log.times().values()) for wr in writers]
     total = sum(times)
     done = 0.0
     blocks = []
-    flavor = profile.machine.flavor
     for plan, wr, t in zip(toolpaths.layers, writers, times, strict=True):
         pct = int(100 * done / total) if total > 0 else 0
-        remaining = max(0, math.ceil((total - done) / 60))
-        lines = [*_layer_marks(plan, flavor), _progress(flavor, pct, remaining), *wr.out]
-        blocks.append("\n".join(lines) + "\n")
+        blocks.append(_block(plan, wr, profile, pct, max(0, math.ceil((total - done) / 60))))
         done += t
-    filament = sum(w.filament for w in writers)
-    fil = profile.filament
-    grams = filament * math.pi * fil.diameter ** 2 / 4 / 1000 * fil.density
     # Thumbnail comments go first, where printers and print hosts look for them.
     header, start = thumbnails + _header(profile, model_name), _start(profile, len(writers))
-    stats = GcodeStats(len(writers), filament, grams, grams / 1000 * fil.cost, total,
-                       sum(w.retractions for w in writers), by_feature)
+    stats = _stats(writers, profile)
     end = _end(profile, stats)
     n_lines = sum(b.count("\n") for b in (header, start, *blocks, end))
     return GcodeProgram(header, start, tuple(blocks), end,
                         dataclasses.replace(stats, lines=n_lines))
+
+
+def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
+                 model_name: str = "model", *, start_sent: bool = False) -> Iterator[str]:
+    """:func:`emit_gcode` one layer at a time: each layer's text as soon as its plan arrives.
+
+    Yields the header, the start block, one block per layer and the end block
+    (with ``start_sent``, only what :func:`start_block` left out of the start).
+    The moves equal :func:`emit_gcode`'s; only M73 differs, since the total time
+    is not known while layers are still coming: its percentage counts layers
+    and its remaining time extrapolates the estimate of the layers so far.
+    """
+    early = start_block(profile)
+    start = _start(profile, count)
+    if not start_sent:
+        yield _header(profile, model_name)
+    yield start[len(early):] if start_sent and start.startswith(early) else start
+    state = _Nozzle()
+    writers = []
+    done = 0.0
+    for i, plan in enumerate(plans):
+        wr = _timed_layer(plan, profile, state)
+        writers.append(wr)
+        remaining = done / i * (count - i) if i else 0.0
+        yield _block(plan, wr, profile, int(100 * i / count) if count else 0,
+                     max(0, math.ceil(remaining / 60)))
+        done += sum(wr.log.times().values())
+    yield _end(profile, _stats(writers, profile))
+
+
+def _block(plan: LayerPlan, wr: _Writer, profile: Profile, pct: int, minutes: int) -> str:
+    flavor = profile.machine.flavor
+    return "\n".join([*_layer_marks(plan, flavor), _progress(flavor, pct, minutes), *wr.out]) + "\n"
+
+
+def _stats(writers: list[_Writer], profile: Profile) -> GcodeStats:
+    by_feature: dict[str, float] = {}
+    for wr in writers:
+        for k, v in wr.log.times().items():
+            by_feature[k] = by_feature.get(k, 0.0) + v
+    filament = sum(w.filament for w in writers)
+    fil = profile.filament
+    grams = filament * math.pi * fil.diameter ** 2 / 4 / 1000 * fil.density
+    return GcodeStats(len(writers), filament, grams, grams / 1000 * fil.cost,
+                      sum(by_feature.values()), sum(w.retractions for w in writers), by_feature)
 
 
 def _header(profile: Profile, model_name: str) -> str:
