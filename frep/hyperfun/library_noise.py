@@ -21,7 +21,7 @@ from frep.expr import BinOp, UnOp
 from frep.hyperfun.domain import HFExtern, NotLowerable
 from frep.hyperfun.library import _Degenerate, _Ops
 
-__all__ = ["NOISE_SEED", "TEXTURES", "glibc_rand", "noise3", "turbulence"]
+__all__ = ["GRAD3", "NOISE_SEED", "PERM", "TEXTURES", "glibc_rand", "noise3", "turbulence"]
 
 V = Any
 NOISE_SEED = 1
@@ -59,11 +59,13 @@ def _tables(seed: int) -> tuple[np.ndarray, np.ndarray]:
         j = next(rand) % _B
         perm[i], perm[j] = perm[j], perm[i]
     p = np.array(perm + perm + perm[:2], dtype=np.int64)
-    grad[_B:] = grad[:_B + 2]
+    grad[_B:2 * _B] = grad[:_B]
+    grad[2 * _B:] = grad[:2]  # the reference copies in order: items 256, 257 are 0, 1 by then
     return p, grad
 
 
-_P, _G3 = _tables(NOISE_SEED)
+PERM, GRAD3 = _tables(NOISE_SEED)
+"""The permutation (514,) and unit gradients (514, 3) that :func:`noise3` uses."""
 
 
 def _setup(v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -82,14 +84,14 @@ def noise3(x: Any, y: Any, z: Any) -> np.ndarray:
         bx0, bx1, rx0, rx1 = _setup(x)
         by0, by1, ry0, ry1 = _setup(y)
         bz0, bz1, rz0, rz1 = _setup(z)
-        i, j = _P[bx0], _P[bx1]
-        b00, b10, b01, b11 = _P[i + by0], _P[j + by0], _P[i + by1], _P[j + by1]
+        i, j = PERM[bx0], PERM[bx1]
+        b00, b10, b01, b11 = PERM[i + by0], PERM[j + by0], PERM[i + by1], PERM[j + by1]
         t = rx0 * rx0 * (3.0 - 2.0 * rx0)
         sy = ry0 * ry0 * (3.0 - 2.0 * ry0)
         sz = rz0 * rz0 * (3.0 - 2.0 * rz0)
 
         def at(b: np.ndarray, rx: np.ndarray, ry: np.ndarray, rz: np.ndarray) -> np.ndarray:
-            q = _G3[b]
+            q = GRAD3[b]
             return rx * q[..., 0] + ry * q[..., 1] + rz * q[..., 2]
 
         def lerp(w: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

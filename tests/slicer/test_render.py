@@ -126,3 +126,46 @@ def test_render_cli_errors_are_one_line(tmp_path, capsys, monkeypatch, args, mes
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+TWO_TONE = """Ball(x[3], a[1], s[3]) {
+array c[3];
+c = [0, 0, 0]; s = [0, 0, 1];
+d = hfA_SetColor(x[3], s, 0, 1, 0);   -- green on the upper half, blue below
+Ball = hfSphere(x, c, 10);
+}
+"""
+
+
+@pytest.mark.parametrize("colour", [True, False])
+def test_hyperfun_colours_paint_the_surface(colour):
+    from frep.hyperfun import loads
+
+    shape = loads(TWO_TONE, bbox=((-11,) * 3, (11,) * 3))
+    r = render_shape(shape, 80, 80, "front", plate=False, shadows=False, supersample=1,
+                     colour=colour)
+    assert r.coloured is colour
+    px = np.asarray(r.image)[..., :3].astype(float)
+    centre_row = r.camera.project(np.array([[125.0, 105.0, 10.0]]))[0][1]
+    rows = np.arange(80)[:, None] + 0.5 + np.zeros((1, 80))
+    full = r.coverage == 1
+    upper, lower = full & (rows < centre_row - 2), full & (rows > centre_row + 2)
+    assert upper.sum() > 300 and lower.sum() > 300
+    red, green, blue = (px[..., k] for k in range(3))
+    if colour:  # s[1..3] as RGB: green above the equator, blue below
+        assert np.all(green[upper] > red[upper]) and np.all(green[upper] > blue[upper])
+        assert np.all(blue[lower] > red[lower]) and np.all(blue[lower] > green[lower])
+    else:  # the plain filament orange
+        assert np.all(red[full] > green[full]) and np.all(green[full] > blue[full])
+
+
+def test_render_cli_says_when_it_uses_the_models_colours(tmp_path, capsys):
+    model = tmp_path / "ball.hf"
+    model.write_text(TWO_TONE)
+    out = tmp_path / "ball.png"
+    assert _main(["render", str(model), "-o", str(out), "--size", "48", "--supersample", "1",
+                  "--bbox=-11,-11,-11,11,11,11"]) == 0
+    assert "the model's colours" in capsys.readouterr().out
+    assert _main(["render", str(model), "-o", str(out), "--size", "48", "--supersample", "1",
+                  "--bbox=-11,-11,-11,11,11,11", "--no-colour"]) == 0
+    assert "colours" not in capsys.readouterr().out
