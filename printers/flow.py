@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from printers.gcode import SourceLine, command_word
 
-__all__ = ["History", "LONG_COMMANDS", "Sent", "Tag", "Window"]
+__all__ = ["LONG_COMMANDS", "History", "Sent", "Tag", "Window"]
 
 #: Commands that legitimately keep the ``ok`` back for a long time.
 LONG_COMMANDS = frozenset({"M109", "M190", "M191", "G28", "G29", "G4", "M400", "M303", "M600"})
@@ -38,6 +38,9 @@ class Sent:
     wire: bytes
     source: SourceLine
     tag: Tag
+    #: Seconds the firmware may legitimately keep this line's ``ok`` back, by the host's
+    #: own model (see :mod:`printers.deadlines`).
+    hold: float = 0.0
 
     @property
     def code(self) -> str:
@@ -110,16 +113,37 @@ class Window:
         self.bytes -= len(sent.wire)
         return sent
 
+    @property
+    def head(self) -> Sent | None:
+        """The oldest unacknowledged line."""
+        return self._lines[0] if self._lines else None
+
+    def ack_through(self, number: int) -> list[Sent]:
+        """Retire every line numbered ``number`` or lower, on an ADVANCED_OK ``ok N..``.
+
+        Marlin runs lines in order and names the line it acknowledges, so every earlier
+        line has run too, whether or not its own ``ok`` made it back. The window is kept
+        in sending order, which is line order (re-sent copies keep their numbers).
+        """
+        done = []
+        while self._lines and self._lines[0].number <= number:
+            sent = self.ack()
+            assert sent is not None
+            done.append(sent)
+        return done
+
     def ack_through_m105(self) -> list[Sent]:
         """Retire lines up to the oldest M105 on an ``ok T:..`` reply.
 
         The firmware runs lines in order, so once it answers an M105 every earlier line
-        has run, whether or not its own ``ok`` made it back.
+        has run, whether or not its own ``ok`` made it back. A reply with no M105 in
+        flight is a late answer to one already retired, and retires nothing: taking it
+        for another line's ``ok`` would count bytes as gone that may still be in the
+        printer's receive buffer.
         """
+        done: list[Sent] = []
         if not any(s.code == "M105" for s in self._lines):
-            one = self.ack()
-            return [one] if one else []
-        done = []
+            return done
         while self._lines:
             sent = self.ack()
             assert sent is not None
@@ -143,6 +167,11 @@ class Window:
     def has_barrier(self) -> bool:
         """Return True if a line that nothing may overtake is in flight."""
         return any(s.barrier for s in self._lines)
+
+    def forget(self, sent: Sent) -> None:
+        """Drop one line from the bookkeeping (a probe whose reply was lost)."""
+        self._lines = deque(s for s in self._lines if s is not sent)
+        self.bytes = sum(len(s.wire) for s in self._lines)
 
     def has_tag(self, tag: Tag) -> bool:
         """Return True if a line with ``tag`` is in flight."""

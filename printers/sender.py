@@ -2,47 +2,76 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import queue
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
 
+from printers.controls import Controls
+from printers.deadlines import MoveModel, Timers
 from printers.errors import (
     AckedLine,
     FirmwareError,
     JobAborted,
     PrinterDisconnected,
-    PrinterNotResponding,
     PrinterReset,
 )
 from printers.flow import History, Sent, Tag, Window
 from printers.gcode import MachineState, SourceLine
 from printers.handshake import FirmwareDescription, handshake
 from printers.protocol import (
-    Busy, Error, ErrorKind, Ok, Position, Resend, Start, TemperatureReport, format_line,
+    Busy,
+    Error,
+    ErrorKind,
+    Ok,
+    Position,
+    Resend,
+    Start,
+    TemperatureReport,
+    format_line,
     parse_reply,
 )  # fmt: skip
 from printers.recovery import Recovery
-from printers.scripts import cancel_script, park_script, unpark_script
 from printers.settings import (
-    FlowMode, JobStatus, Progress, SenderState, StreamResult, StreamSettings,
+    FlowMode,
+    JobStatus,
+    Progress,
+    SenderState,
+    StreamResult,
+    StreamSettings,
 )  # fmt: skip
 from printers.tracking import ProgressTracker
 from printers.transport import Transport
-from printers.workers import Control, Event, JobChunk, JobFailed, LinkLost, Producer, Reader, Received
+from printers.watchdog import Watchdog
+from printers.workers import (
+    Control,
+    Event,
+    JobChunk,
+    JobFailed,
+    LinkLost,
+    Producer,
+    Reader,
+    Received,
+)
 
 __all__ = ["Sender"]
 
 log = logging.getLogger(__name__)
 
 
-class Sender:
+class Sender(Controls, Watchdog):
     """Streams G-code to one printer over a :class:`~printers.transport.Transport`.
 
     :meth:`run` is the owner thread: it alone writes to the port and changes state. Other
     threads call :meth:`pause`, :meth:`resume`, :meth:`cancel` and :meth:`emergency_stop`,
     which only post a message to the owner's queue.
+
+    A lost ``ok`` leaves a line counted as in flight that the firmware has run. With
+    ADVANCED_OK the next ``ok N<n>`` retires every line up to n; otherwise a silence
+    longer than the host's own estimate of the planned moves (plus ``ok_probe``) sends
+    one M105, whose ``ok T:..`` retires every line before it.
 
     Parameters
     ----------
@@ -89,10 +118,11 @@ class Sender:
         self._resume_requested = False
         self._status = JobStatus.COMPLETED
         self._last_acked: Sent | None = None
-        self._bytes = self._timeouts = self._strikes = 0
+        self._bytes = self._timeouts = self._strikes = self._probes = self._recovered = 0
         self._tracker = ProgressTracker(None, None)
-        self._last_rx = self._ok_base = self._next_poll = self._next_report = 0.0
-        self._last_report = 0.0
+        self._timers = Timers(self.settings, on_progress is not None)
+        self._model = MoveModel(self.settings.ok_timeout)
+        self._next_report = 0.0
         self._producer: Producer | None = None
 
     # -- other threads -----------------------------------------------------------------
@@ -155,13 +185,13 @@ class Sender:
         now = self._clock()
         self._report(force=True)
         return StreamResult(self._status, self._tracker.lines_done, self._bytes, self._recovery.honoured,
-                            self._timeouts, now - self._tracker.started, self.firmware.name)  # fmt: skip
+                            self._timeouts, now - self._tracker.started, self.firmware.name,
+                            self._probes, self._recovered)  # fmt: skip
 
     def _setup(self) -> None:
         now = self._clock()
-        self._tracker.started = self._last_rx = self._ok_base = self._next_report = now
-        self._last_report = now
-        self._next_poll = now + self.settings.temp_interval
+        self._tracker.started = self._next_report = now
+        self._timers.start(now)
         self.state = SenderState.PRINTING
         self._script.append(("M110 N0", Tag.HELLO))
         if self.firmware.has("AUTOREPORT_TEMP"):
@@ -173,7 +203,8 @@ class Sender:
             if self._finished():
                 self.state = SenderState.DONE
                 return
-            timeout = max(self._deadline() - self._clock(), 0.0)
+            deadline = self._timers.deadline(self._window, self._polling())
+            timeout = max(deadline - self._clock(), 0.0)
             try:
                 event = self._events.get(timeout=timeout)
             except queue.Empty:
@@ -241,11 +272,15 @@ class Sender:
 
     def _send(self, sent: Sent) -> None:
         if not self._window:
-            self._ok_base = self._clock()
+            self._timers.ok_base = self._clock()
+        first = sent is self._staged
+        if first:
+            # Re-sent copies keep the hold estimated when the line first went out.
+            sent = dataclasses.replace(sent, hold=self._model.admit(sent.source.command))
         self._write(sent.wire)
         self._window.push(sent)
         self._bytes += len(sent.wire)
-        if sent is self._staged:
+        if first:
             self._staged = None
             self._history.add(sent)
             self._next_n = sent.number + 1
@@ -258,7 +293,7 @@ class Sender:
         log.debug("-> %s", data.decode("ascii", "replace").rstrip())
         try:
             self._transport.write(data)
-        except Exception as exc:  # noqa: BLE001 - pyserial raises several types on a lost link
+        except Exception as exc:
             raise PrinterDisconnected(f"lost connection to {self._transport.name}: {exc}") from exc
 
     # -- events ------------------------------------------------------------------------
@@ -282,19 +317,21 @@ class Sender:
                 self._on_control(event)
 
     def _on_line(self, text: str) -> None:
-        now = self._last_rx = self._clock()
+        now = self._timers.last_rx = self._clock()
         reply = parse_reply(text)
         swallow, self._swallow_ok = self._swallow_ok, False
         match reply:
-            case Ok() if swallow and not reply.temperatures:
-                return  # the ok that Marlin sends after each Resend acknowledges nothing
+            case Ok() if swallow and not reply.temperatures and reply.line is None:
+                # The ok that Marlin sends after each Resend acknowledges nothing; it is a
+                # plain ok even with ADVANCED_OK, so an ok N.. is a real one.
+                return
             case Ok():
                 self._on_ok(reply, now)
             case Resend(line):
                 self._on_resend(line)
                 self._swallow_ok = self.settings.ok_after_resend
             case Busy():
-                self._ok_base = now
+                self._timers.ok_base = now
             case TemperatureReport(temperatures):
                 self._tracker.temperatures = temperatures
             case Position():
@@ -310,10 +347,13 @@ class Sender:
 
     def _on_ok(self, reply: Ok, now: float) -> None:
         self._strikes = 0
-        self._ok_base = now
+        self._timers.ok_base = now
         if reply.temperatures:
             self._tracker.temperatures = reply.temperatures
             acked = self._window.ack_through_m105()
+        elif reply.line is not None and self.settings.advanced_ok:
+            acked = self._window.ack_through(reply.line)
+            self._recovered += sum(1 for s in acked if s.number != reply.line)
         else:
             one = self._window.ack()
             acked = [one] if one else []
@@ -340,60 +380,6 @@ class Sender:
         if rewind is not None:
             self._cursor = rewind
 
-    # -- timers ------------------------------------------------------------------------
-    def _deadline(self) -> float:
-        times = [self._last_rx + self.settings.rx_timeout]
-        if self._on_progress is not None:
-            # A slow periodic report keeps elapsed time and ETA moving while idle.
-            times.append(self._last_report + max(self.settings.progress_interval, 1.0))
-        if self._window and not self._window.has_long():
-            times.append(self._ok_base + self.settings.ok_timeout)
-        if self._polling():
-            times.append(self._next_poll)
-        return min(times)
-
-    def _polling(self) -> bool:
-        return not self.firmware.has("AUTOREPORT_TEMP") and self.state is not SenderState.DONE
-
-    def _on_deadline(self) -> None:
-        now = self._clock()
-        if self._on_progress is not None and now >= self._last_report + max(
-            self.settings.progress_interval, 1.0
-        ):
-            self._report(force=True)
-        if self._polling() and now >= self._next_poll:
-            self._next_poll = now + self.settings.temp_interval
-            if not self._window.has_long() and not self._window.has_tag(Tag.POLL):
-                self._script.append(("M105", Tag.POLL))
-        ok_late = (self._window and not self._window.has_long()
-                   and now >= self._ok_base + self.settings.ok_timeout)  # fmt: skip
-        if ok_late or now >= self._last_rx + self.settings.rx_timeout:
-            self._on_timeout(now)
-
-    def _on_timeout(self, now: float) -> None:
-        self._timeouts += 1
-        self._strikes += 1
-        self._last_rx = self._ok_base = now
-        if self._strikes > self.settings.max_timeouts:
-            raise PrinterNotResponding(
-                f"no response from the printer after {self._strikes - 1} timeouts in a row"
-            )
-        target = self._recovery.target
-        if target is not None:
-            log.warning("no answer to the re-sent line %d; sending it again", target)
-            self._window.drop_from(target)
-            self._cursor, self._recovery.stale = target, 0
-            copy = self._history.get(target)
-            if copy is not None:
-                self._send(copy)
-        elif self._cursor is None and not self._window.has_tag(Tag.PROBE):
-            log.warning("no ok from the printer; probing with M105")
-            if self._staged is not None and self._staged.tag is not Tag.PROBE:
-                self._unstage()
-            self._stage(SourceLine("M105"), Tag.PROBE)
-            assert self._staged is not None
-            self._send(self._staged)  # past the window: the point is to get an answer
-
     def _unstage(self) -> None:
         staged, self._staged = self._staged, None
         assert staged is not None
@@ -402,75 +388,6 @@ class Sender:
             self._chunks.appendleft(1)
         else:
             self._script.appendleft((staged.source.command, staged.tag))
-
-    # -- pause, resume, cancel ---------------------------------------------------------
-    def _on_control(self, control: Control) -> None:
-        match control:
-            case Control.PAUSE if self.state is SenderState.PRINTING:
-                self.state = SenderState.PAUSING
-                self._script.extend([("M400", Tag.PAUSE_SYNC), ("M114", Tag.PAUSE_POSITION)])
-                self._report(force=True, message="pausing: finishing planned moves")
-            case Control.RESUME if self.state is SenderState.PAUSED:
-                self._unpark()
-            case Control.RESUME if self.state is SenderState.PAUSING:
-                self._resume_requested = True
-            case Control.CANCEL if self.state not in (SenderState.CANCELLING, SenderState.DONE):
-                self._cancel()
-            case Control.EMERGENCY_STOP:
-                self._emergency_stop()
-            case _:
-                log.debug("ignored %s while %s", control, self.state)
-
-    def _park(self) -> None:
-        m = self._machine
-        self._paused_at = (self._position or Position(m.x, m.y, m.z, m.e), m)
-        self._script.extend((c, Tag.PARK) for c in park_script(self.settings))
-
-    def _paused(self) -> None:
-        self.state = SenderState.PAUSED
-        where = self._paused_at[0] if self._paused_at else None
-        self._report(force=True, message=f"paused at {where}")
-        if self._resume_requested:
-            self._resume_requested = False
-            self._unpark()
-
-    def _unpark(self) -> None:
-        assert self._paused_at is not None
-        position, machine = self._paused_at
-        self._script.extend((c, Tag.UNPARK) for c in unpark_script(self.settings, position, machine))
-        self.state = SenderState.PRINTING
-        self._report(force=True, message="resuming")
-
-    def _cancel(self) -> None:
-        self.state = SenderState.CANCELLING
-        self._status = JobStatus.CANCELLED
-        self._job.clear()
-        if self._producer is not None:
-            self._producer.stop()
-        if self._staged is not None and self._staged.tag is Tag.JOB:
-            self._staged = None
-        self._script = deque((c, s) for c, s in self._script if s is not Tag.JOB)
-        if self._cursor is not None or self._recovery.target is not None:
-            # Lines the firmware still wants are dropped: renumber so it accepts what follows.
-            self._cursor = None
-            self._recovery.renumber(self._next_n)
-            self._script.appendleft((f"M110 N{self._next_n}", Tag.CANCEL))
-        self._script.extend((c, Tag.CANCEL) for c in cancel_script())
-        self._report(force=True, message="cancelling: heaters and motors off")
-
-    def _emergency_stop(self) -> None:
-        self._write(b"M112\n" + format_line(self._next_n, "M112").encode() + b"\n")
-        self._write(b"M104 S0\nM140 S0\n")
-        self._status = JobStatus.EMERGENCY_STOPPED
-        self.state = SenderState.DONE
-
-    def _make_safe(self, exc: JobAborted) -> None:
-        if isinstance(exc, PrinterDisconnected):
-            return
-        try:
-            self._transport.write(b"M104 S0\nM140 S0\nM107\nM84\n")
-        except Exception as error:  # noqa: BLE001 - best effort on a failing link
-            log.debug("could not send the safe-state commands: %s", error)
 
     # -- reporting ---------------------------------------------------------------------
     def _acked_line(self) -> AckedLine | None:
@@ -484,5 +401,5 @@ class Sender:
         if self._on_progress is None or (not force and now < self._next_report):
             return
         self._next_report = now + self.settings.progress_interval
-        self._last_report = now
+        self._timers.last_report = now
         self._on_progress(self._tracker.snapshot(self.state, now, self._recovery.honoured, message))

@@ -55,8 +55,18 @@ class StreamSettings:
     history : int
         Sent lines kept for resends (at least 64).
     ok_timeout : float
-        Seconds without an ``ok`` while lines are unacknowledged before probing with M105
-        (suspended while a long command such as M109, G28 or M400 is in flight).
+        Seconds without an ``ok`` while lines are unacknowledged before it counts as a
+        timeout and M105 is sent (suspended while a long command such as M109, G28 or
+        M400 is in flight; extended by the time the host expects the planned moves to
+        hold the ``ok`` back).
+    ok_probe : float | None
+        Seconds of silence beyond that expectation after which a lost ``ok`` is
+        suspected and M105 sent once, without counting a timeout; ``None`` waits for
+        ``ok_timeout``. It must exceed the time the window takes on the wire; at or above
+        ``ok_timeout`` the timeout comes first.
+    advanced_ok : bool
+        Use the line number of ADVANCED_OK replies (``ok N<n> P.. B..``): every line up
+        to N is done, so a lost ``ok`` is made good by the next one.
     rx_timeout : float
         Seconds without any byte from the printer before probing.
     max_timeouts : int
@@ -86,6 +96,8 @@ class StreamSettings:
     window: int | None = None
     history: int = 256
     ok_timeout: float = 10.0
+    ok_probe: float | None = 1.0
+    advanced_ok: bool = True
     rx_timeout: float = 30.0
     max_timeouts: int = 5
     max_resends: int = 10
@@ -104,6 +116,8 @@ class StreamSettings:
             raise ValueError(f"history: must be at least 64 lines (got {self.history})")
         if self.rx_buffer < 16:
             raise ValueError(f"rx_buffer: must be at least 16 bytes (got {self.rx_buffer})")
+        if self.ok_probe is not None and not self.ok_probe > 0.0:
+            raise ValueError(f"ok_probe: must be above 0 s (got {self.ok_probe:g})")
         if self.window is not None and not 1 <= self.window <= self.rx_buffer - 1:
             raise ValueError(
                 f"window: must be between 1 and rx_buffer - 1 = {self.rx_buffer - 1} bytes "
@@ -160,7 +174,11 @@ class Progress:
 
 @dataclass(frozen=True)
 class StreamResult:
-    """What a finished stream reports."""
+    """What a finished stream reports.
+
+    ``timeouts`` counts the full ``ok_timeout``/``rx_timeout`` expiries; ``resends`` the
+    resend requests honoured.
+    """
 
     status: JobStatus
     lines: int
@@ -169,3 +187,7 @@ class StreamResult:
     timeouts: int
     elapsed: float
     firmware: str
+    #: M105 probes sent after an unexplained silence shorter than ``ok_timeout``.
+    probes: int = 0
+    #: Lines whose own ``ok`` never came, acknowledged by a later ADVANCED_OK ``ok N..``.
+    recovered_oks: int = 0

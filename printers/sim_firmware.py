@@ -41,7 +41,10 @@ class FirmwareSettings:
     ok_after_resend : bool
         Send ``ok`` after ``Resend:`` (Marlin 1.1.x and recent 2.x do).
     advanced_ok : bool
-        Answer ``ok N<line> P<planner free> B<queue free>``.
+        Answer ``ok N<line> P<planner free> B<queue free>`` as Marlin's ``ok_to_send()``
+        does: N is the number of the command being acknowledged (absent if it had none),
+        P is ``BLOCK_BUFFER_SIZE - 1`` minus the planned moves, and B is ``BUFSIZE`` minus
+        the queued commands, the acknowledged one still counted.
     autoreport_temp : bool
         Advertise and support ``M155``.
     reset_on_connect : bool
@@ -118,8 +121,9 @@ class Firmware:
         self.rx = bytearray()
         self.line = bytearray()
         self.discard_partial = False
-        self.queue: deque[str] = deque()
+        self.queue: deque[tuple[str, int | None]] = deque()
         self.current: _Running | None = None
+        self.serving: int | None = None  # line number of the command being run
         self.last_n = 0
         self.planner = Planner(m)
         self.hotend = Heater(m.hotend_rate, m)
@@ -171,7 +175,8 @@ class Firmware:
 
     def _pump(self, now: float) -> None:
         """Move complete lines from the ring into free command slots (Marlin's get_serial)."""
-        while self.rx and len(self.queue) < self.settings.bufsize and self.link_event is None:
+        # The command being run keeps its slot until its ok, as in Marlin's ring buffer.
+        while self.rx and self._queued() < self.settings.bufsize and self.link_event is None:
             end = min((i for i in (self.rx.find(b"\n"), self.rx.find(b"\r")) if i >= 0),
                       default=-1)  # fmt: skip
             if end < 0:
@@ -195,7 +200,7 @@ class Firmware:
         if not text:
             return
         if not text.startswith("N"):
-            self._enqueue(text.split("*", 1)[0].strip())
+            self._enqueue(text.split("*", 1)[0].strip(), None)
             return
         npos = 0
         if "M110" in text:
@@ -216,7 +221,8 @@ class Firmware:
             return
         self.last_n = number
         body = text[:star].split(None, 1)
-        self._enqueue(body[1].strip() if len(body) > 1 else "")
+        # ADVANCED_OK echoes the N the line starts with (for "N101 M110 N100", 101).
+        self._enqueue(body[1].strip() if len(body) > 1 else "", _strtol(text[1:]))
 
     def _fault_at(self, number: int, now: float) -> bool:
         if self.faults.once_at("disconnect", number):
@@ -242,9 +248,12 @@ class Firmware:
         if self.settings.ok_after_resend:
             self.outbox.append("ok")
 
-    def _enqueue(self, command: str) -> None:
+    def _queued(self) -> int:
+        return len(self.queue) + (self.current is not None)
+
+    def _enqueue(self, command: str, number: int | None) -> None:
         if command:
-            self.queue.append(command)
+            self.queue.append((command, number))
 
     def _kill(self) -> None:
         self.outbox.append("Error:Printer halted. kill() called!")
@@ -268,7 +277,7 @@ class Firmware:
             if self.current is not None and not self._try_finish(now):
                 break
             if self.current is None and self.queue:
-                self._start(self.queue.popleft(), now)
+                self._start(*self.queue.popleft(), now)
                 self._pump(now)
                 continue
             self._pump(now)
@@ -317,14 +326,18 @@ class Firmware:
         if extra:
             self.outbox.append(f"ok {extra}")
         elif self.settings.advanced_ok:
-            free = self.settings.machine.planner_blocks - len(self.planner._ends)
-            queue_free = self.settings.bufsize - len(self.queue)
-            self.outbox.append(f"ok N{self.last_n} P{free} B{queue_free}")
+            # Marlin prints the N of the command at the queue's read index, which still
+            # occupies its slot until after the ok; the planner ring keeps one block unused.
+            free = self.settings.machine.planner_blocks - 1 - len(self.planner._ends)
+            queue_free = self.settings.bufsize - len(self.queue) - 1
+            number = "" if self.serving is None else f"N{self.serving} "
+            self.outbox.append(f"ok {number}P{max(free, 0)} B{queue_free}")
         else:
             self.outbox.append("ok")
 
-    def _start(self, command: str, now: float) -> None:
+    def _start(self, command: str, number: int | None, now: float) -> None:
         self.on_executed(command)
+        self.serving = number
         code = command_word(command)
         params = words(command)
         self.next_keepalive = now + self.settings.keepalive

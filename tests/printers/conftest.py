@@ -16,7 +16,7 @@ from printers.protocol import strip_comment
 HOST_COMMANDS = ("M110", "M115", "M155", "M105")
 
 #: Test timeouts: short, so a lost ok costs little; the simulator answers in microseconds.
-FAST = StreamSettings(ok_timeout=0.3, rx_timeout=5.0, connect_timeout=2.0)
+FAST = StreamSettings(ok_timeout=0.3, ok_probe=0.05, rx_timeout=5.0, connect_timeout=2.0)
 
 
 def make_gcode(layers: int = 30, moves_per_layer: int = 100, seed: int = 7) -> list[str]:

@@ -1,0 +1,134 @@
+"""What the sender does when the printer falls silent: probe, re-send, or give up."""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+
+from printers.deadlines import Due, Timers
+from printers.errors import PrinterNotResponding
+from printers.flow import History, Sent, Tag, Window
+from printers.gcode import SourceLine
+from printers.handshake import FirmwareDescription
+from printers.protocol import format_line
+from printers.recovery import Recovery
+from printers.settings import SenderState, StreamSettings
+
+__all__ = ["Watchdog"]
+
+log = logging.getLogger(__name__)
+
+
+class Watchdog:
+    """The part of :class:`~printers.sender.Sender` that acts on its timers.
+
+    A lost ``ok`` leaves the host counting a line as in flight that the firmware has run.
+    In window mode the stream goes on with a smaller window until every line counted in
+    flight is such a ghost; in ping-pong mode it stops at once. Either way the printer
+    then falls silent, and an M105 draws an ``ok T:..`` that retires every line before it
+    (OctoPrint probes the same way after its 30 s timeout). The first probe comes
+    ``ok_probe`` seconds after the silence outlasts what the planned moves explain; the
+    full ``ok_timeout`` only counts against ``max_timeouts``. Every method runs on the
+    owner thread; the attributes below belong to the sender.
+    """
+
+    settings: StreamSettings
+    state: SenderState
+    firmware: FirmwareDescription
+    _timers: Timers
+    _window: Window
+    _history: History
+    _recovery: Recovery
+    _script: deque[tuple[str, Tag]]
+    _staged: Sent | None
+    _cursor: int | None
+    _next_n: int
+    _timeouts: int
+    _strikes: int
+    _probes: int
+
+    def _report(self, *, force: bool = False, message: str | None = None) -> None:
+        raise NotImplementedError
+
+    def _stage(self, source: SourceLine, tag: Tag) -> None:
+        raise NotImplementedError
+
+    def _unstage(self) -> None:
+        raise NotImplementedError
+
+    def _send(self, sent: Sent) -> None:
+        raise NotImplementedError
+
+    def _polling(self) -> bool:
+        return not self.firmware.has("AUTOREPORT_TEMP") and self.state is not SenderState.DONE
+
+    def _on_deadline(self) -> None:
+        now = self._clock()
+        due = self._timers.due(now, self._window, self._polling())
+        if Due.REPORT in due:
+            self._report(force=True)
+        if Due.POLL in due and not self._window.has_long() and not self._window.has_tag(Tag.POLL):
+            self._script.append(("M105", Tag.POLL))
+        if Due.TIMEOUT in due:
+            self._on_timeout(now)
+        elif Due.PROBE in due:
+            self._timers.probed()
+            self._probes += 1
+            self._kick(early=True)
+
+    def _on_timeout(self, now: float) -> None:
+        self._timeouts += 1
+        self._strikes += 1
+        self._timers.restart(now)
+        if self._strikes > self.settings.max_timeouts:
+            raise PrinterNotResponding(
+                f"no response from the printer after {self._strikes - 1} timeouts in a row"
+            )
+        self._kick(early=False)
+
+    def _kick(self, *, early: bool) -> None:
+        """Get an answer from a silent printer: re-send the line being recovered, or M105."""
+        target = self._recovery.target
+        if target is not None:
+            log.warning("no answer to the re-sent line %d; sending it again", target)
+            self._window.drop_from(target)
+            self._cursor, self._recovery.stale = target, 0
+            copy = self._history.get(target)
+            if copy is not None:
+                self._send(copy)
+            return
+        if self._cursor is not None:
+            return  # rewinding: the next copy will draw an answer when the window allows
+        silent = next((s for s in self._window if s.tag is Tag.PROBE), None)
+        size = len(format_line(self._next_n, "M105")) + 1
+        if silent is None and (early and not self._probe_fits(size)):
+            log.debug("no room for an early M105 probe; waiting for the ok timeout")
+            return
+        if silent is not None:
+            # The probe's own reply was lost. Replace it only when nothing followed it and
+            # the new one fits, so no byte the printer may still hold goes uncounted.
+            last = list(self._window)[-1]
+            if early or last is not silent or not self._probe_fits(size):
+                return
+            self._window.forget(silent)
+        if early:
+            log.info("the printer is silent for longer than expected; probing with M105")
+        else:
+            log.warning("no ok from the printer; probing with M105")
+        if self._staged is not None and self._staged.tag is not Tag.PROBE:
+            self._unstage()
+        self._stage(SourceLine("M105"), Tag.PROBE)
+        assert self._staged is not None
+        self._send(self._staged)  # past the byte budget when it must: the point is an answer
+
+    def _probe_fits(self, size: int) -> bool:
+        """Whether a ``size``-byte probe fits in the printer's receive buffer now.
+
+        The oldest line in flight is no longer in the receive buffer: either the firmware
+        has run it (its ok was lost) or it is running it from a command slot, which it
+        keeps until its ok. The silence before a probe is longer than the window takes
+        on the wire, so that line has fully arrived.
+        """
+        head = self._window.head
+        held = self._window.bytes - (len(head.wire) if head is not None else 0)
+        return held + size <= self.settings.window_bytes
