@@ -463,3 +463,20 @@ def test_public_colour_sphere_attributes():
     # Left half red; right half the colour passed in s (zeros here); outside red.
     assert s.tolist() == [[1, 0, 0], [0, 0, 0], [1, 0, 0]]
     assert shape.evaluate_colour(pts).tolist() == s.tolist()
+
+
+@pytest.mark.parametrize("noise", ["hfA_NoiseP(x)", "hfA_Turbulence(x, 6)"])
+def test_noise_interval_bounds_hold_the_samples(noise):
+    """Noise in the geometry: interval pruning (slicing, tight boxes) stays sound."""
+    from frep.eval_interval import evaluate_interval
+
+    shape = loads(model("", result=f"1 - x[1]^2 - x[2]^2 + 0.5 * {noise}"))
+    lo = RNG.uniform(-3, 2, (100, 3))
+    size = RNG.uniform(0, 1, (100, 3))
+    blo, bhi = evaluate_interval(shape.tape, lo[:, 0], lo[:, 0] + size[:, 0], lo[:, 1],
+                                 lo[:, 1] + size[:, 1], lo[:, 2], lo[:, 2] + size[:, 2])
+    assert np.all(np.isfinite(blo)) and np.all(np.isfinite(bhi))
+    for k in range(100):
+        pts = lo[k] + RNG.uniform(0, 1, (50, 3)) * size[k]
+        vals = shape.evaluate(pts)
+        assert np.all(vals >= blo[k]) and np.all(vals <= bhi[k])
