@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from printers import JobStatus, SimulatedPrinter, stream
+from printers import JobStatus, PrinterDisconnected, SimulatedPrinter, stream
 from printers.protocol import strip_comment
 from slicer.errors import SlicingError
 from slicer.print_job import open_model
@@ -90,3 +90,54 @@ def test_a_model_too_big_fails_before_any_layer_is_sampled():
         open_model("gallery:day-and-night", "ender3-v2", ["thumbnails=''"],
                    progress=lambda stage, done, total: sampled.append(done))
     assert sampled == []
+
+
+#: A small gallery model: few lines, so every fault kind can be tried on a real slice.
+SMALL = ["layer_height=0.4", "first_layer_height=0.4", "perimeters=1", "infill_density=0.1",
+         "thumbnails=''", "skirt_loops=0", "top_layers=1", "bottom_layers=1"]
+
+
+def _lazy(spec: str, taken: list[str]):
+    for line in open_model(spec, "prusa-mk3s", SMALL).lines:
+        taken.append(line)
+        yield line
+
+
+@pytest.mark.parametrize("faults", ["corrupt=0.02,seed=3", "drop-ok=0.004,seed=4",
+                                    "resend=0.02,seed=5"])
+def test_sliced_model_arrives_whole_under_faults(faults):
+    printer = SimulatedPrinter(sim_settings(faults)).start()
+    taken: list[str] = []
+    try:
+        result = stream(_lazy("gallery:csg", taken), printer.port, settings=FAST)
+        assert result.status is JobStatus.COMPLETED
+        assert taken[-1].startswith("; estimated printing time")
+        assert job_log(printer.executed) == job_log(_commands(taken))
+        if not faults.startswith("drop-ok"):
+            assert result.resends > 0
+    finally:
+        printer.stop()
+
+
+def test_sliced_model_resumes_after_a_disconnect(tmp_path):
+    """The cable drops mid-print; slicing again and resuming at the named line finishes it."""
+    printer = SimulatedPrinter(sim_settings("disconnect-at=2500"), link=str(tmp_path / "tty"))
+    printer.start()
+    first: list[str] = []
+    try:
+        with pytest.raises(PrinterDisconnected) as info:
+            stream(_lazy("gallery:csg", first), printer.port, settings=FAST)
+        line = info.value.resume_line
+        assert line is not None and line > 1000  # a line of the file, comments counted
+        done = len(printer.executed)
+        again: list[str] = []
+        result = stream(_lazy("gallery:csg", again), printer.port, settings=FAST,
+                        resume_from=line)
+        assert result.status is JobStatus.COMPLETED
+        rest = _commands(again[line - 1:])
+        resumed = job_log(printer.executed[done:])
+        assert resumed[-len(rest):] == job_log(rest)
+        preamble = resumed[:-len(rest)]
+        assert "G28 X Y" in preamble and any(c.startswith("M109") for c in preamble), preamble
+    finally:
+        printer.stop()
