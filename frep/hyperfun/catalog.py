@@ -11,10 +11,8 @@ from __future__ import annotations
 __all__ = ["ATTRIBUTES", "BUILTINS", "LIBRARY", "QUIRK_NOTES", "VALUE_ATTRIBUTES", "signature"]
 
 BUILTINS: dict[str, str] = {
-    **{name: "R" for name in (
-        "sqrt exp log logd sin cos tan asin acos atan abs sinh cosh tanh sign "
-        "ceil floor int frac").split()},
-    **{name: "RR" for name in ("mod", "max", "min", "atan2")},
+    **dict.fromkeys("sqrt exp log logd sin cos tan asin acos atan abs sinh cosh tanh sign " "ceil floor int frac".split(), "R"),
+    **dict.fromkeys(("mod", "max", "min", "atan2"), "RR"),
 }
 
 _LIB = """

@@ -173,13 +173,14 @@ def hfa_spline(d: Any, s: list[V], knot: list[V], x: V, xmin: V, xmax: V) -> V:
     span = ops.trunc(d, xs)
     top = nspans - 3 if nspans >= 3 else nspans - 1  # where the reference goes at u = 1
     below, above = o.lt(u, o.c(0.0)), o.gt(u, o.c(1.0))
+    def at(k: int, i: int) -> V:
+        pts = [knot[(k + m) * dim + i] for m in range(4)]
+        return _catmull_rom(o, pts, o.sub(xs, o.c(float(k))))
+
     for i in range(dim):
-        def at(k: int) -> V:
-            pts = [knot[(k + m) * dim + i] for m in range(4)]
-            return _catmull_rom(o, pts, o.sub(xs, o.c(float(k))))
-        val = at(top)
+        val = at(top, i)
         for k in range(nspans - 1, -1, -1):
-            val = o.sel(d.bin(BinOp.EQ, span, o.c(float(k))), at(k), val)
+            val = o.sel(d.bin(BinOp.EQ, span, o.c(float(k))), at(k, i), val)
         s[i] = o.sel(below, knot[i], o.sel(above, knot[(size - 1) * dim + i], val))
     return o.c(1.0)
 

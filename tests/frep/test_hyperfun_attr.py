@@ -137,7 +137,7 @@ def crackles_ref(p: np.ndarray, freq: float) -> float:
 
 def banded_ref(noise: float, prob: list[float], colour: list[float], dim: int,
                first: bool) -> list[float]:
-    colour = colour + [0.0]
+    colour = [*colour, 0.0]
     colour[len(prob)] = 1.1
     out = [0.0] * dim
     for i in range(len(prob) - 1):
@@ -377,8 +377,9 @@ def union_ref(f1: float, f2: float, c1: list[float], c2: list[float], op: int,
         return c1
     if f2 >= 0 > f1:
         return c2
-    table = {0: c1, 1: c2, 2: [a + b for a, b in zip(c1, c2)],
-             3: [min(a, b) for a, b in zip(c1, c2)], 4: [max(a, b) for a, b in zip(c1, c2)]}
+    table = {0: c1, 1: c2, 2: [a + b for a, b in zip(c1, c2, strict=True)],
+             3: [min(a, b) for a, b in zip(c1, c2, strict=True)],
+             4: [max(a, b) for a, b in zip(c1, c2, strict=True)]}
     return table.get(op, old)
 
 
@@ -390,7 +391,7 @@ def test_union_writes_by_region_and_operator(op):
     s = attrs(text)
     c1, c2 = [1, 0.2, 0.5], [0.25, 0.8, 0.5]
     f1, f2 = 1 - PTS[:, 0] ** 2, 1 - PTS[:, 1] ** 2
-    want = [union_ref(a, b, c1, c2, int(op), [9, 9, 9]) for a, b in zip(f1, f2)]
+    want = [union_ref(a, b, c1, c2, int(op), [9, 9, 9]) for a, b in zip(f1, f2, strict=True)]
     np.testing.assert_array_equal(s, want)
     np.testing.assert_array_equal(field(text), f1 + f2 + np.sqrt(f1 * f1 + f2 * f2))
 
