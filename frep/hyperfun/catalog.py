@@ -11,7 +11,8 @@ from __future__ import annotations
 __all__ = ["ATTRIBUTES", "BUILTINS", "LIBRARY", "QUIRK_NOTES", "VALUE_ATTRIBUTES", "signature"]
 
 BUILTINS: dict[str, str] = {
-    **dict.fromkeys("sqrt exp log logd sin cos tan asin acos atan abs sinh cosh tanh sign " "ceil floor int frac".split(), "R"),
+    **dict.fromkeys(("sqrt exp log logd sin cos tan asin acos atan abs sinh cosh tanh sign "
+                     "ceil floor int frac").split(), "R"),
     **dict.fromkeys(("mod", "max", "min", "atan2"), "RR"),
 }
 
