@@ -7,25 +7,20 @@ from dataclasses import dataclass
 
 from shapely import affinity
 
-from frep.box import Box
-from frep.expr import Remap, Var
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.layers import (
-    Layer,
-    Placement,
-    Sampler,
-    SelfSectioning,
-    _bounds,
-    _check_bbox,
-    _check_fits,
-    _early_size_check,
-    _sections,
+from slicer.extent import (
+    check_bbox,
+    check_fits,
+    check_size,
     find_z_range,
-    layer_tops,
+    footprint,
+    section_bounds,
 )
+from slicer.layers import Layer, Placement, _sections, layer_tops
+from slicer.plane import Sampler
 
-__all__ = ["LayerStream", "footprint", "stream_layers"]
+__all__ = ["LayerStream", "stream_layers"]
 
 
 @dataclass(frozen=True)
@@ -44,36 +39,6 @@ class LayerStream:
     layers: Iterator[Layer]
 
 
-def _axis_view(shape: Shape, bbox: Box, axis: int) -> Shape:
-    """``shape`` with its ``axis`` coordinate moved to z, so z-planes of the view are
-    ``axis``-planes of the shape (the other two keep their order)."""
-    rest = [a for a in range(3) if a != axis]
-    coords: list[Var] = [Var(0), Var(0), Var(0)]
-    coords[rest[0]], coords[rest[1]], coords[axis] = Var(0), Var(1), Var(2)
-    order = [*rest, axis]
-    return Shape(Remap(shape.field, *coords),
-                 Box.of(tuple(bbox.lo[a] for a in order), tuple(bbox.hi[a] for a in order)))
-
-
-def footprint(shape: Shape, pitch: float, step: float,
-              sampler: Sampler = "adaptive") -> tuple[float, float, float, float]:
-    """The solid's extent in x and y (model coordinates, mm): xmin, ymin, xmax, ymax.
-
-    Found like the z range (:func:`~slicer.layers.find_z_range`): planes
-    ``step`` apart scanned from each side of the box, the first occupied one
-    bisected to 1 µm. It bounds every layer's section, so a model can be placed
-    and checked against the bed before its layers are sampled.
-    """
-    bbox = _check_bbox(shape)
-    if isinstance(shape, SelfSectioning):
-        return (bbox.lo[0], bbox.lo[1], bbox.hi[0], bbox.hi[1])
-    x0, x1 = find_z_range(_axis_view(shape, bbox, 0), _axis_view(shape, bbox, 0).bbox,
-                          pitch, step, sampler=sampler)
-    y0, y1 = find_z_range(_axis_view(shape, bbox, 1), _axis_view(shape, bbox, 1).bbox,
-                          pitch, step, sampler=sampler)
-    return (x0, y0, x1, y1)
-
-
 def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
                   bed: tuple[float, float, float], keep_position: bool = False,
                   sampler: Sampler = "adaptive", workers: int | None = None,
@@ -86,8 +51,8 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
     The model is centred on its footprint rather than on the union of its
     sampled sections, which can move it by a fraction of the pitch.
     """
-    bbox = _check_bbox(shape)
-    _early_size_check(shape, bbox, bed)
+    bbox = check_bbox(shape)
+    check_size(shape, bbox, bed)
     zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height, sampler=sampler)
     if keep_position and zmin < -1e-6:
         raise SlicingError(f"the model extends below the bed (lowest point z = {zmin:.3f} mm)"
@@ -102,7 +67,7 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
     else:
         offset = (bed[0] / 2 - (fx0 + fx1) / 2, bed[1] / 2 - (fy0 + fy1) / 2, -base)
     bounds = (fx0 + offset[0], fy0 + offset[1], fx1 + offset[0], fy1 + offset[1])
-    _check_fits(bounds, bed)
+    check_fits(bounds, bed)
     tops, heights = layer_tops(zmax - base, layer_height, first_layer_height)
     zs = [base + top - h / 2 for top, h in zip(tops, heights, strict=True)]
 
@@ -112,7 +77,7 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
             for i, polys in enumerate(sections):
                 placed = tuple(affinity.translate(p, offset[0], offset[1]) for p in polys)
                 if placed:
-                    _check_fits(_bounds(list(placed)), bed)
+                    check_fits(section_bounds(list(placed)), bed)
                 yield Layer(i, tops[i], heights[i], placed)
         finally:
             sections.close()  # stops the sampling processes if the reader gives up

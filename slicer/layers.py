@@ -8,7 +8,6 @@ import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 import shapely
@@ -19,46 +18,21 @@ from shapely.ops import unary_union
 from skimage import measure
 
 from frep.box import Box
-from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
-from slicer.adaptive import GridSpec, plane_occupied, refine_crossings, sample_adaptive
+from slicer.adaptive import GridSpec, refine_crossings, sample_adaptive
 from slicer.contours import rings_to_polygons
 from slicer.errors import SlicingError
+from slicer.extent import check_bbox, check_fits, check_size, find_z_range, section_bounds
 from slicer.perimeters import polygons_of
+from slicer.plane import Sampler, SelfSectioning, lattice, sample_plane
 
 __all__ = ["Layer", "LayerStack", "Placement", "Sampler", "SelfSectioning", "find_z_range",
            "lattice", "narrow_features", "narrow_layers", "section", "slice_layers"]
 
 Progress = Callable[[int, int], None]
 
-#: ``"adaptive"``: interval quadtree, samples only near the surface (the default);
-#: ``"dense"``: every lattice sample, scikit-image contours (the reference).
-Sampler = Literal["adaptive", "dense"]
-
-#: Samples kept outside the bounding box on each side, to see the solid close.
-MARGIN = 2
-
-#: Points evaluated per batch of grid rows, bounding memory on large plates.
-ROW_POINTS = 1 << 18
-
 #: Largest deviation (mm) allowed when thinning contour vertices.
 SIMPLIFY = 0.005
-
-#: Samples per axis of the coarse look at a model larger than its bed.
-COARSE = 48
-
-
-@runtime_checkable
-class SelfSectioning(Protocol):
-    """A shape that cuts itself exactly (a mesh) instead of being sampled.
-
-    Its ``bbox`` is its exact extent; ``section_polygons(z)`` gives the section
-    at height ``z`` (model coordinates) as polygons, outer rings CCW.
-    """
-
-    def section_polygons(self, z: float) -> list[Polygon]:
-        """The exact section at ``z``."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -94,43 +68,6 @@ class LayerStack:
     def height(self) -> float:
         """Height of the top layer, mm."""
         return self.layers[-1].z if self.layers else 0.0
-
-
-def _grid_axis(lo: float, hi: float, pitch: float) -> np.ndarray:
-    # Aligned to multiples of the pitch, so results do not depend on the box's origin.
-    start = math.floor(lo / pitch) - MARGIN
-    stop = math.ceil(hi / pitch) + MARGIN
-    return np.arange(start, stop + 1) * pitch
-
-
-def lattice(bbox: Box, z: float, pitch: float) -> GridSpec:
-    """The sample lattice of the plane ``z`` over ``bbox``'s footprint (see :func:`sample_plane`)."""
-    xs = _grid_axis(bbox.lo[0], bbox.hi[0], pitch)
-    ys = _grid_axis(bbox.lo[1], bbox.hi[1], pitch)
-    i0 = math.floor(bbox.lo[0] / pitch) - MARGIN
-    j0 = math.floor(bbox.lo[1] / pitch) - MARGIN
-    return GridSpec(i0, j0, int(xs.size), int(ys.size), pitch, z)
-
-
-def sample_plane(shape: Shape, bbox: Box, z: float, pitch: float) -> tuple[np.ndarray, float, float]:
-    """Sample the field on the plane ``z`` over ``bbox``'s footprint.
-
-    Returns
-    -------
-    values : (ny, nx) float64
-    x0, y0 : float
-        Coordinates of ``values[0, 0]``.
-    """
-    xs = _grid_axis(bbox.lo[0], bbox.hi[0], pitch)
-    ys = _grid_axis(bbox.lo[1], bbox.hi[1], pitch)
-    vals = np.zeros((ys.size, xs.size))
-    rows = max(1, ROW_POINTS // xs.size)
-    for j in range(0, ys.size, rows):
-        gx, gy = np.meshgrid(xs, ys[j:j + rows])
-        out = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z))
-        vals[j:j + rows] = out.reshape(gx.shape)
-    vals[~np.isfinite(vals)] = -1.0  # undefined points count as outside
-    return vals, float(xs[0]), float(ys[0])
 
 
 def _border_error(z: float) -> SlicingError:
@@ -292,62 +229,6 @@ def narrow_layers(stack: LayerStack, width: float) -> dict[int, list[Polygon]]:
     return {k: v for k, v in found.items() if v}
 
 
-def _occupied(shape: Shape, bbox: Box, z: float, pitch: float,
-              sampler: Sampler = "adaptive") -> bool:
-    if sampler == "adaptive":
-        return plane_occupied(shape.tape, lattice(bbox, z, pitch))
-    vals, _, _ = sample_plane(shape, bbox, z, pitch)
-    return bool(np.any(vals >= 0))
-
-
-def _bisect(shape: Shape, bbox: Box, empty: float, full: float, pitch: float,
-            tol: float, sampler: Sampler) -> float:
-    while abs(full - empty) > tol:
-        mid = (empty + full) / 2
-        if _occupied(shape, bbox, mid, pitch, sampler):
-            full = mid
-        else:
-            empty = mid
-    return full
-
-
-def find_z_range(shape: Shape, bbox: Box, pitch: float, step: float,
-                 tol: float = 1e-3, *, sampler: Sampler = "adaptive") -> tuple[float, float]:
-    """Lowest and highest z where the solid has samples, to within ``tol`` mm.
-
-    Planes are scanned ``step`` apart from each end of the box, then the first
-    occupied one is bisected against its empty neighbour. With the adaptive
-    sampler an empty plane usually costs a few interval evaluations.
-    """
-    lo, hi = bbox.lo[2], bbox.hi[2]
-    if isinstance(shape, SelfSectioning):
-        return lo, hi  # the box of an exactly cut shape is exact
-    below = lo - MARGIN * pitch
-    above = hi + MARGIN * pitch
-
-    def occ(z: float) -> bool:
-        return _occupied(shape, bbox, z, pitch, sampler)
-
-    if occ(below) or occ(above):
-        raise SlicingError("the solid reaches its bounding box in z: give the model a "
-                           "larger bounding box (Shape.bounded)")
-    zs = np.arange(lo, hi + step, step)
-    zs = np.clip(zs, lo, hi)
-    first = next((z for z in zs if occ(z)), None)
-    if first is None:
-        raise SlicingError("the model is empty: no point of its bounding box is inside")
-    last = next(z for z in zs[::-1] if occ(z))
-    zmin = _bisect(shape, bbox, max(below, first - step), first, pitch, tol, sampler)
-    zmax = _bisect(shape, bbox, min(above, last + step), last, pitch, tol, sampler)
-    return zmin, zmax
-
-
-def _check_bbox(shape: Shape) -> Box:
-    if shape.bbox is None:
-        raise SlicingError("the model is unbounded: give it a bounding box (Shape.bounded)")
-    return shape.bbox
-
-
 def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
                  bed: tuple[float, float, float], keep_position: bool = False,
                  progress: Progress | None = None, sampler: Sampler = "adaptive",
@@ -376,8 +257,8 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     first_layer_height : float, optional
         Thickness of layer 0 (mm); the others are ``layer_height``. Default: the same.
     """
-    bbox = _check_bbox(shape)
-    _early_size_check(shape, bbox, bed)
+    bbox = check_bbox(shape)
+    check_size(shape, bbox, bed)
     zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height, sampler=sampler)
     if keep_position:
         if zmin < -1e-6:
@@ -404,8 +285,8 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
               tuple(affinity.translate(p, offset[0], offset[1]) for p in polys))
         for i, polys in enumerate(raw)
     )
-    bounds = _bounds([p for layer in layers for p in layer.regions])
-    _check_fits(bounds, bed)
+    bounds = section_bounds([p for layer in layers for p in layer.regions])
+    check_fits(bounds, bed)
     return LayerStack(layers, Placement(offset), bounds)
 
 
@@ -476,48 +357,10 @@ def _worker(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sam
         conn.close()
 
 
-def _early_size_check(shape: Shape, bbox: Box, bed: tuple[float, float, float]) -> None:
-    """Refuse a model far larger than the bed before sampling it at full resolution."""
-    if all(s <= b for s, b in zip(bbox.size, bed, strict=True)):
-        return
-    if isinstance(shape, SelfSectioning):  # exact box: no need to look closer
-        for name, e, b in zip("xyz", bbox.size, bed, strict=True):
-            if e > b:
-                raise SlicingError(f"the model is {e:.0f} mm in {name}; the build "
-                                   f"volume is {b:g} mm")
-        return
-    axes = [np.linspace(lo, hi, COARSE) for lo, hi in zip(bbox.lo, bbox.hi, strict=True)]
-    g = np.meshgrid(*axes, indexing="ij")
-    vals = evaluate_xyz(shape.tape, g[0].ravel(), g[1].ravel(), g[2].ravel())
-    inside = vals >= 0
-    if not inside.any():
-        return  # too coarse to see: the full-resolution checks decide
-    cell = np.array(bbox.size) / (COARSE - 1)
-    pts = np.column_stack([a.ravel()[inside] for a in g])
-    extent = pts.max(axis=0) - pts.min(axis=0) - 2 * cell
-    for name, e, b in zip("xyz", extent, bed, strict=True):
-        if e > b:
-            raise SlicingError(f"the model is at least {e:.0f} mm in {name}; the build "
-                               f"volume is {b:g} mm")
-
-
-def _bounds(polys: list[Polygon]) -> tuple[float, float, float, float]:
-    if not polys:
-        raise SlicingError("the model has no printable section at this layer height and pitch")
-    b = MultiPolygon(polys).bounds
-    return (b[0], b[1], b[2], b[3])
-
-
 def _placement(raw: list[list[Polygon]], bed: tuple[float, float, float], keep: bool,
                base: float) -> tuple[float, float, float]:
     if keep:
         return (0.0, 0.0, -base)
-    b = _bounds([p for polys in raw for p in polys])
+    b = section_bounds([p for polys in raw for p in polys])
     return (bed[0] / 2 - (b[0] + b[2]) / 2, bed[1] / 2 - (b[1] + b[3]) / 2, -base)
 
-
-def _check_fits(b: tuple[float, float, float, float], bed: tuple[float, float, float]) -> None:
-    if b[0] < 0 or b[1] < 0 or b[2] > bed[0] or b[3] > bed[1]:
-        raise SlicingError(
-            f"the model does not fit the bed: it spans x {b[0]:.1f}..{b[2]:.1f}, "
-            f"y {b[1]:.1f}..{b[3]:.1f} mm on a {bed[0]:g} x {bed[1]:g} mm bed")

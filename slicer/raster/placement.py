@@ -11,7 +11,7 @@ from frep.box import Box
 from frep.eval_interval import interval_sign, prepare
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.layers import find_z_range
+from slicer.extent import find_z_range
 from slicer.raster.bitmap import Grid
 
 __all__ = ["LayerPlan", "footprint", "plan_layers"]

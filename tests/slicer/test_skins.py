@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import frep
-from tests.slicer.test_walls import assert_flow, assert_inside, read_moves, slice_with
+from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
 
 
 def _kinds(moves, layer):

@@ -9,7 +9,8 @@ import pytest
 import frep
 from slicer.errors import SlicingError
 from slicer.gcode import emit_gcode, stream_gcode
-from slicer.layer_stream import footprint, stream_layers
+from slicer.extent import footprint
+from slicer.layer_stream import stream_layers
 from slicer.layers import slice_layers
 from slicer.pipeline import stream_program
 from slicer.plan import iter_plans, plan_layers
