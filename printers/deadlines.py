@@ -141,7 +141,9 @@ class Timers:
     The ``ok`` clock runs from the last ``ok`` (or busy line, or the first line sent into
     an empty window). A silence longer than the holds of the lines in flight plus
     ``ok_probe`` is abnormal: one M105 is sent (:attr:`Due.PROBE`). The full
-    ``ok_timeout``, extended by the same holds, still follows if that goes unanswered.
+    ``ok_timeout``, extended by the same holds, still follows if that goes unanswered
+    (:attr:`Due.TIMEOUT`; while a long command is in flight the sender takes it for
+    another probe, not a timeout).
     """
 
     def __init__(self, settings: StreamSettings, reporting: bool) -> None:
@@ -175,10 +177,14 @@ class Timers:
         return self.ok_base + self.settings.ok_probe + self._hold(window)
 
     def timeout_at(self, window: Window) -> float | None:
-        """Return when the ``ok`` timeout expires, or None while it is suspended."""
-        if not window or window.has_long():
+        """Return when the ``ok`` timeout expires, or None with nothing in flight."""
+        if not window:
             return None
         return self.ok_base + self.settings.ok_timeout + self._hold(window)
+
+    def rx_silent(self, now: float) -> bool:
+        """Whether nothing at all has come from the printer for ``rx_timeout``."""
+        return now >= self.last_rx + self.settings.rx_timeout
 
     def _report_at(self) -> float | None:
         # A slow periodic report keeps elapsed time and ETA moving while idle.
@@ -206,8 +212,7 @@ class Timers:
             self.next_poll = now + self.settings.temp_interval
             due.add(Due.POLL)
         timeout = self.timeout_at(window)
-        silent = now >= self.last_rx + self.settings.rx_timeout
-        if silent or (timeout is not None and now >= timeout):
+        if self.rx_silent(now) or (timeout is not None and now >= timeout):
             due.add(Due.TIMEOUT)
         probe = self.probe_at(window)
         if probe is not None and now >= probe:

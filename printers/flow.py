@@ -168,6 +168,17 @@ class Window:
         """Return True if a line that nothing may overtake is in flight."""
         return any(s.barrier for s in self._lines)
 
+    def fits_past_head(self, size: int, budget: int) -> bool:
+        """Whether ``size`` more bytes fit in ``budget`` without counting the oldest line.
+
+        Once the printer has been silent for longer than the window takes on the wire,
+        the oldest line in flight is no longer in its receive buffer: either the firmware
+        has run it (its ``ok`` was lost) or it is running it from a command slot, which
+        Marlin keeps until the ``ok``. So a probe may borrow that line's bytes.
+        """
+        head = self.head
+        return self.bytes - (len(head.wire) if head is not None else 0) + size <= budget
+
     def forget(self, sent: Sent) -> None:
         """Drop one line from the bookkeeping (a probe whose reply was lost)."""
         self._lines = deque(s for s in self._lines if s is not sent)

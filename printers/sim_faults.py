@@ -81,6 +81,8 @@ class FaultInjector:
         self.spec = spec
         self._rng = random.Random(spec.seed)
         self._fired: set[str] = set()
+        #: How many ``ok`` replies :meth:`drop_ok` has swallowed.
+        self.dropped_oks = 0
 
     def once_at(self, kind: str, line: int) -> bool:
         """Return True the first time line ``line`` reaches the ``*_at`` fault ``kind``."""
@@ -111,4 +113,6 @@ class FaultInjector:
 
     def drop_ok(self) -> bool:
         """Return True if this ``ok`` should be lost."""
-        return self.spec.drop_ok > 0 and self._rng.random() < self.spec.drop_ok
+        drop = self.spec.drop_ok > 0 and self._rng.random() < self.spec.drop_ok
+        self.dropped_oks += drop
+        return drop

@@ -9,17 +9,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from printers.gcode import command_word, words
-from printers.protocol import checksum
 from printers.sim_faults import FaultInjector
 from printers.sim_machine import Heater, MachineSettings, Planner
+from printers.sim_serial import LinkEvent, SerialInput
 
 __all__ = ["Firmware", "FirmwareSettings", "LinkEvent"]
 
 log = logging.getLogger(__name__)
 
-ERR_LINE_NO = "Line Number is not Last Line Number+1"
-ERR_CHECKSUM = "checksum mismatch"
-ERR_NO_CHECKSUM = "No Checksum with line number"
 _LONG_DWELL_CODES = {"G28": None, "G29": 10.0}
 _SILENT_CODES = {
     "G21", "M18", "M84", "M73", "M106", "M107", "M117", "M201", "M203", "M204", "M205",
@@ -70,12 +67,6 @@ class FirmwareSettings:
     machine: MachineSettings = field(default_factory=MachineSettings)
 
 
-class LinkEvent(enum.Enum):
-    """What the firmware asks of the serial link."""
-
-    DISCONNECT = "disconnect"
-
-
 class _Wait(enum.Enum):
     PLANNER_SLOT = "slot"
     IDLE_THEN_DWELL = "idle"
@@ -93,7 +84,7 @@ class _Running:
     deadline: float = 0.0
 
 
-class Firmware:
+class Firmware(SerialInput):
     """The serial protocol and command interpreter of a Marlin 2.x board.
 
     Bytes enter with :meth:`receive`; :meth:`advance` runs everything due by ``now``;
@@ -154,106 +145,6 @@ class Firmware:
         self._power_on(now)
         self.booted = True
         self._banner()
-
-    # -- serial input ------------------------------------------------------------------
-    def receive(self, data: bytes, now: float) -> None:
-        """Take bytes that have just crossed the wire; bytes beyond a full ring are lost."""
-        if self.killed or self.link_event is not None:
-            return
-        if not self.booted:
-            if self.boot_done is None:
-                self.boot_done = now + self.settings.boot_time
-            return  # the bootloader swallows what arrives while it runs
-        self._pump(now)
-        space = self.settings.rx_buffer - 1 - len(self.rx)
-        if len(data) > space:
-            self.overrun_bytes += len(data) - space
-            log.debug("rx overrun: %d bytes lost", len(data) - space)
-            data = data[: max(space, 0)]
-        self.rx += data
-        self._pump(now)
-
-    def _pump(self, now: float) -> None:
-        """Move complete lines from the ring into free command slots (Marlin's get_serial)."""
-        # The command being run keeps its slot until its ok, as in Marlin's ring buffer.
-        while self.rx and self._queued() < self.settings.bufsize and self.link_event is None:
-            end = min((i for i in (self.rx.find(b"\n"), self.rx.find(b"\r")) if i >= 0),
-                      default=-1)  # fmt: skip
-            if end < 0:
-                if not self.discard_partial:
-                    self.line += self.rx
-                self.rx.clear()
-                return
-            chunk = bytes(self.rx[:end])
-            del self.rx[: end + 1]
-            if self.discard_partial:
-                self.discard_partial = False
-                continue
-            raw = bytes(self.line) + chunk
-            self.line.clear()
-            if raw.strip():
-                self._accept_line(raw, now)
-
-    def _accept_line(self, raw: bytes, now: float) -> None:
-        text = self.faults.corrupt(raw).decode("ascii", "replace").lstrip(" ")
-        text = text.split(";", 1)[0].rstrip()
-        if not text:
-            return
-        if not text.startswith("N"):
-            self._enqueue(text.split("*", 1)[0].strip(), None)
-            return
-        npos = 0
-        if "M110" in text:
-            second = text.find("N", 4)
-            npos = second if second >= 0 else 0
-        number = _strtol(text[npos + 1 :])
-        if number != self.last_n + 1 and "M110" not in text:
-            self._line_error(ERR_LINE_NO)
-            return
-        star = text.rfind("*")
-        if star < 0:
-            self._line_error(ERR_NO_CHECKSUM)
-            return
-        if _strtol(text[star + 1 :]) != checksum(text[:star]) or self.faults.spurious_resend():
-            self._line_error(ERR_CHECKSUM)
-            return
-        if self._fault_at(number, now):
-            return
-        self.last_n = number
-        body = text[:star].split(None, 1)
-        # ADVANCED_OK echoes the N the line starts with (for "N101 M110 N100", 101).
-        self._enqueue(body[1].strip() if len(body) > 1 else "", _strtol(text[1:]))
-
-    def _fault_at(self, number: int, now: float) -> bool:
-        if self.faults.once_at("disconnect", number):
-            self.link_event = LinkEvent.DISCONNECT
-            return True
-        if self.faults.once_at("reset", number):
-            self.reset(now)
-            return True
-        if self.faults.once_at("thermal", number):
-            self.outbox.append("Error:Thermal Runaway, system stopped! Heater_ID: 0")
-            self._kill()
-            return True
-        return False
-
-    def _line_error(self, message: str) -> None:
-        self.outbox.append(f"Error:{message}, Last Line: {self.last_n}")
-        # Marlin drains the ring; a line cut in two by the drain is unusable, so its tail
-        # is skipped (Marlin would try to run it as an un-numbered command).
-        self.discard_partial = bool(self.rx) and self.rx[-1:] not in (b"\n", b"\r")
-        self.rx.clear()
-        self.line.clear()
-        self.outbox.append(f"Resend: {self.last_n + 1}")
-        if self.settings.ok_after_resend:
-            self.outbox.append("ok")
-
-    def _queued(self) -> int:
-        return len(self.queue) + (self.current is not None)
-
-    def _enqueue(self, command: str, number: int | None) -> None:
-        if command:
-            self.queue.append((command, number))
 
     def _kill(self) -> None:
         self.outbox.append("Error:Printer halted. kill() called!")
@@ -466,15 +357,3 @@ class Firmware:
              "Cap:EMERGENCY_PARSER:0", "Cap:HOST_ACTION_COMMANDS:0",
              "Cap:EXTENDED_M20:0"]
         )  # fmt: skip
-
-
-def _strtol(text: str) -> int:
-    """Parse a leading integer as C ``strtol`` does (0 if there is none)."""
-    text = text.lstrip()
-    end = 1 if text[:1] in ("-", "+") else 0
-    while end < len(text) and text[end].isdigit():
-        end += 1
-    try:
-        return int(text[:end])
-    except ValueError:
-        return 0

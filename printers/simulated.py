@@ -123,6 +123,11 @@ class SimulatedPrinter:
         with self._lock:
             return list(self._executed)
 
+    @property
+    def dropped_oks(self) -> int:
+        """How many ``ok`` replies the ``drop-ok`` fault has swallowed so far."""
+        return self._faults.dropped_oks
+
     def start(self) -> SimulatedPrinter:
         """Start serving; returns ``self``."""
         if self._log_path:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections import deque
+from collections.abc import Callable
 
 from printers.deadlines import Due, Timers
 from printers.errors import PrinterNotResponding
@@ -35,6 +36,7 @@ class Watchdog:
     settings: StreamSettings
     state: SenderState
     firmware: FirmwareDescription
+    _clock: Callable[[], float]
     _timers: Timers
     _window: Window
     _history: History
@@ -77,6 +79,16 @@ class Watchdog:
             self._kick(early=True)
 
     def _on_timeout(self, now: float) -> None:
+        if self._window.has_long() and not self._timers.rx_silent(now):
+            # Heating or homing may legitimately take minutes, so this is no timeout; but
+            # the command's ok, or a probe's reply, may be lost: add a probe if it fits.
+            self._timers.ok_base = now
+            size = len(format_line(self._next_n, "M105")) + 1
+            rewinding = self._recovery.target is not None or self._cursor is not None
+            if not rewinding and self._window.fits_past_head(size, self.settings.window_bytes):
+                self._probes += 1
+                self._send_probe("a long command is taking long; probing with M105")
+            return
         self._timeouts += 1
         self._strikes += 1
         self._timers.restart(now)
@@ -101,34 +113,25 @@ class Watchdog:
             return  # rewinding: the next copy will draw an answer when the window allows
         silent = next((s for s in self._window if s.tag is Tag.PROBE), None)
         size = len(format_line(self._next_n, "M105")) + 1
-        if silent is None and (early and not self._probe_fits(size)):
+        fits = self._window.fits_past_head(size, self.settings.window_bytes)
+        if silent is None and early and not fits:
             log.debug("no room for an early M105 probe; waiting for the ok timeout")
             return
         if silent is not None:
             # The probe's own reply was lost. Replace it only when nothing followed it and
             # the new one fits, so no byte the printer may still hold goes uncounted.
-            last = list(self._window)[-1]
-            if early or last is not silent or not self._probe_fits(size):
+            if early or list(self._window)[-1] is not silent or not fits:
                 return
             self._window.forget(silent)
         if early:
-            log.info("the printer is silent for longer than expected; probing with M105")
+            self._send_probe("the printer is silent for longer than expected; probing with M105")
         else:
-            log.warning("no ok from the printer; probing with M105")
+            self._send_probe("no ok from the printer; probing with M105", logging.WARNING)
+
+    def _send_probe(self, why: str, level: int = logging.INFO) -> None:
+        log.log(level, why)
         if self._staged is not None and self._staged.tag is not Tag.PROBE:
             self._unstage()
         self._stage(SourceLine("M105"), Tag.PROBE)
         assert self._staged is not None
         self._send(self._staged)  # past the byte budget when it must: the point is an answer
-
-    def _probe_fits(self, size: int) -> bool:
-        """Whether a ``size``-byte probe fits in the printer's receive buffer now.
-
-        The oldest line in flight is no longer in the receive buffer: either the firmware
-        has run it (its ok was lost) or it is running it from a command slot, which it
-        keeps until its ok. The silence before a probe is longer than the window takes
-        on the wire, so that line has fully arrived.
-        """
-        head = self._window.head
-        held = self._window.bytes - (len(head.wire) if head is not None else 0)
-        return held + size <= self.settings.window_bytes

@@ -55,7 +55,7 @@ def job_log(executed: list[str]) -> list[str]:
 
 def sim_settings(faults: str = "", baud: int | None = 1_000_000, **firmware: object) -> SimulatorSettings:
     """Return simulator settings for tests: fast heating and moves, real byte pacing."""
-    machine = MachineSettings(time_scale=200.0)
+    machine = firmware.pop("machine", MachineSettings(time_scale=200.0))
     return SimulatorSettings(
         baud=baud,
         faults=FaultSpec.parse(faults),

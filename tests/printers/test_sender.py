@@ -19,10 +19,10 @@ from tests.printers.conftest import FAST, commands, job_log
 Start = Callable[..., SimulatedPrinter]
 
 MODES = [FlowMode.WINDOW, FlowMode.PING_PONG]
+#: Lost oks have their own tests (test_lost_ok.py).
 FAULTS = {
     "none": "",
     "corrupt": "corrupt=0.02,seed=11",
-    "drop-ok": "drop-ok=0.004,seed=12",
     "resend": "resend=0.02,seed=13",
 }
 
