@@ -15,23 +15,33 @@ from slicer.arcs import Arc, arc_points, fit_arcs
 from tests.slicer.test_walls import assert_flow, slice_with
 
 
+def _index(pts: np.ndarray, point) -> int:
+    """Index of the vertex ``point`` (arcs and lines end on vertices of the polyline)."""
+    d = np.hypot(*(pts - np.asarray(point)).T)
+    k = int(np.argmin(d))
+    assert d[k] < 1e-9
+    return k
+
+
 def _check_within(pts: np.ndarray, moves, tol: float) -> int:
     """Every arc within ``tol`` of the polyline it replaces, both ways; returns arc count."""
     line = LineString(pts)
     cur = (float(pts[0][0]), float(pts[0][1]))
+    at = 0
     arcs = 0
     for mv in moves:
+        end = mv.end if isinstance(mv, Arc) else mv
+        k = _index(pts, end)
+        assert k > at  # moves go forward along the polyline
         if isinstance(mv, Arc):
             arcs += 1
             on_arc = arc_points(cur, mv, step=0.02)
             assert np.hypot(*(on_arc[-1] - np.asarray(mv.end))) < 1e-6
             assert max(line.distance(Point(*p)) for p in on_arc) <= tol + 1e-6
             arc_line = LineString(on_arc)
-            replaced = [p for p in pts if arc_line.distance(Point(*p)) < 2 * tol]
-            assert all(arc_line.distance(Point(*p)) <= tol + 1e-6 for p in replaced)
-            cur = mv.end
-        else:
-            cur = mv
+            # The vertices the arc stands for lie within tol of it.
+            assert all(arc_line.distance(Point(*p)) <= tol + 1e-6 for p in pts[at + 1:k])
+        cur, at = end, k
     assert np.hypot(cur[0] - pts[-1][0], cur[1] - pts[-1][1]) < 1e-9
     return arcs
 
