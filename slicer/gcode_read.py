@@ -17,7 +17,7 @@ ARC_TOLERANCE = 0.01
 #: ``;TYPE:`` values of frepslice, PrusaSlicer and Cura, to one preview category.
 CATEGORY = {
     "external perimeter": "External perimeter",
-    "overhang perimeter": "External perimeter",
+    "overhang perimeter": "Overhang perimeter",
     "wall-outer": "External perimeter",
     "perimeter": "Perimeter",
     "wall-inner": "Perimeter",
@@ -41,7 +41,7 @@ CATEGORY = {
     "support transition": "Support",
     # OrcaSlicer and Bambu Studio names
     "outer wall": "External perimeter",
-    "overhang wall": "External perimeter",
+    "overhang wall": "Overhang perimeter",
     "inner wall": "Perimeter",
     "sparse infill": "Internal infill",
     "internal solid infill": "Solid infill",

@@ -13,6 +13,7 @@ from shapely.geometry.base import BaseGeometry
 
 from slicer.infill import fill_pattern, hatch, hatch_rows
 from slicer.layers import Layer, LayerStack
+from slicer.overhangs import split_overhangs
 from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
 from slicer.settings import Process
 from slicer.support import SupportLayer, plan_support, support_islands
@@ -277,6 +278,8 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
         for region in _order_regions(layer.regions, pos):
             paths = _with_seams(_island_paths(region, ctx, proc, pos), pos, proc.seam,
                                 previous, rng, seams)
+            if proc.overhangs:
+                paths = split_overhangs(paths, carried)
             if paths:
                 islands.append(Island(region, tuple(paths)))
                 end = paths[-1].points[-1 if not paths[-1].closed else 0]

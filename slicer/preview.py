@@ -15,6 +15,7 @@ __all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_bitmap", "draw_layer", "l
 COLOURS: dict[str, tuple[int, int, int]] = {
     "External perimeter": (255, 125, 56),
     "Perimeter": (255, 230, 77),
+    "Overhang perimeter": (0, 0, 255),
     "Internal infill": (176, 48, 41),
     "Solid infill": (150, 84, 204),
     "Top solid infill": (240, 64, 64),

@@ -107,6 +107,8 @@ class Process:
                    choices=("aligned", "nearest", "rear", "random"))
     thin_walls: bool = _f(True, "print parts narrower than two perimeters as single lines")
     fill_gaps: bool = _f(True, "fill gaps between perimeters with lines of the gap's width")
+    overhangs: bool = _f(True, "print walls over air (bead centre outside the layer below) "
+                         "as overhang perimeters, at bridge speed with the bridge fan")
     min_line_width: float = _f(0.2, "narrowest thin-wall or gap-fill line, mm", lo=0.01, hi=5.0)
     infill_pattern: str = _f("rectilinear", "sparse infill pattern",
                              choices=("rectilinear", "grid", "triangles", "honeycomb",

@@ -20,7 +20,8 @@ R = 10.0
 
 @pytest.fixture(scope="module", params=["prusa-mk3s", "ender3-v2"])
 def sliced(request):
-    profile = load_profile(request.param)
+    # Overhang perimeters (the bottom cap's walls) are tested in test_overhangs.
+    profile = apply_overrides(load_profile(request.param), ["overhangs=false"])
     result = slice_model(frep.sphere(R), profile, name="sphere")
     return profile, result, read_gcode(result.gcode.text())
 

@@ -84,4 +84,7 @@ def test_bridges_span_the_gap_with_bridge_flow_speed_and_fan():
         elif line.startswith(";LAYER:"):
             layer = int(line[7:])
         elif line.startswith("G1 X") and " E" in line and layer >= 1:
-            assert fan == (255 if feature == "Bridge infill" else 128), (layer, feature)
+            over_air = feature in ("Bridge infill", "Overhang perimeter")
+            assert fan == (255 if over_air else 128), (layer, feature)
+    # The deck's walls across the gap hang over air too, on its first layer only.
+    assert {m.layer for m in moves if m.feature == "Overhang perimeter"} == {25}

@@ -111,7 +111,7 @@ def test_streamed_gcode_equals_the_whole_program_but_for_m73(sets):
 
 def test_stream_program_prints_the_model_it_was_given():
     """Parsed back, the streamed sphere's outer wall lies at r - w/2 on every layer."""
-    profile = load_profile("prusa-mk3s")
+    profile = apply_overrides(load_profile("prusa-mk3s"), ["overhangs=false"])
     r = 10.0
     prog = read_gcode("".join(stream_program(frep.sphere(r), profile)))
     cx, cy = profile.machine.bed_x / 2, profile.machine.bed_y / 2
