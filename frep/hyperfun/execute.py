@@ -273,12 +273,14 @@ class Executor:
         d = self.d
         args: list[Any] = []
         arrays: list[tuple[list[Slot], list[Any]]] = []
+        shared: dict[str, list[Any]] = {}  # an array passed twice is one array (C aliasing)
         for arg in e.args:
             if isinstance(arg, ast.ArrayArg):
-                items = env.arrays[arg.name]
-                values = self.array_values(items)
-                arrays.append((items, values))
-                args.append(values)
+                if arg.name not in shared:
+                    items = env.arrays[arg.name]
+                    shared[arg.name] = self.array_values(items)
+                    arrays.append((items, shared[arg.name]))
+                args.append(shared[arg.name])
             else:
                 args.append(self.expr(arg, env))  # type: ignore[arg-type]
         if e.name in BUILTINS:

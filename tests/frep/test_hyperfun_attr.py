@@ -396,8 +396,6 @@ def test_union_writes_by_region_and_operator(op):
     np.testing.assert_array_equal(field(text), f1 + f2 + np.sqrt(f1 * f1 + f2 * f2))
 
 
-@pytest.mark.xfail(strict=True, reason="the executor passes a repeated array argument as "
-                                       "separate copies, so the later copy undoes the write")
 def test_union_into_one_of_its_inputs():
     text = model("c1 = [1, 0, 0]; s = [0, 0, 1];\n"
                  "u = hfA_Union(1 - x[1]^2, -1, s, c1, s, 0);", "c1[3]")
