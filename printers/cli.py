@@ -66,6 +66,9 @@ def add_commands(subparsers: Any, open_model: OpenModel | None = None) -> None:
                       help="unacknowledged bytes in flight (default: receive buffer - 1 = 127)")
     flow.add_argument("--ping-pong", action="store_true",
                       help="one line at a time, each waiting for its ok")  # fmt: skip
+    p.add_argument("--ok-probe", type=float, metavar="SECONDS",
+                   help="silence beyond the expected move times before a lost ok is suspected "
+                   "and M105 sent (default 1; 0: wait for the 10 s ok timeout)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--resume-from", type=int, metavar="LINE",
                        help="resume at this input line after a disconnect")
@@ -89,6 +92,8 @@ def add_commands(subparsers: Any, open_model: OpenModel | None = None) -> None:
                    help="run moves and heating this many times faster")
     s.add_argument("--instant-moves", action="store_true", help="moves take no time")
     s.add_argument("--no-autoreport", action="store_true", help="do not support M155")
+    s.add_argument("--advanced-ok", action="store_true",
+                   help="answer 'ok N<line> P<planner free> B<slots free>' (Marlin ADVANCED_OK)")
     s.set_defaults(func=run_simulate)  # fmt: skip
 
 
@@ -199,6 +204,7 @@ def _stream_settings(args: argparse.Namespace, source: _Source) -> StreamSetting
             flow=FlowMode.PING_PONG if args.ping_pong else FlowMode.WINDOW,
             rx_buffer=rx_buffer,
             window=args.window,
+            **({} if args.ok_probe is None else {"ok_probe": args.ok_probe or None}),
         )
     except ValueError as exc:
         raise UserError(f"--{exc}") from None
@@ -288,7 +294,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         print(f"frepslice simulate: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     machine = MachineSettings(time_scale=args.time_scale, instant_moves=args.instant_moves)
-    firmware = FirmwareSettings(machine=machine, autoreport_temp=not args.no_autoreport)
+    firmware = FirmwareSettings(machine=machine, autoreport_temp=not args.no_autoreport,
+                                advanced_ok=args.advanced_ok)  # fmt: skip
     settings = SimulatorSettings(args.baud or None, faults, firmware)
     # Block the signals before any thread starts, so that only sigwait() receives them.
     signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})

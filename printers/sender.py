@@ -293,7 +293,7 @@ class Sender(Controls, Watchdog):
         log.debug("-> %s", data.decode("ascii", "replace").rstrip())
         try:
             self._transport.write(data)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - pyserial raises several types on a lost link
             raise PrinterDisconnected(f"lost connection to {self._transport.name}: {exc}") from exc
 
     # -- events ------------------------------------------------------------------------
