@@ -16,7 +16,7 @@ from slicer.layers import Layer, LayerStack
 from slicer.overhangs import split_overhangs
 from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
 from slicer.settings import Process
-from slicer.support import SupportLayer, plan_support, support_islands
+from slicer.support import SupportColumns, SupportLayer, support_columns, support_islands
 from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 
 __all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
@@ -246,10 +246,22 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             known.append(layer)
             regions.append(_union(layer.regions))
 
-    support: list[SupportLayer] | None = None
+    columns: SupportColumns | None = None
+    made: dict[int, SupportLayer] = {}
+
+    def support(k: int) -> SupportLayer:
+        # Each layer's support is made once, when it is first needed (layer k, then
+        # k + 1 resting on it), and dropped after.
+        if columns is None:
+            return _NO_SUPPORT
+        if k not in made:
+            made[k] = columns.layer(k)
+            made.pop(k - 2, None)
+        return made[k]
+
     if proc.support_material != "none" and count:
         pull(count - 1)
-        support = plan_support(regions, known[0].height, proc)
+        columns = support_columns(regions, known[0].height, proc)
     pos = (0.0, 0.0)
     rng = np.random.default_rng(0)
     previous: np.ndarray | None = None
@@ -260,16 +272,15 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
         exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
         carried = None
         if i > 0:
-            sup = support[i - 1] if support else _NO_SUPPORT
+            sup = support(i - 1)
             carried = _union([regions[i - 1], sup.interface, sup.body])
         ctx = _LayerCtx(i, layer.z, w, exposed, solid, carried, nozzle)
         skirt = ()
         if i == 0:
-            skirt = _first_layer_loops(layer.regions, proc,
-                                       _support_area(support[0]) if support else _EMPTY)
+            skirt = _first_layer_loops(layer.regions, proc, _support_area(support(0)))
         if skirt:
             pos = tuple(skirt[-1].points[0])  # type: ignore[assignment]
-        sup_islands = support_islands(support[i], proc, i, w, pos) if support else []
+        sup_islands = support_islands(support(i), proc, i, w, pos) if columns else []
         if sup_islands:
             end = sup_islands[-1].paths[-1].points[-1]
             pos = (float(end[0]), float(end[1]))

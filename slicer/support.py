@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,8 @@ from slicer.perimeters import opening, polygons_of
 from slicer.settings import Process
 from slicer.toolpaths import Feature, Island, Path
 
-__all__ = ["SupportLayer", "overhangs", "plan_support", "support_islands"]
+__all__ = ["SupportColumns", "SupportLayer", "overhangs", "plan_support", "support_columns",
+           "support_islands"]
 
 _EMPTY = Polygon()
 
@@ -53,22 +55,51 @@ def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
     return shapely.union_all(geoms) if geoms else _EMPTY
 
 
-def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:
-    """Support areas per layer, bottom up (empty when ``proc.support_material`` is ``none``).
+@dataclass(frozen=True)
+class SupportColumns:
+    """Where support stands in every layer of a stack, before it is cleaned up.
+
+    The columns need every layer above them, so they are found for the whole
+    stack at once; :meth:`layer` then makes one layer's body and interface (the
+    costly part, thin pieces removed), so a stack printed as it is planned pays
+    for each layer only when it gets there.
+    """
+
+    areas: tuple[BaseGeometry, ...]
+    regions: tuple[BaseGeometry, ...]
+    gap: int
+    proc: Process
+
+    def layer(self, k: int) -> SupportLayer:
+        """Layer ``k``'s support: the top ``support_interface_layers`` under the model
+        are the dense interface, the rest the sparse body."""
+        w = self.proc.extrusion_width
+        area = opening(self.areas[k], w / 2)
+        if area.is_empty:
+            return SupportLayer(_EMPTY, _EMPTY)
+        lo = k + 1 + self.gap
+        above = _union(list(self.regions[lo:lo + self.proc.support_interface_layers]))
+        interface = opening(area.intersection(above), w / 2) if not above.is_empty else _EMPTY
+        body = opening(area.difference(interface), w / 2) if not interface.is_empty else area
+        return SupportLayer(body, interface)
+
+
+def support_columns(regions: Sequence[BaseGeometry], height: float,
+                    proc: Process) -> SupportColumns:
+    """Support columns per layer, bottom up (empty when ``proc.support_material`` is ``none``).
 
     Columns hang below every overhang, ``support_z_gap`` (in whole layers) under
     it, and stop where they meet the model (``everywhere``); with ``build-plate``
     a column that would meet the model anywhere below is dropped. Support keeps
     ``support_xy_gap`` plus half a line from the model in every layer within the
-    z gap, so no support line overlaps the model; the top
-    ``support_interface_layers`` under the model are the dense interface.
+    z gap, so no support line overlaps the model.
     """
     n = len(regions)
-    if proc.support_material == "none" or n == 0:
-        return [SupportLayer(_EMPTY, _EMPTY) for _ in range(n)]
-    w = proc.extrusion_width
     gap = round(proc.support_z_gap / height)
-    over = overhangs(regions, height, proc.support_angle)
+    if proc.support_material == "none" or n == 0:
+        return SupportColumns((_EMPTY,) * n, tuple(regions), gap, proc)
+    w = proc.extrusion_width
+    over = overhangs(list(regions), height, proc.support_angle)
     clear = proc.support_xy_gap + w / 2
     areas: list[BaseGeometry] = [_EMPTY] * n
     col: BaseGeometry = _EMPTY
@@ -79,7 +110,7 @@ def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> l
         if col.is_empty:
             continue
         col = col.difference(regions[k])  # a column ends on the model
-        near = _union(regions[max(0, k - gap):k + gap + 1])
+        near = _union(list(regions[max(0, k - gap):k + gap + 1]))
         areas[k] = col.difference(near.buffer(clear))
     if proc.support_material == "build-plate":
         shadow: BaseGeometry = _EMPTY
@@ -87,17 +118,13 @@ def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> l
             shadow = shadow.union(regions[k]) if not regions[k].is_empty else shadow
             if not areas[k].is_empty:
                 areas[k] = areas[k].difference(shadow.buffer(clear))
-    out = []
-    for k in range(n):
-        area = opening(areas[k], w / 2)
-        if area.is_empty:
-            out.append(SupportLayer(_EMPTY, _EMPTY))
-            continue
-        above = _union(regions[k + 1 + gap:k + 1 + gap + proc.support_interface_layers])
-        interface = opening(area.intersection(above), w / 2) if not above.is_empty else _EMPTY
-        body = opening(area.difference(interface), w / 2) if not interface.is_empty else area
-        out.append(SupportLayer(body, interface))
-    return out
+    return SupportColumns(tuple(areas), tuple(regions), gap, proc)
+
+
+def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:
+    """Support areas per layer, bottom up: :func:`support_columns`, every layer made."""
+    columns = support_columns(regions, height, proc)
+    return [columns.layer(k) for k in range(len(regions))]
 
 
 def support_islands(layer: SupportLayer, proc: Process, index: int, width: float,
