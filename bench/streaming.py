@@ -84,7 +84,8 @@ def lost_oks(job: list[str], faults: str, baud: int = 115200) -> None:
                 cost = (result.elapsed - clean.elapsed) / max(dropped, 1)
                 costs.append(cost)
                 # Below 50 ms a drop costs less than the run-to-run noise: no ratio.
-                ratio = "" if label == "before" else "noise" if cost < 0.05 else f"{costs[0] / cost:.1f}"
+                ratio = "" if label == "before" else "noise" if cost < 0.05 else \
+                    f"{costs[0] / cost:.1f}"
                 firmware = "advanced-ok" if advanced else "plain-ok"
                 print(f"{mode.value:<10} {firmware:<11} {label:<7} {result.elapsed:>7.1f}s "
                       f"{dropped:>7} {result.timeouts:>8} {result.probes:>6} "

@@ -11,50 +11,22 @@ from collections.abc import Callable, Iterable
 
 from printers.controls import Controls
 from printers.deadlines import MoveModel, Timers
-from printers.errors import (
-    AckedLine,
-    FirmwareError,
-    JobAborted,
-    PrinterDisconnected,
-    PrinterReset,
-)
+from printers.errors import AckedLine, FirmwareError, JobAborted, PrinterDisconnected, PrinterReset
 from printers.flow import History, Sent, Tag, Window
 from printers.gcode import MachineState, SourceLine
 from printers.handshake import FirmwareDescription, handshake
 from printers.protocol import (
-    Busy,
-    Error,
-    ErrorKind,
-    Ok,
-    Position,
-    Resend,
-    Start,
-    TemperatureReport,
-    format_line,
+    Busy, Error, ErrorKind, Ok, Position, Resend, Start, TemperatureReport, format_line,
     parse_reply,
 )  # fmt: skip
 from printers.recovery import Recovery
 from printers.settings import (
-    FlowMode,
-    JobStatus,
-    Progress,
-    SenderState,
-    StreamResult,
-    StreamSettings,
+    FlowMode, JobStatus, Progress, SenderState, StreamResult, StreamSettings,
 )  # fmt: skip
 from printers.tracking import ProgressTracker
 from printers.transport import Transport
 from printers.watchdog import Watchdog
-from printers.workers import (
-    Control,
-    Event,
-    JobChunk,
-    JobFailed,
-    LinkLost,
-    Producer,
-    Reader,
-    Received,
-)
+from printers.workers import Control, Event, JobChunk, JobFailed, LinkLost, Producer, Reader, Received
 
 __all__ = ["Sender"]
 
