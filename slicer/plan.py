@@ -16,6 +16,7 @@ from slicer.layers import Layer, LayerStack
 from slicer.overhangs import split_overhangs
 from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
 from slicer.settings import Process
+from slicer.skins import concentric_skin, split_narrow
 from slicer.support import SupportColumns, SupportLayer, support_columns, support_islands
 from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 
@@ -150,7 +151,13 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
             lines = hatch(area, spacing, a, feature, bw, pos, monotonic=True,
                           area_mm2=proc.bridge_flow * math.pi * ctx.nozzle ** 2 / 4)
         else:
-            lines = hatch(area, w, angle, feature, w, pos, monotonic=mono)
+            lines = []
+            if proc.narrow_skins == "concentric":
+                narrow, wide = split_narrow(area, w)
+                lines = concentric_skin(narrow, feature, w, proc.min_line_width)
+                area = MultiPolygon(wide)
+            if not area.is_empty:
+                lines += hatch(area, w, angle, feature, w, pos, monotonic=mono)
         if lines:
             out.extend(lines)
             pos = (float(lines[-1].points[-1][0]), float(lines[-1].points[-1][1]))

@@ -20,8 +20,10 @@ R = 10.0
 
 @pytest.fixture(scope="module", params=["prusa-mk3s", "ender3-v2"])
 def sliced(request):
-    # Overhang perimeters (the bottom cap's walls) are tested in test_overhangs.
-    profile = apply_overrides(load_profile(request.param), ["overhangs=false"])
+    # Overhang perimeters (the bottom cap's walls) are tested in test_overhangs, and
+    # concentric skins (with gap fill of any width) in test_skins.
+    profile = apply_overrides(load_profile(request.param),
+                              ["overhangs=false", "narrow_skins=pattern"])
     result = slice_model(frep.sphere(R), profile, name="sphere")
     return profile, result, read_gcode(result.gcode.text())
 

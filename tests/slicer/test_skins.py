@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import frep
+from slicer.toolpaths import Feature
 from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
 
 
@@ -46,7 +47,8 @@ def test_solid_pattern(pattern):
 
 
 def test_sloped_skins_have_no_slivers():
-    prof, result, moves = slice_with(frep.sphere(10))
+    """Hatched (the concentric loops' segments are short by nature)."""
+    prof, result, moves = slice_with(frep.sphere(10), "narrow_skins=pattern")
     w = prof.print.extrusion_width
     solid = [m for m in moves if 80 <= m.layer <= 97 and m.de > 0
              and m.feature in ("Solid infill", "Top solid infill")]
@@ -88,3 +90,41 @@ def test_bridges_span_the_gap_with_bridge_flow_speed_and_fan():
             assert fan == (255 if over_air else 128), (layer, feature)
     # The deck's walls across the gap hang over air too, on its first layer only.
     assert {m.layer for m in moves if m.feature == "Overhang perimeter"} == {25}
+
+
+def _coverage(result, layer: int) -> float:
+    """Share of the layer's area under the beads of its paths."""
+    import shapely
+    from shapely.geometry import LineString
+    plan = result.toolpaths.layers[layer]
+    beads = []
+    for island in plan.islands:
+        for p in island.paths:
+            pts = np.vstack((p.points, p.points[:1])) if p.closed else p.points
+            if len(pts) >= 2:
+                beads.append(LineString(pts).buffer(p.width / 2, cap_style="flat"))
+    region = shapely.union_all(list(result.layers.layers[layer].regions))
+    return shapely.union_all(beads).intersection(region).area / region.area
+
+
+def test_narrow_solid_rings_are_concentric_loops():
+    """A sloped surface's solid rings are loops one width apart, not a zigzag, and cover
+    the layer as well as the zigzag does."""
+    shape = frep.sphere(10.0)
+    prof, result, moves = slice_with(shape, "overhangs=false")
+    _, zigzag, _ = slice_with(shape, "overhangs=false", "narrow_skins=pattern")
+    assert_flow(moves, prof)
+    assert_inside(result, moves)
+    solid = {Feature.SOLID_INFILL, Feature.TOP_SOLID_INFILL}
+    ringed = 0
+    for i, (plan, ref) in enumerate(zip(result.toolpaths.layers, zigzag.toolpaths.layers,
+                                        strict=True)):
+        paths = [p for isl in plan.islands for p in isl.paths if p.feature in solid]
+        lines = [p for isl in ref.islands for p in isl.paths if p.feature in solid]
+        if paths and all(p.closed for p in paths):
+            ringed += 1
+            assert len(paths) <= max(1, len(lines) // 3)  # a few loops for many short lines
+            # Where a ring is a little over two loops wide, a strip narrower than the
+            # narrowest gap fill stays open: at most 1.5% of the layer on this sphere.
+            assert _coverage(result, i) >= _coverage(zigzag, i) - 0.02, i
+    assert ringed >= 5  # rings on both caps

@@ -1,0 +1,43 @@
+"""Narrow solid areas (the rings a sloped surface leaves) filled with concentric loops."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from slicer.perimeters import plan_walls, polygons_of
+from slicer.toolpaths import Feature, Path
+
+__all__ = ["NARROW", "concentric_skin", "split_narrow"]
+
+#: A solid area is narrow when it is less than this many line widths across.
+NARROW = 4.0
+
+
+def split_narrow(area: BaseGeometry, width: float) -> tuple[list[Polygon], list[Polygon]]:
+    """The parts of ``area`` less than ``NARROW`` line widths across, and the others.
+
+    A sloped surface leaves solid rings a few lines wide; hatched, each such
+    ring is a zigzag of lines a few widths long, slow to print (every one
+    starts and stops) and ragged on top.
+    """
+    narrow, wide = [], []
+    for poly in polygons_of(area):
+        (narrow if poly.buffer(-NARROW * width / 2).is_empty else wide).append(poly)
+    return narrow, wide
+
+
+def concentric_skin(parts: list[Polygon], feature: Feature, width: float,
+                    min_width: float) -> list[Path]:
+    """Loops around each part, outside in, one width apart (marked ``feature``), and
+    gap fill where a loop no longer fits, as walls are laid."""
+    out: list[Path] = []
+    for poly in parts:
+        walls = plan_walls(poly, int(NARROW) + 1, width, width, external_first=True,
+                           thin_walls=True, gap_fill=True, min_width=min_width,
+                           max_width=2 * width)
+        out.extend(p if p.feature is Feature.GAP_FILL else dataclasses.replace(p, feature=feature)
+                   for p in walls.paths)
+    return out
