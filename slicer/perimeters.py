@@ -51,6 +51,17 @@ def opening(geom: BaseGeometry, radius: float) -> BaseGeometry:
     return geom.buffer(-radius, **_MITRE).buffer(radius, **_MITRE)
 
 
+def _shared_edges(c: np.ndarray) -> np.ndarray:
+    """(t, 3) bool: which edges (01, 12, 20) of the triangles ``c`` (t, 3, 2) another
+    triangle shares, i.e. which are not on the boundary."""
+    _, ids = np.unique(c.reshape(-1, 2), axis=0, return_inverse=True)
+    ids = ids.reshape(-1, 3)
+    a, b = ids, np.roll(ids, -1, axis=1)
+    keys = np.minimum(a, b).astype(np.int64) * (int(ids.max()) + 1) + np.maximum(a, b)
+    _, inv, counts = np.unique(keys.ravel(), return_inverse=True, return_counts=True)
+    return (counts[inv] > 1).reshape(-1, 3)
+
+
 def centerlines(area: BaseGeometry, min_width: float, max_width: float,
                 feature: Feature) -> list[Path]:
     """Medial lines of a thin ``area``, each as a path as wide as the area around it.
@@ -71,9 +82,7 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
         boundary = dense.boundary
         c = shapely.get_coordinates(tris).reshape(len(tris), 4, 2)[:, :3]
         mids = (c + np.roll(c, -1, axis=1)) / 2  # (t, 3, 2): edges 01, 12, 20
-        # An edge between two triangles has its midpoint off the boundary.
-        inner = shapely.distance(boundary, shapely.points(mids.reshape(-1, 2))) \
-            .reshape(-1, 3) > 1e-7
+        inner = _shared_edges(c)
         n_in = inner.sum(axis=1)
         two = mids[n_in == 2][inner[n_in == 2]].reshape(-1, 2, 2)
         three = mids[n_in == 3]
@@ -82,7 +91,8 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
         segs = list(two) + list(spokes)
         if not segs:
             continue
-        merged = shapely.get_parts(shapely.line_merge(shapely.MultiLineString(segs)))
+        merged = shapely.get_parts(shapely.line_merge(
+            shapely.multilinestrings(shapely.linestrings(np.asarray(segs)))))
         lines = [np.asarray(g.coords)[:, :2] for g in merged]
         widths = [2.0 * float(np.median(shapely.distance(boundary, shapely.points(pts))))
                   for pts in lines]
