@@ -24,6 +24,7 @@ __all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
+_MITRE = {"join_style": "mitre", "mitre_limit": 3.0}
 _NO_SUPPORT = SupportLayer(_EMPTY, _EMPTY)
 
 #: Bridge beads are spaced this much wider than they are (PrusaSlicer's choice).
@@ -153,9 +154,14 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
         else:
             lines = []
             if proc.narrow_skins == "concentric":
-                narrow, wide = split_narrow(area, w)
+                # Narrow or not before the overlap: loops run along the walls and need
+                # no overlap to bond, so they fill the area inside the walls only.
+                inside = area.intersection(walls.inner) if proc.infill_overlap > 0 else area
+                narrow, _ = split_narrow(inside, w)
                 lines = concentric_skin(narrow, feature, w, proc.min_line_width)
-                area = MultiPolygon(wide)
+                if narrow:
+                    band = MultiPolygon(narrow).buffer(proc.infill_overlap * w + 0.01, **_MITRE)
+                    area = opening(area.difference(band), w / 4)
             if not area.is_empty:
                 lines += hatch(area, w, angle, feature, w, pos, monotonic=mono)
         if lines:

@@ -118,7 +118,7 @@ class Process:
     narrow_skins: str = _f("concentric", "solid areas under 4 line widths across (the rings "
                            "a sloped surface leaves): concentric loops, or the solid pattern",
                            choices=("concentric", "pattern"))
-    infill_overlap: float = _f(0.0, "infill overlap with the innermost perimeter, fraction "
+    infill_overlap: float = _f(0.25, "infill overlap with the innermost perimeter, fraction "
                                "of the extrusion width", lo=0, hi=1)
     bridge_flow: float = _f(1.0, "bridge flow ratio (a round bead of the nozzle's diameter)",
                             lo=0.1, hi=2.0)

@@ -31,11 +31,19 @@ def split_narrow(area: BaseGeometry, width: float) -> tuple[list[Polygon], list[
 
 def concentric_skin(parts: list[Polygon], feature: Feature, width: float,
                     min_width: float) -> list[Path]:
-    """Loops around each part, outside in, one width apart (marked ``feature``), and
-    gap fill where a loop no longer fits, as walls are laid."""
+    """Loops around each part, outside in (marked ``feature``), and gap fill where a
+    loop no longer fits, as walls are laid.
+
+    The loops are as wide as the part divides into: between 0.8 and 1.25 ``width``.
+    """
     out: list[Path] = []
     for poly in parts:
-        walls = plan_walls(poly, int(NARROW) + 1, width, width, external_first=True,
+        # Loops a little wider or narrower than the line fill the ring with no strip
+        # left over (a ring is 2 area / perimeter across).
+        across = 2.0 * poly.area / poly.length
+        n = max(1, round(across / width))
+        wk = min(max(across / n, 0.8 * width), 1.25 * width)
+        walls = plan_walls(poly, int(NARROW) + 1, wk, wk, external_first=True,
                            thin_walls=True, gap_fill=True, min_width=min_width,
                            max_width=2 * width)
         out.extend(p if p.feature is Feature.GAP_FILL else dataclasses.replace(p, feature=feature)

@@ -84,8 +84,10 @@ def test_infill_inside_innermost_perimeter(sliced):
         if m.feature and "infill" in m.feature and m.de > 0:
             z_mid = (m.layer + 0.5) * h - R
             innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * w
+            # Infill reaches into the innermost loop's bead by infill_overlap widths.
+            reach = innermost - w / 2 + profile.print.infill_overlap * w
             for px, py in ((m.x0, m.y0), (m.x, m.y)):
-                assert math.hypot(px - cx, py - cy) <= innermost - w / 2 + 0.02
+                assert math.hypot(px - cx, py - cy) <= reach + 0.02
 
 
 def test_every_move_inside_the_bed(sliced):

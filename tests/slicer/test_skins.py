@@ -124,7 +124,6 @@ def test_narrow_solid_rings_are_concentric_loops():
         if paths and all(p.closed for p in paths):
             ringed += 1
             assert len(paths) <= max(1, len(lines) // 3)  # a few loops for many short lines
-            # Where a ring is a little over two loops wide, a strip narrower than the
-            # narrowest gap fill stays open: at most 1.5% of the layer on this sphere.
-            assert _coverage(result, i) >= _coverage(zigzag, i) - 0.02, i
+            # Loops are sized to the ring, so no strip is left between them.
+            assert _coverage(result, i) >= _coverage(zigzag, i) - 0.005, i
     assert ringed >= 5  # rings on both caps
