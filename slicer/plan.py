@@ -134,7 +134,7 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
         return out
     fill = walls.inner
     if proc.infill_overlap > 0:
-        fill = fill.buffer(proc.infill_overlap * w).intersection(walls.infill_edge)
+        fill = fill.buffer(proc.infill_overlap * w, **_MITRE).intersection(walls.infill_edge)
     bridge, solid, top, sparse = _infill_areas(fill, ctx, w)
     angle = proc.infill_angle + 90.0 * (ctx.index % 2)
     last = out[-1].points[-1] if out else np.asarray(start)
