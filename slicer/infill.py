@@ -7,12 +7,26 @@ import math
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import LineString
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from slicer.toolpaths import Feature, Path
 
 __all__ = ["fill_pattern", "hatch", "hatch_rows", "order_lines", "segments_of"]
+
+#: Polygons with less area (mm^2) than this are slivers, not areas to fill.
+SLIVER_AREA = 1e-6
+
+
+def _polygons(geom: BaseGeometry) -> list[Polygon]:
+    """The polygons of ``geom``, however nested in collections."""
+    out: list[Polygon] = []
+    for g in shapely.get_parts(geom):
+        if isinstance(g, Polygon):
+            out.append(g)
+        elif hasattr(g, "geoms"):
+            out.extend(_polygons(g))
+    return out
 
 
 def segments_of(geom: BaseGeometry) -> list[np.ndarray]:
@@ -38,7 +52,13 @@ def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[i
     """
     if area.is_empty or spacing <= 0:
         return []
-    rotated = affinity.rotate(area, -angle, origin=(0, 0))
+    # Zero-area slivers (rings that go out and back, left by differences of nearly
+    # equal areas) are valid to GEOS but clip a line to its whole length.
+    parts = [g for g in _polygons(area) if g.area > SLIVER_AREA]
+    if not parts:
+        return []
+    rotated = affinity.rotate(shapely.MultiPolygon(parts) if len(parts) > 1 else parts[0],
+                              -angle, origin=(0, 0))
     x0, y0, x1, y1 = rotated.bounds
     k0, k1 = math.floor(y0 / spacing), math.ceil(y1 / spacing)
     ks = np.arange(k0, k1 + 1)
