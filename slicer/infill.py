@@ -18,6 +18,18 @@ __all__ = ["fill_pattern", "hatch", "hatch_rows", "order_lines", "segments_of"]
 SLIVER_AREA = 1e-6
 
 
+def _joined(parts: list[Polygon]) -> BaseGeometry:
+    return shapely.MultiPolygon(parts) if len(parts) > 1 else parts[0]
+
+
+def without_slivers(area: BaseGeometry) -> BaseGeometry:
+    """``area`` without its zero-area slivers (rings that go out and back, which
+    differences of nearly equal areas leave): GEOS clips a line to one at the
+    line's whole length."""
+    parts = [g for g in _polygons(area) if g.area > SLIVER_AREA]
+    return _joined(parts) if parts else Polygon()
+
+
 def _polygons(geom: BaseGeometry) -> list[Polygon]:
     """The polygons of ``geom``, however nested in collections."""
     out: list[Polygon] = []
@@ -57,8 +69,7 @@ def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[i
     parts = [g for g in _polygons(area) if g.area > SLIVER_AREA]
     if not parts:
         return []
-    rotated = affinity.rotate(shapely.MultiPolygon(parts) if len(parts) > 1 else parts[0],
-                              -angle, origin=(0, 0))
+    rotated = affinity.rotate(_joined(parts), -angle, origin=(0, 0))
     x0, y0, x1, y1 = rotated.bounds
     k0, k1 = math.floor(y0 / spacing), math.ceil(y1 / spacing)
     ks = np.arange(k0, k1 + 1)
@@ -140,6 +151,7 @@ def fill_pattern(area: BaseGeometry, pattern: str, density: float, width: float,
     """
     from slicer import infill_patterns as ip
 
+    area = without_slivers(area)
     if area.is_empty or density <= 0:
         return []
     if pattern == "rectilinear":

@@ -71,3 +71,31 @@ def test_lines_are_ordered_to_shorten_travel():
     # Nearest-end order: each next line starts one spacing from where the last ended.
     assert max(hops) < 0.45 / 0.2 * 1.5
     assert all(p.feature is Feature.INTERNAL_INFILL for p in paths)
+
+
+#: A ring that goes out and back (zero area), as a difference of nearly equal areas
+#: left it on a sphere's layer 2; GEOS clipped a 45-degree line to it at full length.
+SLIVER = [(108.88518140895917, 112.07056588547086), (109.09574079667313, 112.17071154177354),
+          (109.12857603301997, 112.18245298845616), (109.09574079667317, 112.17071154177356),
+          (108.8851814089591, 112.07056588547081), (108.82345175599536, 112.03354901713243)]
+
+
+@pytest.mark.parametrize("pattern", ["rectilinear", "grid", "triangles", "honeycomb",
+                                     "concentric", "gyroid"])
+def test_zero_area_slivers_draw_no_lines(pattern):
+    from shapely.geometry import MultiPolygon
+    from shapely.geometry import Polygon as P
+
+    from slicer.infill import hatch_rows
+    square = box(100.0, 100.0, 105.0, 105.0)
+    sliver = P(SLIVER)
+    assert sliver.area < 1e-12
+    assert hatch_rows(sliver, 2.2, 45.0) == []
+    area = MultiPolygon([square, sliver])
+    for angle in (0.0, 45.0, 90.0, 135.0):
+        for _, seg in hatch_rows(area, 2.2, angle):
+            assert all(square.buffer(1e-6).covers(Point(*p)) for p in seg)
+    paths = fill_pattern(area, pattern, 0.2, 0.44, 45.0, 2, 0.6, (0.0, 0.0))
+    assert paths
+    for path in paths:
+        assert all(square.buffer(1e-3).covers(Point(*p)) for p in path.points)
