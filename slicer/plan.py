@@ -17,7 +17,12 @@ from slicer.overhangs import split_overhangs
 from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
 from slicer.settings import Process
 from slicer.skins import concentric_skin, split_narrow
-from slicer.support import SupportColumns, SupportLayer, support_columns, support_islands
+from slicer.support import (
+    SupportLayer,
+    iter_support,
+    support_columns,
+    support_islands,
+)
 from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 
 __all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
@@ -259,22 +264,36 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             known.append(layer)
             regions.append(_union(layer.regions))
 
-    columns: SupportColumns | None = None
-    made: dict[int, SupportLayer] = {}
-
-    def support(k: int) -> SupportLayer:
-        # Each layer's support is made once, when it is first needed (layer k, then
-        # k + 1 resting on it), and dropped after.
-        if columns is None:
-            return _NO_SUPPORT
-        if k not in made:
-            made[k] = columns.layer(k)
-            made.pop(k - 2, None)
-        return made[k]
-
     if proc.support_material != "none" and count:
         pull(count - 1)
         columns = support_columns(regions, known[0].height, proc)
+        supports = iter_support(columns)
+        try:
+            yield from _plan_each(count, proc, nozzle, known, regions, pull, supports)
+        finally:
+            supports.close()  # stops the processes making support ahead
+    else:
+        yield from _plan_each(count, proc, nozzle, known, regions, pull, None)
+
+
+def _plan_each(count: int, proc: Process, nozzle: float, known: list[Layer],
+               regions: list[BaseGeometry], pull: Callable[[int], None],
+               supports: Iterator[SupportLayer] | None) -> Iterator[LayerPlan]:
+    made: dict[int, SupportLayer] = {}
+    made_to = -1
+
+    def support(k: int) -> SupportLayer:
+        # Supports arrive in layer order (made ahead in other processes); layer k
+        # needs its own and the one below, so older ones are dropped.
+        nonlocal made_to
+        if supports is None:
+            return _NO_SUPPORT
+        while made_to < k:
+            made_to += 1
+            made[made_to] = next(supports)
+            made.pop(made_to - 2, None)
+        return made[k]
+
     pos = (0.0, 0.0)
     rng = np.random.default_rng(0)
     previous: np.ndarray | None = None
@@ -293,7 +312,8 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             skirt = _first_layer_loops(layer.regions, proc, _support_area(support(0)))
         if skirt:
             pos = tuple(skirt[-1].points[0])  # type: ignore[assignment]
-        sup_islands = support_islands(support(i), proc, i, w, pos) if columns else []
+        sup_islands = support_islands(support(i), proc, i, w, pos) if supports is not None \
+            else []
         if sup_islands:
             end = sup_islands[-1].paths[-1].points[-1]
             pos = (float(end[0]), float(end[1]))

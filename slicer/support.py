@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import multiprocessing as mp
+import os
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,8 +18,8 @@ from slicer.perimeters import opening, polygons_of
 from slicer.settings import Process
 from slicer.toolpaths import Feature, Island, Path
 
-__all__ = ["SupportColumns", "SupportLayer", "overhangs", "plan_support", "support_columns",
-           "support_islands"]
+__all__ = ["SupportColumns", "SupportLayer", "iter_support", "overhangs", "plan_support",
+           "support_columns", "support_islands"]
 
 _EMPTY = Polygon()
 
@@ -119,6 +121,37 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
             if not areas[k].is_empty:
                 areas[k] = areas[k].difference(shadow.buffer(clear))
     return SupportColumns(tuple(areas), tuple(regions), gap, proc)
+
+
+#: The columns a forked support process works on (set in the child only).
+_CHILD_COLUMNS: list[SupportColumns] = []
+
+
+def _adopt(columns: SupportColumns) -> None:
+    _CHILD_COLUMNS[:] = [columns]
+
+
+def _child_layer(k: int) -> SupportLayer:
+    return _CHILD_COLUMNS[0].layer(k)
+
+
+def iter_support(columns: SupportColumns,
+                 workers: int | None = None) -> Generator[SupportLayer, None, None]:
+    """Every layer's support, bottom up, made by ``workers`` processes ahead of the reader.
+
+    Layers do not depend on each other once the columns are known, so forked
+    processes (default: the CPU count, at most 2) make them while the planner
+    works on the layers below; the result does not depend on ``workers``. The
+    columns are inherited by the fork, not pickled; closing the iterator stops
+    the processes.
+    """
+    n = len(columns.areas)
+    count = workers if workers is not None else min(2, os.cpu_count() or 1)
+    if count <= 1 or n < 4 * count or "fork" not in mp.get_all_start_methods():
+        yield from (columns.layer(k) for k in range(n))
+        return
+    with mp.get_context("fork").Pool(count, initializer=_adopt, initargs=(columns,)) as pool:
+        yield from pool.imap(_child_layer, range(n), chunksize=2)
 
 
 def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:

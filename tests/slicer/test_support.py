@@ -95,3 +95,33 @@ def test_build_plate_only_does_not_stand_on_the_model():
         counts[mode] = len(above_block)
         _clearance(result, moves, prof)
     assert counts["build-plate"] == 0 and counts["everywhere"] > 0
+
+
+def _columns():
+    from slicer.layers import slice_layers
+    from slicer.plan import _union
+    from slicer.settings import apply_overrides, load_profile
+    from slicer.support import support_columns
+    prof = apply_overrides(load_profile("prusa-mk3s"), ["support_material=everywhere"])
+    stack = slice_layers(frep.sphere(6.0), layer_height=0.2, pitch=0.1,
+                         bed=(250.0, 210.0, 210.0))
+    regions = [_union(layer.regions) for layer in stack.layers]
+    return support_columns(regions, 0.2, prof.print)
+
+
+def test_support_made_in_other_processes_equals_the_serial_one():
+    import multiprocessing as mp
+
+    from slicer.support import iter_support
+    columns = _columns()
+    serial = list(iter_support(columns, workers=1))
+    forked = list(iter_support(columns, workers=2))
+    assert len(serial) == len(forked) == len(columns.areas)
+    assert any(not s.body.is_empty for s in serial)
+    for a, b in zip(serial, forked, strict=True):
+        assert a.body.equals_exact(b.body, 0.0) and a.interface.equals_exact(b.interface, 0.0)
+    # A reader that stops early stops the processes.
+    early = iter_support(columns, workers=2)
+    next(early)
+    early.close()
+    assert not [p for p in mp.active_children() if p.is_alive()]
