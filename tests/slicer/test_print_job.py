@@ -141,3 +141,26 @@ def test_sliced_model_resumes_after_a_disconnect(tmp_path):
         assert "G28 X Y" in preamble and any(c.startswith("M109") for c in preamble), preamble
     finally:
         printer.stop()
+
+
+def test_sliced_model_with_support_streams_whole():
+    """Support is made by forked processes while the host thread pulls the lines."""
+    import multiprocessing as mp
+
+    taken: list[str] = []
+
+    def lazy():
+        for line in open_model("gallery:csg", "prusa-mk3s",
+                               [*SMALL, "support_material=everywhere"]).lines:
+            taken.append(line)
+            yield line
+
+    printer = SimulatedPrinter(sim_settings()).start()
+    try:
+        result = stream(lazy(), printer.port, settings=FAST)
+        assert result.status is JobStatus.COMPLETED
+        assert any(line.startswith(";TYPE:Support") for line in taken)
+        assert job_log(printer.executed) == job_log(_commands(taken))
+    finally:
+        printer.stop()
+    assert not [p for p in mp.active_children() if p.is_alive()]
