@@ -72,3 +72,21 @@ def read_gcode(text: str) -> Program:
             moves.append(Move(layer, feature, x, y, nx, ny, nz, e, de, f))
             x, y, z = nx, ny, nz
     return Program(moves, comments, absolute_e, commands)
+
+
+def extrusions_with_fan(text: str) -> list[tuple[int, str | None, int, str]]:
+    """Every ``G1 X.. E..`` line as (layer, feature, fan 0-255 at that point, line)."""
+    fan, feature, layer = 0, None, -1
+    out = []
+    for line in text.splitlines():
+        if line.startswith("M106 S"):
+            fan = int(line.split()[1][1:])
+        elif line.startswith("M107"):
+            fan = 0
+        elif line.startswith(";TYPE:"):
+            feature = line[6:]
+        elif line.startswith(";LAYER:"):
+            layer = int(line[7:])
+        elif line.startswith("G1 X") and " E" in line:
+            out.append((layer, feature, fan, line))
+    return out

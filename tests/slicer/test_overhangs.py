@@ -14,7 +14,7 @@ from slicer.overhangs import MIN_RUN, split_overhangs
 from slicer.pipeline import slice_model
 from slicer.settings import apply_overrides, load_profile
 from slicer.toolpaths import Feature, Path
-from tests.gcode_reader import read_gcode
+from tests.gcode_reader import extrusions_with_fan, read_gcode
 
 W = 0.45
 
@@ -98,15 +98,10 @@ def test_the_spheres_bottom_cap_is_overhang_exactly_where_the_slope_says(sphere_
 
 def test_overhang_walls_print_at_bridge_speed_with_the_bridge_fan(sphere_program):
     profile, text = sphere_program
-    fan, feature, seen, speeds = 0, None, 0, []
-    for line in text.splitlines():
-        if line.startswith("M106 S"):
-            fan = int(line.split()[1][1:])
-        elif line.startswith("M107"):
-            fan = 0
-        elif line.startswith(";TYPE:"):
-            feature = line[6:]
-        elif feature == "Overhang perimeter" and line.startswith("G1 X") and " E" in line:
+    speeds = []
+    seen = 0
+    for _, feature, fan, line in extrusions_with_fan(text):
+        if feature == "Overhang perimeter":
             seen += 1
             assert fan == 255
             if " F" in line:

@@ -9,6 +9,7 @@ import pytest
 
 import frep
 from slicer.toolpaths import Feature
+from tests.gcode_reader import extrusions_with_fan
 from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
 
 
@@ -75,17 +76,8 @@ def test_bridges_span_the_gap_with_bridge_flow_speed_and_fan():
         assert m.f == pytest.approx(prof.speed.bridge * 60)
         assert m.width == pytest.approx(prof.machine.nozzle_diameter, abs=1e-3)
     assert_flow(moves, prof)
-    fan, feature, layer = 0, None, -1
-    for line in result.gcode.text().splitlines():
-        if line.startswith("M106 S"):
-            fan = int(line.split()[1][1:])
-        elif line.startswith("M107"):
-            fan = 0
-        elif line.startswith(";TYPE:"):
-            feature = line[6:]
-        elif line.startswith(";LAYER:"):
-            layer = int(line[7:])
-        elif line.startswith("G1 X") and " E" in line and layer >= 1:
+    for layer, feature, fan, _ in extrusions_with_fan(result.gcode.text()):
+        if layer >= 1:
             over_air = feature in ("Bridge infill", "Overhang perimeter")
             assert fan == (255 if over_air else 128), (layer, feature)
     # The deck's walls across the gap hang over air too, on its first layer only.
