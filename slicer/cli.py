@@ -7,17 +7,17 @@ import os
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from collections.abc import Callable, Sequence
+from datetime import UTC, datetime
 from pathlib import Path
 
 from frep import gallery
 from frep.errors import FrepError
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
-from slicer.layers import LayerStack, narrow_layers
+from slicer.layers import LayerStack, format_ranges, narrow_layers
 from slicer.mesh_section import mesh_notes
-from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
+from slicer.models import ModelError, hyperfun_options, load_model
 from slicer.pipeline import slice_model
 from slicer.raster.settings import profile_process
 from slicer.settings import (
@@ -72,15 +72,6 @@ def write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def _hf_options(args: argparse.Namespace) -> HyperFunOptions:
-    params = tuple(parse_floats(args.param, None, "--param")) if args.param else None
-    bbox = tuple(parse_floats(args.bbox, 6, "--bbox")) if args.bbox else None
-    if args.units <= 0:
-        raise ModelError(f"--units: must be positive (got {args.units:g})")
-    return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
-                           units=args.units)
-
-
 def cmd_slice(args: argparse.Namespace) -> int:
     """Slice a model for the profile's process: G-code (fdm), CLI, bitmaps or SL1 (sls, msla)."""
     data, source = read_profile_data(args.profile)
@@ -96,7 +87,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
         raise SlicingError(f"{out}: {source} is an FDM profile, which writes G-code; "
                            f"{out.suffix} files need a powder-bed or resin profile")
     profile = apply_overrides(load_profile(args.profile), args.set)
-    shape, name = load_model(args.model, _hf_options(args))
+    shape, name = load_model(args.model, hyperfun_options(args))
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
     preview = Path(args.preview) if args.preview else None
@@ -149,7 +140,7 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
         raise SlicingError("--preview draws FDM toolpaths; for layer images use "
                            "'frepslice preview OUT.zip -o sheet.png'")
     profile = apply_raster_overrides(profile_from_data(data, source), args.set)
-    shape, name = load_model(args.model, _hf_options(args))
+    shape, name = load_model(args.model, hyperfun_options(args))
     out = Path(args.output) if args.output else \
         Path(_default_output(args.model)).with_suffix(default_extension(profile.process))
     output_format(profile.process, out, binary=args.binary, antialias=args.antialias)
@@ -166,22 +157,11 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     return 0
 
 
-def _ranges(indices: list[int]) -> str:
-    """``[0, 1, 2, 7]`` -> ``0-2, 7``."""
-    out: list[str] = []
-    for i in indices:
-        if out and int(out[-1].split("-")[-1]) == i - 1:
-            out[-1] = f"{out[-1].split('-')[0]}-{i}"
-        else:
-            out.append(str(i))
-    return ", ".join(out)
-
-
 def _report_narrow(stack: LayerStack, width: float) -> None:
     narrow = sorted(narrow_layers(stack, width))
     if narrow:
         print(f"note: features narrower than one extrusion width ({width:g} mm) on layers "
-              f"{_ranges(narrow)}", file=sys.stderr)
+              f"{format_ranges(narrow)}", file=sys.stderr)
 
 
 def _default_output(model: str) -> str:

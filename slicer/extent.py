@@ -138,8 +138,6 @@ def footprint(shape: Shape, pitch: float, step: float,
     bbox = check_bbox(shape)
     if isinstance(shape, SelfSectioning):
         return (bbox.lo[0], bbox.lo[1], bbox.hi[0], bbox.hi[1])
-    x0, x1 = find_z_range(_axis_view(shape, bbox, 0), _axis_view(shape, bbox, 0).bbox,
-                          pitch, step, sampler=sampler)
-    y0, y1 = find_z_range(_axis_view(shape, bbox, 1), _axis_view(shape, bbox, 1).bbox,
-                          pitch, step, sampler=sampler)
+    views = [_axis_view(shape, bbox, axis) for axis in (0, 1)]
+    (x0, x1), (y0, y1) = (find_z_range(v, v.bbox, pitch, step, sampler=sampler) for v in views)
     return (x0, y0, x1, y1)

@@ -64,12 +64,10 @@ def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[i
     """
     if area.is_empty or spacing <= 0:
         return []
-    # Zero-area slivers (rings that go out and back, left by differences of nearly
-    # equal areas) are valid to GEOS but clip a line to its whole length.
-    parts = [g for g in _polygons(area) if g.area > SLIVER_AREA]
-    if not parts:
+    area = without_slivers(area)
+    if area.is_empty:
         return []
-    rotated = affinity.rotate(_joined(parts), -angle, origin=(0, 0))
+    rotated = affinity.rotate(area, -angle, origin=(0, 0))
     x0, y0, x1, y1 = rotated.bounds
     k0, k1 = math.floor(y0 / spacing), math.ceil(y1 / spacing)
     ks = np.arange(k0, k1 + 1)

@@ -8,16 +8,12 @@ from dataclasses import dataclass
 from shapely import affinity
 
 from frep.shape import Shape
-from slicer.errors import SlicingError
 from slicer.extent import (
-    check_bbox,
     check_fits,
-    check_size,
-    find_z_range,
     footprint,
     section_bounds,
 )
-from slicer.layers import Layer, Placement, _sections, layer_tops
+from slicer.layers import Layer, Placement, _sections, _stacking
 from slicer.plane import Sampler
 
 __all__ = ["LayerStream", "stream_layers"]
@@ -51,16 +47,10 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
     The model is centred on its footprint rather than on the union of its
     sampled sections, which can move it by a fraction of the pitch.
     """
-    bbox = check_bbox(shape)
-    check_size(shape, bbox, bed)
-    zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height, sampler=sampler)
-    if keep_position and zmin < -1e-6:
-        raise SlicingError(f"the model extends below the bed (lowest point z = {zmin:.3f} mm)"
-                           "; drop --keep-position to place it on the bed")
-    base = 0.0 if keep_position else zmin
-    if zmax - base > bed[2] + 1e-9:
-        raise SlicingError(f"the model is {zmax - base:.2f} mm tall; the build volume is "
-                           f"{bed[2]:g} mm high")
+    st = _stacking(shape, layer_height=layer_height, pitch=pitch, bed=bed,
+                   keep_position=keep_position, sampler=sampler,
+                   first_layer_height=first_layer_height)
+    bbox, base, tops, heights, zs = st.bbox, st.base, st.tops, st.heights, st.zs
     fx0, fy0, fx1, fy1 = footprint(shape, pitch, layer_height, sampler)
     if keep_position:
         offset = (0.0, 0.0, -base)
@@ -68,8 +58,6 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
         offset = (bed[0] / 2 - (fx0 + fx1) / 2, bed[1] / 2 - (fy0 + fy1) / 2, -base)
     bounds = (fx0 + offset[0], fy0 + offset[1], fx1 + offset[0], fy1 + offset[1])
     check_fits(bounds, bed)
-    tops, heights = layer_tops(zmax - base, layer_height, first_layer_height)
-    zs = [base + top - h / 2 for top, h in zip(tops, heights, strict=True)]
 
     def layers() -> Iterator[Layer]:
         sections = _sections(shape, bbox, zs, pitch, sampler, workers)

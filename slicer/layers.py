@@ -27,7 +27,7 @@ from slicer.perimeters import polygons_of
 from slicer.plane import Sampler, SelfSectioning, lattice, sample_plane
 
 __all__ = ["Layer", "LayerStack", "Placement", "Sampler", "SelfSectioning", "find_z_range",
-           "lattice", "narrow_features", "narrow_layers", "section", "slice_layers"]
+           "format_ranges", "lattice", "narrow_features", "narrow_layers", "section", "slice_layers"]
 
 Progress = Callable[[int, int], None]
 
@@ -223,6 +223,17 @@ def narrow_features(polys: list[Polygon], width: float) -> list[Polygon]:
     return sorted(out, key=lambda q: -q.area)
 
 
+def format_ranges(indices: list[int]) -> str:
+    """Sorted layer indices as runs: ``[0, 1, 2, 7]`` -> ``0-2, 7``."""
+    out: list[str] = []
+    for i in indices:
+        if out and int(out[-1].split("-")[-1]) == i - 1:
+            out[-1] = f"{out[-1].split('-')[0]}-{i}"
+        else:
+            out.append(str(i))
+    return ", ".join(out)
+
+
 def narrow_layers(stack: LayerStack, width: float) -> dict[int, list[Polygon]]:
     """Per layer index, the regions narrower than ``width`` (layers without any omitted)."""
     found = {layer.index: narrow_features(list(layer.regions), width) for layer in stack.layers}
@@ -257,29 +268,16 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     first_layer_height : float, optional
         Thickness of layer 0 (mm); the others are ``layer_height``. Default: the same.
     """
-    bbox = check_bbox(shape)
-    check_size(shape, bbox, bed)
-    zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height, sampler=sampler)
-    if keep_position:
-        if zmin < -1e-6:
-            raise SlicingError(f"the model extends below the bed (lowest point z = {zmin:.3f} mm)"
-                               "; drop --keep-position to place it on the bed")
-        base = 0.0
-    else:
-        base = zmin
-    height = zmax - base
-    if height > bed[2] + 1e-9:
-        raise SlicingError(f"the model is {height:.2f} mm tall; the build volume is "
-                           f"{bed[2]:g} mm high")
-    tops, heights = layer_tops(height, layer_height, first_layer_height)
-    count = len(tops)
-    zs = [base + top - h / 2 for top, h in zip(tops, heights, strict=True)]
+    st = _stacking(shape, layer_height=layer_height, pitch=pitch, bed=bed,
+                   keep_position=keep_position, sampler=sampler,
+                   first_layer_height=first_layer_height)
+    tops, heights = st.tops, st.heights
     raw: list[list[Polygon]] = []
-    for polys in _sections(shape, bbox, zs, pitch, sampler, workers):
+    for polys in _sections(shape, st.bbox, st.zs, pitch, sampler, workers):
         raw.append(polys)
         if progress is not None:
-            progress(len(raw), count)
-    offset = _placement(raw, bed, keep_position, base)
+            progress(len(raw), len(tops))
+    offset = _placement(raw, bed, keep_position, st.base)
     layers = tuple(
         Layer(i, tops[i], heights[i],
               tuple(affinity.translate(p, offset[0], offset[1]) for p in polys))
@@ -288,6 +286,38 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     bounds = section_bounds([p for layer in layers for p in layer.regions])
     check_fits(bounds, bed)
     return LayerStack(layers, Placement(offset), bounds)
+
+
+@dataclass(frozen=True)
+class _Stacking:
+    """How a model is cut: its box, the model z set on the bed, and per layer the
+    top (bed z), the thickness and the height sampled (model z), in mm."""
+
+    bbox: Box
+    base: float
+    tops: list[float]
+    heights: list[float]
+    zs: list[float]
+
+
+def _stacking(shape: Shape, *, layer_height: float, pitch: float,
+              bed: tuple[float, float, float], keep_position: bool, sampler: Sampler,
+              first_layer_height: float | None) -> _Stacking:
+    """The z range and the layers of ``shape``, checked against the build height."""
+    bbox = check_bbox(shape)
+    check_size(shape, bbox, bed)
+    zmin, zmax = find_z_range(shape, bbox, pitch, step=layer_height, sampler=sampler)
+    if keep_position and zmin < -1e-6:
+        raise SlicingError(f"the model extends below the bed (lowest point z = {zmin:.3f} mm)"
+                           "; drop --keep-position to place it on the bed")
+    base = 0.0 if keep_position else zmin
+    height = zmax - base
+    if height > bed[2] + 1e-9:
+        raise SlicingError(f"the model is {height:.2f} mm tall; the build volume is "
+                           f"{bed[2]:g} mm high")
+    tops, heights = layer_tops(height, layer_height, first_layer_height)
+    zs = [base + top - h / 2 for top, h in zip(tops, heights, strict=True)]
+    return _Stacking(bbox, base, tops, heights, zs)
 
 
 def layer_tops(height: float, layer_height: float,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import runpy
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -104,3 +105,13 @@ def parse_floats(text: str, count: int | None, what: str) -> Sequence[float]:
     if count is not None and len(values) != count:
         raise ModelError(f"{what}: expected {count} numbers, got {len(values)}")
     return values
+
+
+def hyperfun_options(args: argparse.Namespace) -> HyperFunOptions:
+    """The ``--object``, ``--param``, ``--bbox`` and ``--units`` options of a command."""
+    params = tuple(parse_floats(args.param, None, "--param")) if args.param else None
+    bbox = tuple(parse_floats(args.bbox, 6, "--bbox")) if args.bbox else None
+    if args.units <= 0:
+        raise ModelError(f"--units: must be positive (got {args.units:g})")
+    return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
+                           units=args.units)

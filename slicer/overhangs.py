@@ -32,11 +32,10 @@ def split_overhangs(paths: Sequence[Path], below: BaseGeometry | None) -> list[P
     """
     if below is None:
         return list(paths)
-    prepared = below
-    shapely.prepare(prepared)
+    shapely.prepare(below)
     out: list[Path] = []
     for p in paths:
-        out.extend(_split(p, prepared) if p.feature in WALLS else (p,))
+        out.extend(_split(p, below) if p.feature in WALLS else (p,))
     return out
 
 

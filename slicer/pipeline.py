@@ -9,7 +9,7 @@ from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
 from slicer.layer_stream import stream_layers
-from slicer.layers import LayerStack, slice_layers
+from slicer.layers import Layer, LayerStack, slice_layers
 from slicer.plan import iter_plans, plan_layers
 from slicer.settings import Profile
 from slicer.thumbnails import parse_sizes, thumbnail_block
@@ -49,7 +49,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
                           first_layer_height=profile.print.first_layer_height)
     toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
                             nozzle=m.nozzle_diameter)
-    _check_skirt(toolpaths, m.bed_x, m.bed_y)
+    for first in toolpaths.layers[:1]:
+        _check_skirt(first, m.bed_x, m.bed_y)
     thumbs = thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"), thumbnails=thumbs)
     return SliceResult(layers, toolpaths, gcode)
@@ -76,7 +77,7 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
                            keep_position=keep_position,
                            first_layer_height=profile.print.first_layer_height)
 
-    def sampled() -> Iterator:
+    def sampled() -> Iterator[Layer]:
         for layer in stream.layers:
             if progress is not None:
                 progress("sampling", layer.index + 1, stream.count)
@@ -85,17 +86,17 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
     def checked(plans: Iterator[LayerPlan]) -> Iterator[LayerPlan]:
         for plan in plans:
             if plan.index == 0:
-                _check_skirt(ToolpathStack((plan,)), m.bed_x, m.bed_y)
+                _check_skirt(plan, m.bed_x, m.bed_y)
             yield plan
 
     plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter))
     return stream_gcode(plans, stream.count, profile, name, start_sent=start_sent)
 
 
-def _check_skirt(toolpaths: ToolpathStack, bed_x: float, bed_y: float) -> None:
-    for layer in toolpaths.layers[:1]:
-        for path in layer.skirt:
-            lo, hi = path.points.min(axis=0), path.points.max(axis=0)
-            if lo[0] < 0 or lo[1] < 0 or hi[0] > bed_x or hi[1] > bed_y:
-                raise SlicingError("the skirt does not fit the bed: reduce skirt_distance or "
-                                   "skirt_loops (--set skirt_loops=0)")
+def _check_skirt(first: LayerPlan, bed_x: float, bed_y: float) -> None:
+    """The first layer's skirt and brim must lie on the bed."""
+    for path in first.skirt:
+        lo, hi = path.points.min(axis=0), path.points.max(axis=0)
+        if lo[0] < 0 or lo[1] < 0 or hi[0] > bed_x or hi[1] > bed_y:
+            raise SlicingError("the skirt does not fit the bed: reduce skirt_distance or "
+                               "skirt_loops (--set skirt_loops=0)")

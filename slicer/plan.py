@@ -264,73 +264,69 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             known.append(layer)
             regions.append(_union(layer.regions))
 
+    supports = None
     if proc.support_material != "none" and count:
         pull(count - 1)
-        columns = support_columns(regions, known[0].height, proc)
-        supports = iter_support(columns)
-        try:
-            yield from _plan_each(count, proc, nozzle, known, regions, pull, supports)
-        finally:
-            supports.close()  # stops the processes making support ahead
-    else:
-        yield from _plan_each(count, proc, nozzle, known, regions, pull, None)
-
-
-def _plan_each(count: int, proc: Process, nozzle: float, known: list[Layer],
-               regions: list[BaseGeometry], pull: Callable[[int], None],
-               supports: Iterator[SupportLayer] | None) -> Iterator[LayerPlan]:
-    made: dict[int, SupportLayer] = {}
-    made_to = -1
+        supports = iter_support(support_columns(regions, known[0].height, proc))
+    made: list[SupportLayer] = []
 
     def support(k: int) -> SupportLayer:
-        # Supports arrive in layer order (made ahead in other processes); layer k
-        # needs its own and the one below, so older ones are dropped.
-        nonlocal made_to
+        # Supports arrive in layer order, made ahead in other processes.
         if supports is None:
             return _NO_SUPPORT
-        while made_to < k:
-            made_to += 1
-            made[made_to] = next(supports)
-            made.pop(made_to - 2, None)
+        while len(made) <= k:
+            made.append(next(supports))
         return made[k]
 
-    pos = (0.0, 0.0)
-    rng = np.random.default_rng(0)
-    previous: np.ndarray | None = None
-    for i in range(count):
-        pull(i + max(1, proc.top_layers))
-        layer = known[i]
-        w = proc.width_on(i)
-        exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
-        carried = None
-        if i > 0:
-            sup = support(i - 1)
-            carried = _union([regions[i - 1], sup.interface, sup.body])
-        ctx = _LayerCtx(i, layer.z, w, exposed, solid, carried, nozzle)
-        skirt = ()
-        if i == 0:
-            skirt = _first_layer_loops(layer.regions, proc, _support_area(support(0)))
-        if skirt:
-            pos = tuple(skirt[-1].points[0])  # type: ignore[assignment]
-        sup_islands = support_islands(support(i), proc, i, w, pos) if supports is not None \
-            else []
-        if sup_islands:
-            end = sup_islands[-1].paths[-1].points[-1]
-            pos = (float(end[0]), float(end[1]))
-        islands = []
-        seams: list[np.ndarray] = []
-        for region in _order_regions(layer.regions, pos):
-            paths = _with_seams(_island_paths(region, ctx, proc, pos), pos, proc.seam,
-                                previous, rng, seams)
-            if proc.overhangs:
-                paths = split_overhangs(paths, carried)
-            if paths:
-                islands.append(Island(region, tuple(paths)))
-                end = paths[-1].points[-1 if not paths[-1].closed else 0]
+    try:
+        pos = (0.0, 0.0)
+        rng = np.random.default_rng(0)
+        previous: np.ndarray | None = None
+        for i in range(count):
+            pull(i + max(1, proc.top_layers))
+            layer = known[i]
+            w = proc.width_on(i)
+            exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
+            carried = None
+            if i > 0:
+                sup = support(i - 1)
+                carried = _union([regions[i - 1], sup.interface, sup.body])
+            ctx = _LayerCtx(i, layer.z, w, exposed, solid, carried, nozzle)
+            skirt = ()
+            if i == 0:
+                skirt = _first_layer_loops(layer.regions, proc, _support_area(support(0)))
+            if skirt:
+                pos = tuple(skirt[-1].points[0])  # type: ignore[assignment]
+            sup_islands = support_islands(support(i), proc, i, w, pos)
+            if sup_islands:
+                end = sup_islands[-1].paths[-1].points[-1]
                 pos = (float(end[0]), float(end[1]))
-        previous = np.array(seams) if seams else previous
-        yield LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
-                        tuple(sup_islands))
+            seams: list[np.ndarray] = []
+            islands, pos = _islands(layer, ctx, proc, pos, previous, rng, seams)
+            previous = np.array(seams) if seams else previous
+            yield LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
+                            tuple(sup_islands))
+    finally:
+        if supports is not None:
+            supports.close()  # stops the processes making support ahead
+
+
+def _islands(layer: Layer, ctx: _LayerCtx, proc: Process, pos: tuple[float, float],
+             previous: np.ndarray | None, rng: np.random.Generator, seams: list[np.ndarray],
+             ) -> tuple[list[Island], tuple[float, float]]:
+    """The layer's islands in print order, and where the nozzle ends; the seams
+    chosen are appended to ``seams``."""
+    islands = []
+    for region in _order_regions(layer.regions, pos):
+        paths = _with_seams(_island_paths(region, ctx, proc, pos), pos, proc.seam,
+                            previous, rng, seams)
+        if proc.overhangs:
+            paths = split_overhangs(paths, ctx.carried)
+        if paths:
+            islands.append(Island(region, tuple(paths)))
+            end = paths[-1].points[-1 if not paths[-1].closed else 0]
+            pos = (float(end[0]), float(end[1]))
+    return islands, pos
 
 
 def _support_area(layer: SupportLayer) -> BaseGeometry:

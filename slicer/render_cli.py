@@ -6,21 +6,12 @@ import argparse
 import time
 from pathlib import Path
 
-from slicer.models import HyperFunOptions, ModelError, load_model, parse_floats
+from slicer.models import ModelError, hyperfun_options, load_model
 from slicer.preview_cli import _save_png
 from slicer.render import VIEWS, parse_size, render_shape
 from slicer.settings import apply_overrides, load_profile
 
 __all__ = ["add_commands", "cmd_render"]
-
-
-def _hf_options(args: argparse.Namespace) -> HyperFunOptions:
-    params = tuple(parse_floats(args.param, None, "--param")) if args.param else None
-    bbox = tuple(parse_floats(args.bbox, 6, "--bbox")) if args.bbox else None
-    if args.units <= 0:
-        raise ModelError(f"--units: must be positive (got {args.units:g})")
-    return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
-                           units=args.units)
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -38,7 +29,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     if not 1 <= args.supersample <= 4:
         raise ModelError(f"--supersample: must be 1..4 (got {args.supersample})")
     profile = apply_overrides(load_profile(args.profile), args.set)
-    shape, name = load_model(args.model, _hf_options(args))
+    shape, name = load_model(args.model, hyperfun_options(args))
     bed = (profile.machine.bed_x, profile.machine.bed_y)
     try:
         result = render_shape(shape, width, height, args.view, bed=bed,

@@ -6,6 +6,7 @@ import dataclasses
 import math
 import re
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -27,6 +28,7 @@ __all__ = [
     "build_section",
     "builtin_profiles",
     "load_profile",
+    "parse_overrides",
     "read_profile_data",
 ]
 
@@ -404,10 +406,15 @@ def _parse_value(text: str) -> Any:
         return text  # a bare word is a string
 
 
-def apply_overrides(profile: Profile, overrides: list[str]) -> Profile:
-    """Apply ``--set key=value`` overrides; ``key`` is ``section.key`` or an unambiguous key."""
+def parse_overrides(overrides: list[str], keys: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """``--set key=value`` items as ``{section: {name: value}}``.
+
+    ``keys`` are the profile's ``section.name`` keys; an item's key is one of
+    them, or a name only one section has. Values are read as TOML, a bare word
+    as a string.
+    """
     by_key: dict[str, list[str]] = {}
-    for full in profile.values():
+    for full in keys:
         by_key.setdefault(full.split(".", 1)[1], []).append(full)
     data: dict[str, dict[str, Any]] = {}
     for item in overrides:
@@ -423,6 +430,12 @@ def apply_overrides(profile: Profile, overrides: list[str]) -> Profile:
             key = matches[0]
         sec, _, name = key.partition(".")
         data.setdefault(sec, {})[name] = _parse_value(text.strip())
+    return data
+
+
+def apply_overrides(profile: Profile, overrides: list[str]) -> Profile:
+    """Apply ``--set key=value`` overrides; ``key`` is ``section.key`` or an unambiguous key."""
+    data = parse_overrides(overrides, profile.values())
     for sec in data:
         if sec not in _SECTIONS:
             raise ProfileError(f"--set {sec}: unknown section")

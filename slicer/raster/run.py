@@ -9,6 +9,7 @@ from pathlib import Path
 
 from frep.shape import Shape
 from slicer.errors import SlicingError
+from slicer.layers import format_ranges
 from slicer.raster.cli_format import CliResult, write_cli
 from slicer.raster.placement import plan_layers
 from slicer.raster.settings import RasterProfile
@@ -69,16 +70,6 @@ def output_format(process: str, out: Path, *, binary: bool, antialias: bool) -> 
     return kind
 
 
-def _ranges(indices: list[int]) -> str:
-    out: list[str] = []
-    for i in indices:
-        if out and int(out[-1].split("-")[-1]) == i - 1:
-            out[-1] = f"{out[-1].split('-')[0]}-{i}"
-        else:
-            out.append(str(i))
-    return ", ".join(out)
-
-
 def slice_raster(shape: Shape, profile: RasterProfile, out: Path, *, name: str = "model",
                  keep_position: bool = False, antialias: bool = False, binary: bool = False,
                  timestamp: dt.datetime | None = None,
@@ -121,5 +112,5 @@ def slice_raster(shape: Shape, profile: RasterProfile, out: Path, *, name: str =
         if s.islands:
             warnings.append(f"{sum(s.islands.values())} islands start in mid-air and need "
                             f"supports (frepslice adds none): layers "
-                            f"{_ranges(sorted(s.islands))}")
+                            f"{format_ranges(sorted(s.islands))}")
     return RasterResult(detail, summary, tuple(warnings))

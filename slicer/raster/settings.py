@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from typing import Any
 
-from slicer.settings import ProfileError, build_section, read_profile_data
+from slicer.settings import ProfileError, build_section, parse_overrides, read_profile_data
 
 __all__ = ["CliSettings", "Display", "Layers", "Machine", "Material", "RasterProfile", "Scan",
            "apply_raster_overrides", "load_raster_profile", "profile_process"]
@@ -193,35 +192,13 @@ def load_raster_profile(name_or_path: str) -> RasterProfile:
     return profile_from_data(data, source)
 
 
-def _parse_value(text: str) -> Any:
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text  # a bare word is a string
-
-
 def apply_raster_overrides(profile: RasterProfile, overrides: list[str]) -> RasterProfile:
     """Apply ``--set key=value``; ``key`` is ``section.key`` or a key only one section has."""
-    by_key: dict[str, list[str]] = {}
-    for full in profile.values():
-        by_key.setdefault(full.split(".", 1)[1], []).append(full)
+    data = parse_overrides(overrides, profile.values())
     sections = _SECTIONS[profile.process]
-    data: dict[str, dict[str, Any]] = {}
-    for item in overrides:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ProfileError(f"--set {item}: expected KEY=VALUE")
-        if "." not in key:
-            matches = by_key.get(key, [])
-            if len(matches) != 1:
-                hint = "ambiguous, use one of " + ", ".join(matches) if matches else "unknown key"
-                raise ProfileError(f"--set {key}: {hint}")
-            key = matches[0]
-        sec, _, name = key.partition(".")
+    for sec in data:
         if sec not in sections:
             raise ProfileError(f"--set {sec}: unknown section for process {profile.process!r}")
-        data.setdefault(sec, {})[name] = _parse_value(text.strip())
     changes = {sec: build_section("--set", sec, body, getattr(profile, sec))
                for sec, body in data.items()}
     return _validate(dataclasses.replace(profile, **changes), "--set")
