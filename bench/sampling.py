@@ -175,7 +175,7 @@ def stl_route(shape: Shape, pitch: float) -> dict[str, float] | None:
     """
     from skimage import measure
 
-    from slicer.mesh_section import MeshSlicer
+    from frep.mesh.section import MeshSlicer
 
     bbox = shape.bbox
     assert bbox is not None

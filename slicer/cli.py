@@ -16,7 +16,7 @@ from frep.errors import FrepError
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
 from slicer.layers import LayerStack, format_ranges, narrow_layers
-from slicer.mesh_section import mesh_notes
+from slicer.mesh_notes import mesh_notes
 from slicer.models import ModelError, hyperfun_options, load_model
 from slicer.pipeline import slice_model
 from slicer.raster.settings import profile_process

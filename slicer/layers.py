@@ -18,9 +18,9 @@ from shapely.ops import unary_union
 from skimage import measure
 
 from frep.box import Box
+from frep.contours import rings_to_polygons
 from frep.shape import Shape
 from slicer.adaptive import GridSpec, refine_crossings, sample_adaptive
-from slicer.contours import rings_to_polygons
 from slicer.errors import SlicingError
 from slicer.extent import check_bbox, check_fits, check_size, find_z_range, section_bounds
 from slicer.perimeters import polygons_of

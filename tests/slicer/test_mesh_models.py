@@ -15,7 +15,7 @@ import trimesh
 from frep.errors import FrepError
 from frep.mesh import MeshError, MeshShape, load_mesh
 from slicer.layers import slice_layers
-from slicer.mesh_section import affected_layers
+from slicer.mesh_notes import affected_layers
 from slicer.models import ModelError, load_model
 from tests.gcode_reader import read_gcode
 

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from frep.mesh import MeshRepair
+from frep.mesh.shape import MeshRepair
 
 __all__ = ["boundary_loops", "repair_mesh"]
 

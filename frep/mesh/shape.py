@@ -119,15 +119,15 @@ class MeshShape(Shape):
     @cached_property
     def distance_grid(self) -> Any:
         """The sparse signed-distance grid (built on first evaluation)."""
-        from slicer.mesh_grid import SurfaceGrid
+        from frep.mesh.grid import SurfaceGrid
 
         return SurfaceGrid.build(np.asarray(self.mesh.vertices, dtype=np.float64),
                                  np.asarray(self.mesh.faces, dtype=np.int64), self.resolution)
 
     @cached_property
     def slicer(self) -> Any:
-        """The mesh prepared for plane sections (:class:`slicer.mesh_section.MeshSlicer`)."""
-        from slicer.mesh_section import MeshSlicer  # the slicer's geometry, needed only here
+        """The mesh prepared for plane sections (:class:`frep.mesh.section.MeshSlicer`)."""
+        from frep.mesh.section import MeshSlicer  # the slicer's geometry, needed only here
 
         oriented = self.repair is None or self.repair.winding_consistent
         return MeshSlicer(np.asarray(self.mesh.vertices, dtype=np.float64),
@@ -208,7 +208,7 @@ def from_trimesh(mesh: Any, name: str = "mesh", *, repair: bool = True,
         raise MeshError(f"{name}: the mesh has no triangles")
     if not np.all(np.isfinite(mesh.vertices)):
         raise MeshError(f"{name}: the mesh has vertices that are not finite numbers")
-    from slicer.mesh_repair import repair_mesh
+    from frep.mesh.repair import repair_mesh
 
     report = repair_mesh(mesh, name, max_hole=max_hole, enabled=repair)
     _check_volume(mesh, name)
