@@ -22,8 +22,8 @@ import frep
 from frep.mesh import load_mesh
 from frep.shape import Shape
 from slicer.gcode import emit_gcode
-from slicer.layers import slice_layers
 from slicer.plan import plan_layers
+from slicer.sample.layers import slice_layers
 from slicer.settings import apply_overrides, load_profile
 
 SETTINGS = ["layer_height=0.2", "perimeters=2", "infill_density=0.2",

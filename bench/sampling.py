@@ -20,8 +20,8 @@ from frep import gallery, jit
 from frep.eval_array import evaluate_xyz
 from frep.expr import BinOp, UnOp, X, Y, Z, binary, unary
 from frep.shape import Shape
-from slicer.adaptive import sample_adaptive
-from slicer.layers import lattice, section, slice_layers
+from slicer.sample.adaptive import sample_adaptive
+from slicer.sample.layers import lattice, section, slice_layers
 
 BED = (250.0, 210.0, 210.0)
 LAYER = 0.2

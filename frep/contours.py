@@ -1,13 +1,28 @@
-"""Closed contour rings to nested, oriented polygons with holes."""
+"""Planar contours: rings nested into oriented polygons with holes, and the polygons of any geometry."""
 
 from __future__ import annotations
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
-__all__ = ["rings_to_polygons"]
+__all__ = ["polygons_of", "rings_to_polygons"]
+
+
+def polygons_of(geom: BaseGeometry) -> list[Polygon]:
+    """The polygons of any shapely geometry (empty list for empty or non-areal)."""
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom]
+    if isinstance(geom, MultiPolygon):
+        return list(geom.geoms)
+    out: list[Polygon] = []
+    for g in getattr(geom, "geoms", []):
+        out.extend(polygons_of(g))
+    return out
 
 
 def rings_to_polygons(rings: list[np.ndarray]) -> list[Polygon]:

@@ -15,11 +15,11 @@ from frep import gallery
 from frep.errors import FrepError
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
-from slicer.layers import LayerStack, format_ranges, narrow_layers
-from slicer.mesh_notes import mesh_notes
 from slicer.models import ModelError, hyperfun_options, load_model
 from slicer.pipeline import slice_model
 from slicer.raster.settings import profile_process
+from slicer.sample.layers import LayerStack, format_ranges, narrow_layers
+from slicer.sample.notes import mesh_notes
 from slicer.settings import (
     ProfileError,
     apply_overrides,

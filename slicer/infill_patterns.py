@@ -47,7 +47,7 @@ def honeycomb(area: BaseGeometry, width: float, density: float) -> list[np.ndarr
 
 def concentric(area: BaseGeometry, spacing: float) -> list[np.ndarray]:
     """Loops ``spacing`` apart, inward from the area's edge; (n, 2) open rings."""
-    from slicer.perimeters import polygons_of
+    from frep.contours import polygons_of
 
     out = []
     cur = area.buffer(-spacing / 2)

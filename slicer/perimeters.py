@@ -6,30 +6,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiPolygon, Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
+from frep.contours import polygons_of
 from slicer.toolpaths import Feature, Path
 
 __all__ = ["Walls", "centerlines", "loops_of", "opening", "place_seam", "plan_perimeters",
-           "plan_walls", "polygons_of"]
+           "plan_walls"]
 
 _MITRE = {"join_style": "mitre", "mitre_limit": 3.0}
-
-
-def polygons_of(geom: BaseGeometry) -> list[Polygon]:
-    """The polygons of any shapely geometry (empty list for empty or non-areal)."""
-    if geom.is_empty:
-        return []
-    if isinstance(geom, Polygon):
-        return [geom]
-    if isinstance(geom, MultiPolygon):
-        return list(geom.geoms)
-    out: list[Polygon] = []
-    for g in getattr(geom, "geoms", []):
-        out.extend(polygons_of(g))
-    return out
 
 
 def loops_of(geom: BaseGeometry, feature: Feature, width: float) -> list[Path]:

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
-from slicer.layer_stream import stream_layers
-from slicer.layers import Layer, LayerStack, slice_layers
 from slicer.plan import iter_plans, plan_layers
+from slicer.sample.layers import Layer, LayerStack, slice_layers
+from slicer.sample.stream import stream_layers
 from slicer.settings import Profile
 from slicer.thumbnails import parse_sizes, thumbnail_block
 from slicer.toolpaths import LayerPlan, ToolpathStack

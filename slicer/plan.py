@@ -11,10 +11,11 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from frep.contours import polygons_of
 from slicer.infill import fill_pattern, hatch, hatch_rows
-from slicer.layers import Layer, LayerStack
 from slicer.overhangs import split_overhangs
-from slicer.perimeters import loops_of, opening, place_seam, plan_walls, polygons_of
+from slicer.perimeters import loops_of, opening, place_seam, plan_walls
+from slicer.sample.layers import Layer, LayerStack
 from slicer.settings import Process
 from slicer.skins import concentric_skin, split_narrow
 from slicer.support import (

@@ -7,7 +7,8 @@ import dataclasses
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from slicer.perimeters import plan_walls, polygons_of
+from frep.contours import polygons_of
+from slicer.perimeters import plan_walls
 from slicer.toolpaths import Feature, Path
 
 __all__ = ["NARROW", "concentric_skin", "split_narrow"]

@@ -13,8 +13,9 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from frep.contours import polygons_of
 from slicer.infill import hatch_rows, order_lines
-from slicer.perimeters import opening, polygons_of
+from slicer.perimeters import opening
 from slicer.settings import Process
 from slicer.toolpaths import Feature, Island, Path
 

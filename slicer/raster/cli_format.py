@@ -16,10 +16,10 @@ import numpy as np
 from shapely import affinity
 
 from frep.shape import Shape
-from slicer.layers import section
 from slicer.raster.hatch import LayerScan, scan_layer
 from slicer.raster.placement import LayerPlan
 from slicer.raster.settings import CliSettings, Scan
+from slicer.sample.layers import section
 
 __all__ = ["CliResult", "UNITS", "write_cli"]
 

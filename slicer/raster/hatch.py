@@ -11,7 +11,7 @@ from shapely import affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
-from slicer.perimeters import polygons_of
+from frep.contours import polygons_of
 
 __all__ = ["LayerScan", "hatch_angle", "hatch_lines", "offset_regions", "scan_layer"]
 

@@ -11,8 +11,8 @@ from frep.box import Box
 from frep.eval_interval import interval_sign, prepare
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.extent import find_z_range
 from slicer.raster.bitmap import Grid
+from slicer.sample.extent import find_z_range
 
 __all__ = ["LayerPlan", "footprint", "plan_layers"]
 

@@ -14,7 +14,7 @@ from frep.escher.outlines import BIRD, LIZARD, SQUARE
 from frep.escher.reptiles import BLOCK
 from frep.escher.rind import head
 from frep.shape import Shape
-from slicer.layers import slice_layers
+from slicer.sample.layers import slice_layers
 
 ESCHER = ["day-and-night", "day-and-night-solid", "reptile-relief", "sphere-spirals", "rind"]
 BED = (250.0, 210.0, 210.0)

@@ -12,11 +12,10 @@ from shapely.geometry import MultiPolygon
 
 import frep
 from frep import jit
-from frep.expr import X, Y, UnOp, binary, unary
-from frep.expr import BinOp
+from frep.expr import BinOp, UnOp, X, Y, binary, unary
 from frep.shape import Shape
-from slicer.adaptive import GridSpec, link_rings, refine_crossings, sample_adaptive
-from slicer.layers import lattice, narrow_features, section, slice_layers
+from slicer.sample.adaptive import GridSpec, link_rings, refine_crossings, sample_adaptive
+from slicer.sample.layers import lattice, narrow_features, section, slice_layers
 
 
 @pytest.fixture(autouse=True, scope="module", params=[

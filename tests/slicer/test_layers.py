@@ -9,7 +9,7 @@ import pytest
 
 import frep
 from slicer.errors import SlicingError
-from slicer.layers import section, slice_layers
+from slicer.sample.layers import section, slice_layers
 
 BED = (250.0, 210.0, 210.0)
 

@@ -14,9 +14,9 @@ import trimesh
 
 from frep.errors import FrepError
 from frep.mesh import MeshError, MeshShape, load_mesh
-from slicer.layers import slice_layers
-from slicer.mesh_notes import affected_layers
 from slicer.models import ModelError, load_model
+from slicer.sample.layers import slice_layers
+from slicer.sample.notes import affected_layers
 from tests.gcode_reader import read_gcode
 
 BED = (250.0, 210.0, 210.0)

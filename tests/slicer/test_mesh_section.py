@@ -16,7 +16,7 @@ from shapely.geometry import MultiPoint, Polygon, box
 import frep
 from frep.mesh import from_trimesh
 from frep.mesh.section import MeshSlicer, chain_segments, close_gaps, cut_segments
-from slicer.layers import find_z_range, section, slice_layers
+from slicer.sample.layers import find_z_range, section, slice_layers
 
 BED = (250.0, 210.0, 210.0)
 
@@ -165,8 +165,8 @@ def test_overlapping_shells_are_reported_with_their_layers(tmp_path):
     import trimesh
 
     from frep.mesh import load_mesh
-    from slicer.layers import slice_layers
-    from slicer.mesh_notes import mesh_notes, self_intersecting_layers
+    from slicer.sample.layers import slice_layers
+    from slicer.sample.notes import mesh_notes, self_intersecting_layers
 
     a = trimesh.creation.box((10, 10, 10))
     b = trimesh.creation.box((10, 10, 10))
@@ -187,8 +187,8 @@ def test_a_clean_mesh_reports_no_crossings(tmp_path):
     import trimesh
 
     from frep.mesh import load_mesh
-    from slicer.layers import slice_layers
-    from slicer.mesh_notes import self_intersecting_layers
+    from slicer.sample.layers import slice_layers
+    from slicer.sample.notes import self_intersecting_layers
 
     path = tmp_path / "ball.stl"
     trimesh.creation.icosphere(subdivisions=3, radius=8).export(path)

@@ -9,11 +9,11 @@ import pytest
 import frep
 from slicer.errors import SlicingError
 from slicer.gcode import emit_gcode, stream_gcode
-from slicer.extent import footprint
-from slicer.layer_stream import stream_layers
-from slicer.layers import slice_layers
 from slicer.pipeline import stream_program
 from slicer.plan import iter_plans, plan_layers
+from slicer.sample.extent import footprint
+from slicer.sample.layers import slice_layers
+from slicer.sample.stream import stream_layers
 from slicer.settings import apply_overrides, load_profile
 from tests.gcode_reader import read_gcode
 

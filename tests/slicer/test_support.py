@@ -98,8 +98,8 @@ def test_build_plate_only_does_not_stand_on_the_model():
 
 
 def _columns():
-    from slicer.layers import slice_layers
     from slicer.plan import _union
+    from slicer.sample.layers import slice_layers
     from slicer.settings import apply_overrides, load_profile
     from slicer.support import support_columns
     prof = apply_overrides(load_profile("prusa-mk3s"), ["support_material=everywhere"])

@@ -9,9 +9,9 @@ from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.expr import Remap, Var
 from frep.shape import Shape
-from slicer.adaptive import plane_occupied
 from slicer.errors import SlicingError
-from slicer.plane import MARGIN, Sampler, SelfSectioning, lattice, sample_plane
+from slicer.sample.adaptive import plane_occupied
+from slicer.sample.plane import MARGIN, Sampler, SelfSectioning, lattice, sample_plane
 
 __all__ = ["check_bbox", "check_fits", "check_size", "find_z_range", "footprint",
            "section_bounds"]
@@ -130,7 +130,7 @@ def footprint(shape: Shape, pitch: float, step: float,
               sampler: Sampler = "adaptive") -> tuple[float, float, float, float]:
     """The solid's extent in x and y (model coordinates, mm): xmin, ymin, xmax, ymax.
 
-    Found like the z range (:func:`~slicer.layers.find_z_range`): planes
+    Found like the z range (:func:`~slicer.sample.layers.find_z_range`): planes
     ``step`` apart scanned from each side of the box, the first occupied one
     bisected to 1 µm. It bounds every layer's section, so a model can be placed
     and checked against the bed before its layers are sampled.

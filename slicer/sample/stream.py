@@ -8,13 +8,13 @@ from dataclasses import dataclass
 from shapely import affinity
 
 from frep.shape import Shape
-from slicer.extent import (
+from slicer.sample.extent import (
     check_fits,
     footprint,
     section_bounds,
 )
-from slicer.layers import Layer, Placement, _sections, _stacking
-from slicer.plane import Sampler
+from slicer.sample.layers import Layer, Placement, _sections, _stacking
+from slicer.sample.plane import Sampler
 
 __all__ = ["LayerStream", "stream_layers"]
 
@@ -23,7 +23,7 @@ __all__ = ["LayerStream", "stream_layers"]
 class LayerStream:
     """Layers to come: how many, where the model sits, and the layers themselves.
 
-    ``layers`` yields each :class:`~slicer.layers.Layer` (bed coordinates) in
+    ``layers`` yields each :class:`~slicer.sample.layers.Layer` (bed coordinates) in
     order as soon as it is sampled; it is iterated once. ``bounds`` is the
     model's footprint on the bed (xmin, ymin, xmax, ymax), known before any
     layer is sampled.
@@ -39,7 +39,7 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
                   bed: tuple[float, float, float], keep_position: bool = False,
                   sampler: Sampler = "adaptive", workers: int | None = None,
                   first_layer_height: float | None = None) -> LayerStream:
-    """:func:`~slicer.layers.slice_layers` for printing while slicing.
+    """:func:`~slicer.sample.layers.slice_layers` for printing while slicing.
 
     The z range, the footprint and so the placement and the bed checks are
     settled before this returns; layers are then sampled (in ``workers``

@@ -18,13 +18,12 @@ from shapely.ops import unary_union
 from skimage import measure
 
 from frep.box import Box
-from frep.contours import rings_to_polygons
+from frep.contours import polygons_of, rings_to_polygons
 from frep.shape import Shape
-from slicer.adaptive import GridSpec, refine_crossings, sample_adaptive
 from slicer.errors import SlicingError
-from slicer.extent import check_bbox, check_fits, check_size, find_z_range, section_bounds
-from slicer.perimeters import polygons_of
-from slicer.plane import Sampler, SelfSectioning, lattice, sample_plane
+from slicer.sample.adaptive import GridSpec, refine_crossings, sample_adaptive
+from slicer.sample.extent import check_bbox, check_fits, check_size, find_z_range, section_bounds
+from slicer.sample.plane import Sampler, SelfSectioning, lattice, sample_plane
 
 __all__ = ["Layer", "LayerStack", "Placement", "Sampler", "SelfSectioning", "find_z_range",
            "format_ranges", "lattice", "narrow_features", "narrow_layers", "section", "slice_layers"]

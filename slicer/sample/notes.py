@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from slicer.layers import LayerStack
+from slicer.sample.layers import LayerStack
 
 __all__ = ["affected_layers", "mesh_notes", "self_intersecting_layers"]
 

@@ -11,7 +11,7 @@ from shapely.geometry import Polygon
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
-from slicer.adaptive import GridSpec
+from slicer.sample.adaptive import GridSpec
 
 __all__ = ["MARGIN", "Sampler", "SelfSectioning", "lattice", "sample_plane"]
 
