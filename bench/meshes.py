@@ -22,7 +22,7 @@ import frep
 from frep.mesh import load_mesh
 from frep.shape import Shape
 from slicer.gcode import emit_gcode
-from slicer.plan import plan_layers
+from slicer.plan.planner import plan_layers
 from slicer.sample.layers import slice_layers
 from slicer.settings import apply_overrides, load_profile
 

@@ -12,8 +12,8 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from slicer.gcode.moves import _bed_temp, _Nozzle, _nozzle_temp, _Writer
+from slicer.plan.toolpaths import Feature, Island, LayerPlan
 from slicer.settings import Profile
-from slicer.toolpaths import Feature, Island, LayerPlan
 from slicer.travel import comb_route
 
 

@@ -9,8 +9,8 @@ import numpy as np
 
 from slicer.arcs import Arc, fit_arcs
 from slicer.estimate import MotionLog
+from slicer.plan.toolpaths import Path
 from slicer.settings import Profile
-from slicer.toolpaths import Path
 
 
 def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> float:

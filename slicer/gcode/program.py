@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 from slicer.gcode.layer import _layer_marks, _timed_layer
 from slicer.gcode.moves import _fan, _Nozzle, _progress, _Writer
+from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.settings import Profile
-from slicer.toolpaths import LayerPlan, ToolpathStack
 
 VERSION = "0.2.0"
 

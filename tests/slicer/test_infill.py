@@ -9,8 +9,8 @@ import pytest
 from shapely.geometry import Point, box
 
 import frep
-from slicer.infill import fill_pattern
-from slicer.toolpaths import Feature
+from slicer.plan.infill import fill_pattern
+from slicer.plan.toolpaths import Feature
 from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
 
 PATTERNS = ["rectilinear", "grid", "triangles", "honeycomb", "concentric", "gyroid"]
@@ -86,7 +86,7 @@ def test_zero_area_slivers_draw_no_lines(pattern):
     from shapely.geometry import MultiPolygon
     from shapely.geometry import Polygon as P
 
-    from slicer.infill import hatch_rows
+    from slicer.plan.infill import hatch_rows
     square = box(100.0, 100.0, 105.0, 105.0)
     sliver = P(SLIVER)
     assert sliver.area < 1e-12

@@ -10,10 +10,10 @@ import shapely
 from shapely.geometry import Polygon, box
 
 import frep
-from slicer.overhangs import MIN_RUN, split_overhangs
 from slicer.pipeline import slice_model
+from slicer.plan.overhangs import MIN_RUN, split_overhangs
+from slicer.plan.toolpaths import Feature, Path
 from slicer.settings import apply_overrides, load_profile
-from slicer.toolpaths import Feature, Path
 from tests.gcode_reader import extrusions_with_fan, read_gcode
 
 W = 0.45

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import frep
-from slicer.toolpaths import Feature
+from slicer.plan.toolpaths import Feature
 from tests.gcode_reader import extrusions_with_fan
 from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
 

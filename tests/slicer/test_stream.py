@@ -10,7 +10,7 @@ import frep
 from slicer.errors import SlicingError
 from slicer.gcode import emit_gcode, stream_gcode
 from slicer.pipeline import stream_program
-from slicer.plan import iter_plans, plan_layers
+from slicer.plan.planner import iter_plans, plan_layers
 from slicer.sample.extent import footprint
 from slicer.sample.layers import slice_layers
 from slicer.sample.stream import stream_layers

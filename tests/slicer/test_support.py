@@ -98,10 +98,10 @@ def test_build_plate_only_does_not_stand_on_the_model():
 
 
 def _columns():
-    from slicer.plan import _union
+    from slicer.plan.planner import _union
+    from slicer.plan.support import support_columns
     from slicer.sample.layers import slice_layers
     from slicer.settings import apply_overrides, load_profile
-    from slicer.support import support_columns
     prof = apply_overrides(load_profile("prusa-mk3s"), ["support_material=everywhere"])
     stack = slice_layers(frep.sphere(6.0), layer_height=0.2, pitch=0.1,
                          bed=(250.0, 210.0, 210.0))
@@ -112,7 +112,7 @@ def _columns():
 def test_support_made_in_other_processes_equals_the_serial_one():
     import multiprocessing as mp
 
-    from slicer.support import iter_support
+    from slicer.plan.support import iter_support
     columns = _columns()
     serial = list(iter_support(columns, workers=1))
     forked = list(iter_support(columns, workers=2))

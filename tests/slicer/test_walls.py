@@ -17,8 +17,8 @@ from shapely.geometry import Point
 import frep
 from slicer.gcode import extrusion_per_mm
 from slicer.pipeline import slice_model
+from slicer.plan.toolpaths import Feature
 from slicer.settings import apply_overrides, load_profile
-from slicer.toolpaths import Feature
 
 _WORD = re.compile(r"([A-Z])(-?\d+(?:\.\d*)?)")
 

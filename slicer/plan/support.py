@@ -14,10 +14,10 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
-from slicer.infill import hatch_rows, order_lines
-from slicer.perimeters import opening
+from slicer.plan.infill import hatch_rows, order_lines
+from slicer.plan.toolpaths import Feature, Island, Path
+from slicer.plan.walls import opening
 from slicer.settings import Process
-from slicer.toolpaths import Feature, Island, Path
 
 __all__ = ["SupportColumns", "SupportLayer", "iter_support", "overhangs", "plan_support",
            "support_columns", "support_islands"]

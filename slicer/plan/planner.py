@@ -12,19 +12,19 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
-from slicer.infill import fill_pattern, hatch, hatch_rows
-from slicer.overhangs import split_overhangs
-from slicer.perimeters import loops_of, opening, place_seam, plan_walls
-from slicer.sample.layers import Layer, LayerStack
-from slicer.settings import Process
-from slicer.skins import concentric_skin, split_narrow
-from slicer.support import (
+from slicer.plan.infill import fill_pattern, hatch, hatch_rows
+from slicer.plan.overhangs import split_overhangs
+from slicer.plan.skins import concentric_skin, split_narrow
+from slicer.plan.support import (
     SupportLayer,
     iter_support,
     support_columns,
     support_islands,
 )
-from slicer.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
+from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
+from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
+from slicer.sample.layers import Layer, LayerStack
+from slicer.settings import Process
 
 __all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
 

@@ -9,10 +9,11 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 from skimage import measure
 
+from frep.contours import polygons_of
 from frep.eval_array import evaluate_xyz
 from frep.expr import BinOp, Expr, UnOp, X, Y, Z, binary, unary
 from frep.shape import Shape
-from slicer.infill import segments_of
+from slicer.plan.lines import segments_of
 
 __all__ = ["GYROID_SPACING", "concentric", "gyroid", "gyroid_field", "honeycomb", "order_loops"]
 
@@ -47,7 +48,6 @@ def honeycomb(area: BaseGeometry, width: float, density: float) -> list[np.ndarr
 
 def concentric(area: BaseGeometry, spacing: float) -> list[np.ndarray]:
     """Loops ``spacing`` apart, inward from the area's edge; (n, 2) open rings."""
-    from frep.contours import polygons_of
 
     out = []
     cur = area.buffer(-spacing / 2)

@@ -8,7 +8,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from slicer.toolpaths import Feature, Path
+from slicer.plan.toolpaths import Feature, Path
 
 __all__ = ["split_overhangs"]
 

@@ -11,7 +11,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from frep.contours import polygons_of
-from slicer.toolpaths import Feature, Path
+from slicer.plan.toolpaths import Feature, Path
 
 __all__ = ["Walls", "centerlines", "loops_of", "opening", "place_seam", "plan_perimeters",
            "plan_walls"]

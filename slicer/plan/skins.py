@@ -8,8 +8,8 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
-from slicer.perimeters import plan_walls
-from slicer.toolpaths import Feature, Path
+from slicer.plan.toolpaths import Feature, Path
+from slicer.plan.walls import plan_walls
 
 __all__ = ["NARROW", "concentric_skin", "split_narrow"]
 

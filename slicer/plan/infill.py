@@ -7,53 +7,13 @@ import math
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from slicer.toolpaths import Feature, Path
+from slicer.plan import patterns as ip
+from slicer.plan.lines import segments_of, without_slivers
+from slicer.plan.toolpaths import Feature, Path
 
-__all__ = ["fill_pattern", "hatch", "hatch_rows", "order_lines", "segments_of"]
-
-#: Polygons with less area (mm^2) than this are slivers, not areas to fill.
-SLIVER_AREA = 1e-6
-
-
-def _joined(parts: list[Polygon]) -> BaseGeometry:
-    return shapely.MultiPolygon(parts) if len(parts) > 1 else parts[0]
-
-
-def without_slivers(area: BaseGeometry) -> BaseGeometry:
-    """``area`` without its zero-area slivers (rings that go out and back, which
-    differences of nearly equal areas leave): GEOS clips a line to one at the
-    line's whole length."""
-    parts = [g for g in _polygons(area) if g.area > SLIVER_AREA]
-    return _joined(parts) if parts else Polygon()
-
-
-def _polygons(geom: BaseGeometry) -> list[Polygon]:
-    """The polygons of ``geom``, however nested in collections."""
-    out: list[Polygon] = []
-    for g in shapely.get_parts(geom):
-        if isinstance(g, Polygon):
-            out.append(g)
-        elif hasattr(g, "geoms"):
-            out.extend(_polygons(g))
-    return out
-
-
-def segments_of(geom: BaseGeometry) -> list[np.ndarray]:
-    """Every line part of ``geom`` as an (n, 2) array (points and empty parts dropped)."""
-    if geom.is_empty:
-        return []
-    out = []
-    for g in shapely.get_parts(geom):
-        if isinstance(g, LineString):
-            if g.length > 1e-6:
-                out.append(np.asarray(g.coords)[:, :2])
-        elif hasattr(g, "geoms"):
-            out.extend(segments_of(g))
-    return out
-
+__all__ = ["fill_pattern", "hatch", "hatch_rows", "order_lines"]
 
 def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[int, np.ndarray]]:
     """Lines ``spacing`` mm apart at ``angle`` degrees clipped to ``area``, with their row.
@@ -147,7 +107,6 @@ def fill_pattern(area: BaseGeometry, pattern: str, density: float, width: float,
     for ``k`` families (grid, triangles); honeycomb and gyroid by their line length
     per unit area.
     """
-    from slicer import infill_patterns as ip
 
     area = without_slivers(area)
     if area.is_empty or density <= 0:

@@ -1,0 +1,1 @@
+"""Stage 2, planning: layer regions into toolpaths (walls, skins, infill, support) per layer."""
