@@ -98,7 +98,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
     text = result.gcode.text()
     write_atomic(out, text)
     if preview is not None:
-        from slicer.gcode_read import read_extrusions
+        from slicer.gcode.read import read_extrusions
         from slicer.preview_cli import write_previews
 
         written = write_previews(read_extrusions(text, profile.filament.diameter), preview,

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 from PIL import Image, ImageDraw
 
-from slicer.gcode_read import Extrusions
+from slicer.gcode.read import Extrusions
 
 __all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_bitmap", "draw_layer", "legend_rows", "parse_layer_spec"]
 

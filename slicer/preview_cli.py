@@ -12,7 +12,7 @@ from pathlib import Path
 
 from PIL import Image
 
-from slicer.gcode_read import Extrusions, read_extrusions
+from slicer.gcode.read import Extrusions, read_extrusions
 from slicer.models import ModelError, load_model
 from slicer.pipeline import slice_model
 from slicer.preview import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec

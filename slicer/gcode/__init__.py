@@ -1,4 +1,4 @@
-"""Stage 3: toolpaths to G-code text for Marlin, Klipper or RepRapFirmware. The only writer."""
+"""Stage 3, G-code: toolpaths to G-code text (the only writer), travel, arcs, the time estimate and the reader."""
 
 from slicer.gcode.moves import extrusion_per_mm
 from slicer.gcode.program import (

@@ -12,9 +12,9 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from slicer.gcode.moves import _bed_temp, _Nozzle, _nozzle_temp, _Writer
+from slicer.gcode.travel import comb_route
 from slicer.plan.toolpaths import Feature, Island, LayerPlan
 from slicer.settings import Profile
-from slicer.travel import comb_route
 
 
 def _speed(profile: Profile, feature: Feature, first_layer: bool) -> float:

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slicer.arcs import Arc, fit_arcs
-from slicer.estimate import MotionLog
+from slicer.gcode.arcs import Arc, fit_arcs
+from slicer.gcode.estimate import MotionLog
 from slicer.plan.toolpaths import Path
 from slicer.settings import Profile
 

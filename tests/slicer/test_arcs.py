@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 import frep
-from slicer.arcs import Arc, arc_points, fit_arcs
+from slicer.gcode.arcs import Arc, arc_points, fit_arcs
 from tests.slicer.test_walls import assert_flow, slice_with
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import frep
-from slicer.estimate import MotionLog, block_times, corner_speeds
+from slicer.gcode.estimate import MotionLog, block_times, corner_speeds
 from tests.slicer.test_walls import slice_with
 
 

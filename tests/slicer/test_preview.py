@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 
 import frep
-from slicer.gcode_read import read_extrusions
+from slicer.gcode.read import read_extrusions
 from slicer.pipeline import slice_model
 from slicer.preview import BACKGROUND, COLOURS, draw_layer, parse_layer_spec
 from slicer.settings import load_profile

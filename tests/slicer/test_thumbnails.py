@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 import frep
-from slicer.gcode_read import read_extrusions
+from slicer.gcode.read import read_extrusions
 from slicer.thumbnails import parse_sizes, read_thumbnails, thumbnail_block
 
 SIZES = [(16, 16), (220, 124), (48, 96)]
