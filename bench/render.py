@@ -9,9 +9,9 @@ from __future__ import annotations
 import time
 
 from frep import gallery
-from slicer import raymarch
-from slicer.render import render_shape
-from slicer.thumbnails import thumbnail_block
+from slicer.preview import raymarch
+from slicer.preview.render import render_shape
+from slicer.preview.thumbnails import thumbnail_block
 
 
 def _timed(fn):  # type: ignore[no-untyped-def]

@@ -120,7 +120,7 @@ _LAYER_FORMATS = (".cli", ".zip", ".sl1", ".sl1s")
 
 def _check_preview(folder: Path, spec: str) -> None:
     """Refuse a bad --preview folder or layer spec before any slicing is done."""
-    from slicer.preview import parse_layer_spec
+    from slicer.preview.layers import parse_layer_spec
 
     if folder.exists() and not folder.is_dir():
         raise ModelError(f"--preview {folder}: exists and is not a folder")

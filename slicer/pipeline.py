@@ -10,10 +10,10 @@ from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
+from slicer.preview.thumbnails import thumbnail_block
 from slicer.sample.layers import Layer, LayerStack, slice_layers
 from slicer.sample.stream import stream_layers
-from slicer.settings import Profile
-from slicer.thumbnails import parse_sizes, thumbnail_block
+from slicer.settings import Profile, parse_sizes
 
 __all__ = ["SliceResult", "slice_model", "stream_program"]
 

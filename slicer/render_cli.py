@@ -7,8 +7,8 @@ import time
 from pathlib import Path
 
 from slicer.models import ModelError, hyperfun_options, load_model
+from slicer.preview.render import VIEWS, parse_size, render_shape
 from slicer.preview_cli import _save_png
-from slicer.render import VIEWS, parse_size, render_shape
 from slicer.settings import apply_overrides, load_profile
 
 __all__ = ["add_commands", "cmd_render"]

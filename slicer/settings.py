@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "MAX_THUMBNAIL",
     "Filament",
     "GcodeSettings",
     "Machine",
@@ -28,6 +29,7 @@ __all__ = [
     "build_section",
     "builtin_profiles",
     "load_profile",
+    "parse_sizes",
     "parse_overrides",
     "read_profile_data",
 ]
@@ -321,8 +323,6 @@ def _validate_whole(source: str, p: Profile) -> Profile:
                            f"diameter ({p.machine.nozzle_diameter:g} mm)")
     if p.print.layer_height >= p.print.extrusion_width:
         raise ProfileError(f"{source} [print] layer_height: must be below extrusion_width")
-    from slicer.thumbnails import parse_sizes  # imported late: it pulls in the renderer
-
     try:
         parse_sizes(p.gcode.thumbnails)
     except ValueError as exc:
@@ -442,3 +442,24 @@ def apply_overrides(profile: Profile, overrides: list[str]) -> Profile:
     changes = {sec: build_section("--set", sec, body, getattr(profile, sec))
                for sec, body in data.items()}
     return _validate_whole("--set", dataclasses.replace(profile, **changes))
+
+
+#: The largest side (px) of a G-code thumbnail.
+MAX_THUMBNAIL = 1024
+
+
+def parse_sizes(text: str) -> list[tuple[int, int]]:
+    """Sizes from ``"16x16,220x124"`` (empty text: none); ValueError naming the bad item."""
+    sizes: list[tuple[int, int]] = []
+    for item in text.split(","):
+        item = item.strip().lower()
+        if not item:
+            continue
+        m = re.fullmatch(r"(\d+)\s*x\s*(\d+)", item)
+        if m is None:
+            raise ValueError(f"thumbnail size {item!r}: expected WIDTHxHEIGHT, e.g. 220x124")
+        w, h = int(m.group(1)), int(m.group(2))
+        if not (1 <= w <= MAX_THUMBNAIL and 1 <= h <= MAX_THUMBNAIL):
+            raise ValueError(f"thumbnail size {item!r}: each side must be 1..{MAX_THUMBNAIL} px")
+        sizes.append((w, h))
+    return sizes

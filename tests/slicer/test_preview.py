@@ -13,7 +13,7 @@ from PIL import Image
 import frep
 from slicer.gcode.read import read_extrusions
 from slicer.pipeline import slice_model
-from slicer.preview import BACKGROUND, COLOURS, draw_layer, parse_layer_spec
+from slicer.preview.layers import BACKGROUND, COLOURS, draw_layer, parse_layer_spec
 from slicer.settings import load_profile
 
 
@@ -142,7 +142,7 @@ def test_arc_travel_and_arcs_without_a_centre():
     ("Internal Bridge", "Bridge"), ("Outer wall", "External perimeter"),
 ])
 def test_support_and_bridge_reach_the_legend(annotation, category):
-    from slicer.preview import TRAVEL, legend_rows
+    from slicer.preview.layers import TRAVEL, legend_rows
 
     (layer,) = read_extrusions(_one_layer(f";TYPE:{annotation}\nG1 X20 Y0 E1\n"))
     assert layer.categories == (category,)

@@ -9,8 +9,8 @@ from PIL import Image
 import frep
 from frep import X, Y, Z
 from slicer import cli, render_cli
-from slicer.raymarch import first_hits, tight_box
-from slicer.render import BACKGROUND_RGB, render_shape
+from slicer.preview.raymarch import first_hits, tight_box
+from slicer.preview.render import BACKGROUND_RGB, render_shape
 
 BOX10 = frep.Box.of((-10.5,) * 3, (10.5,) * 3)
 R2 = X * X + Y * Y + Z * Z

@@ -10,7 +10,8 @@ from PIL import Image
 
 import frep
 from slicer.gcode.read import read_extrusions
-from slicer.thumbnails import parse_sizes, read_thumbnails, thumbnail_block
+from slicer.preview.thumbnails import read_thumbnails, thumbnail_block
+from slicer.settings import parse_sizes
 
 SIZES = [(16, 16), (220, 124), (48, 96)]
 
@@ -94,8 +95,8 @@ def test_sliced_gcode_carries_the_profile_thumbnails_first():
 
     import frep
     from slicer.pipeline import slice_model
+    from slicer.preview.thumbnails import read_thumbnails
     from slicer.settings import apply_overrides, load_profile
-    from slicer.thumbnails import read_thumbnails
 
     profile = apply_overrides(load_profile("prusa-mk3s"), ["thumbnails=16x16,64x48"])
     text = slice_model(frep.sphere(5), profile).gcode.text()

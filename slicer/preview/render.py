@@ -10,7 +10,7 @@ from PIL import Image, ImageDraw
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
-from slicer.raymarch import first_hits, ray_box, tight_box
+from slicer.preview.raymarch import first_hits, ray_box, tight_box
 
 __all__ = ["VIEWS", "Camera", "Render", "camera_for", "parse_size", "placed", "render_shape"]
 

@@ -9,31 +9,14 @@ import re
 from collections.abc import Sequence
 
 from frep.shape import Shape
-from slicer.render import render_shape
+from slicer.preview.render import render_shape
+from slicer.settings import MAX_THUMBNAIL
 
-__all__ = ["parse_sizes", "read_thumbnails", "thumbnail_block", "thumbnail_png"]
+__all__ = ["read_thumbnails", "thumbnail_block", "thumbnail_png"]
 
 #: Base64 characters per comment line, as PrusaSlicer writes them (printers expect short lines).
 LINE = 78
-MAX_SIDE = 1024
 _BEGIN = re.compile(r";\s*thumbnail begin (\d+)x(\d+) (\d+)\s*$")
-
-
-def parse_sizes(text: str) -> list[tuple[int, int]]:
-    """Sizes from ``"16x16,220x124"`` (empty text: none); ValueError naming the bad item."""
-    sizes: list[tuple[int, int]] = []
-    for item in text.split(","):
-        item = item.strip().lower()
-        if not item:
-            continue
-        m = re.fullmatch(r"(\d+)\s*x\s*(\d+)", item)
-        if m is None:
-            raise ValueError(f"thumbnail size {item!r}: expected WIDTHxHEIGHT, e.g. 220x124")
-        w, h = int(m.group(1)), int(m.group(2))
-        if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
-            raise ValueError(f"thumbnail size {item!r}: each side must be 1..{MAX_SIDE} px")
-        sizes.append((w, h))
-    return sizes
 
 
 def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
@@ -63,8 +46,8 @@ def thumbnail_block(shape: Shape, sizes: Sequence[tuple[int, int]]) -> str:
     """
     out: list[str] = []
     for w, h in sizes:
-        if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
-            raise ValueError(f"thumbnail size {w}x{h}: each side must be 1..{MAX_SIDE} px")
+        if not (1 <= w <= MAX_THUMBNAIL and 1 <= h <= MAX_THUMBNAIL):
+            raise ValueError(f"thumbnail size {w}x{h}: each side must be 1..{MAX_THUMBNAIL} px")
         text = base64.b64encode(thumbnail_png(shape, w, h)).decode("ascii")
         out.append(";")
         out.append(f"; thumbnail begin {w}x{h} {len(text)}")

@@ -1,0 +1,1 @@
+"""Pictures: shaded renders of a model, G-code thumbnails and layer previews."""
