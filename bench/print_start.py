@@ -15,8 +15,8 @@ import argparse
 import time
 
 from frep import gallery
+from slicer.cli.print_job import open_model
 from slicer.pipeline import slice_model
-from slicer.print_job import open_model
 from slicer.settings import apply_overrides, load_profile
 
 

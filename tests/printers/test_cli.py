@@ -1,4 +1,4 @@
-"""The ``print`` and ``simulate`` subcommands, run as ``python -m printers`` subprocesses."""
+"""The ``print`` and ``simulate`` subcommands, run as ``python -m slicer`` subprocesses."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from printers.cli import add_commands
 from printers.job import PrintJob
+from slicer.cli.printer import add_commands
 from tests.printers.conftest import commands, job_log, make_gcode
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,7 +21,7 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "printers", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "slicer", *args], capture_output=True,
                           text=True, env=ENV, timeout=60)  # fmt: skip
 
 
@@ -30,7 +30,7 @@ def simulate(tmp_path: Path) -> Iterator[tuple[str, Path]]:
     """A ``simulate`` subprocess with a stable symlink; yields (port, command log)."""
     link, log = tmp_path / "ttySIM", tmp_path / "sim.log"
     process = subprocess.Popen(
-        [sys.executable, "-m", "printers", "simulate", "--baud", "1000000", "--time-scale",
+        [sys.executable, "-m", "slicer", "simulate", "--baud", "1000000", "--time-scale",
          "500", "--faults", "disconnect-at=400", "--link", str(link), "--log", str(log)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
     )  # fmt: skip
@@ -69,16 +69,16 @@ def test_simulate_print_disconnect_and_resume(simulate: tuple[str, Path], tmp_pa
 
 
 @pytest.mark.parametrize(
-    ("args", "words"),
+    ("args", "words", "status"),
     [
-        (["print", "missing.gcode", "--port", "/dev/null"], "cannot read missing.gcode"),
-        (["print", "model.hf", "--port", "/dev/null"], "not a G-code file"),
-        (["simulate", "--faults", "explode=1"], "fault spec item 'explode=1'"),
+        (["print", "missing.gcode", "--port", "/dev/null"], "cannot read missing.gcode", 2),
+        (["print", "model.hf", "--port", "/dev/null"], "model.hf: no such model file", 1),
+        (["simulate", "--faults", "explode=1"], "fault spec item 'explode=1'", 2),
     ],
 )
-def test_user_errors_are_one_line(args: list[str], words: str) -> None:
+def test_user_errors_are_one_line(args: list[str], words: str, status: int) -> None:
     result = run(*args)
-    assert result.returncode == 2
+    assert result.returncode == status
     assert words in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 

@@ -71,7 +71,7 @@ def _start(tmp_path: Path) -> tuple[SimulatedPrinter, Path, list[str]]:
 def test_ctrl_c_pauses_and_resume_finishes_the_job(tmp_path):
     printer, path, cmds = _start(tmp_path)
     try:
-        term = Terminal([sys.executable, "-m", "printers", "print", str(path),
+        term = Terminal([sys.executable, "-m", "slicer", "print", str(path),
                          "--port", printer.port])
         _wait(lambda: len(printer.executed) > 400)
         term.proc.send_signal(signal.SIGINT)
@@ -88,7 +88,7 @@ def test_ctrl_c_pauses_and_resume_finishes_the_job(tmp_path):
 def test_second_ctrl_c_cancels_safely(tmp_path):
     printer, path, cmds = _start(tmp_path)
     try:
-        term = Terminal([sys.executable, "-m", "printers", "print", str(path),
+        term = Terminal([sys.executable, "-m", "slicer", "print", str(path),
                          "--port", printer.port])
         _wait(lambda: len(printer.executed) > 400)
         term.proc.send_signal(signal.SIGINT)

@@ -11,8 +11,8 @@ import trimesh
 
 from frep.primitives import box, sphere, torus
 from frep.shape import Shape
+from slicer.cli.mesh import add_commands, export_mesh
 from slicer.errors import SlicingError
-from slicer.mesh_export import add_commands, export_mesh
 
 CASES = {
     "sphere": (sphere(10.0), 4 / 3 * math.pi * 1000),

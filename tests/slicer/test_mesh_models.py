@@ -14,7 +14,7 @@ import trimesh
 
 from frep.errors import FrepError
 from frep.mesh import MeshError, MeshShape, load_mesh
-from slicer.models import ModelError, load_model
+from slicer.cli.models import ModelError, load_model
 from slicer.sample.layers import slice_layers
 from slicer.sample.notes import affected_layers
 from tests.gcode_reader import read_gcode

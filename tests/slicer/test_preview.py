@@ -155,7 +155,7 @@ def test_bitmap_stack_preview_draws_layers_to_scale(tmp_path):
     import json
     import zipfile
 
-    from slicer.preview_cli import write_bitmap_previews
+    from slicer.cli.preview import write_bitmap_previews
 
     stack = tmp_path / "ball.zip"
     r = subprocess.run([sys.executable, "-m", "slicer", "slice", "gallery:sphere", "-p",

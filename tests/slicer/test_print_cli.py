@@ -9,7 +9,7 @@ from pathlib import Path
 
 from printers import SimulatedPrinter
 from printers.protocol import strip_comment
-from slicer.print_job import open_model
+from slicer.cli.print_job import open_model
 from tests.printers.conftest import job_log, sim_settings
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -6,8 +6,8 @@ import pytest
 
 from printers import JobStatus, PrinterDisconnected, SimulatedPrinter, stream
 from printers.protocol import strip_comment
+from slicer.cli.print_job import open_model
 from slicer.errors import SlicingError
-from slicer.print_job import open_model
 from tests.printers.conftest import FAST, job_log, sim_settings
 
 

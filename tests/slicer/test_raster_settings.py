@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from slicer.cli import main
+from slicer.cli.main import main
 from slicer.raster.settings import (
     apply_raster_overrides,
     load_raster_profile,

@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 import frep
-from slicer.cli import main
+from slicer.cli.main import main
 from slicer.raster import apply_raster_overrides, load_raster_profile, slice_raster
 
 STAMP = dt.datetime(2024, 1, 31, 12, 0, 0, tzinfo=dt.UTC)

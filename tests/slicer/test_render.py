@@ -8,7 +8,8 @@ from PIL import Image
 
 import frep
 from frep import X, Y, Z
-from slicer import cli, render_cli
+from slicer.cli import main as cli
+from slicer.cli import render as render_cli
 from slicer.preview.raymarch import first_hits, tight_box
 from slicer.preview.render import BACKGROUND_RGB, render_shape
 

@@ -26,9 +26,9 @@ from printers.sim_faults import FAULT_GRAMMAR, FaultSpec
 from printers.sim_firmware import FirmwareSettings
 from printers.sim_machine import MachineSettings
 from printers.simulated import SimulatedPrinter, SimulatorSettings
-from printers.terminal import ProgressBar, format_duration
+from slicer.cli.terminal import ProgressBar, format_duration
 
-__all__ = ["OpenModel", "add_commands", "main"]
+__all__ = ["OpenModel", "add_commands"]
 
 log = logging.getLogger(__name__)
 
@@ -312,13 +312,3 @@ def run_simulate(args: argparse.Namespace) -> int:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     print(f"simulator stopped after {len(printer.executed)} commands", file=sys.stderr)
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``python -m printers``."""
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
-    parser = argparse.ArgumentParser(prog="frepslice", description="print and simulate")
-    add_commands(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    code: int = args.func(args)
-    return code

@@ -12,8 +12,8 @@ from pathlib import Path
 
 from PIL import Image
 
+from slicer.cli.models import ModelError, load_model
 from slicer.gcode.read import Extrusions, read_extrusions
-from slicer.models import ModelError, load_model
 from slicer.pipeline import slice_model
 from slicer.preview.layers import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec
 from slicer.settings import apply_overrides, load_profile

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from printers.job import PrintJob
+from slicer.cli.models import load_model
 from slicer.gcode import start_block
-from slicer.models import load_model
 from slicer.pipeline import StageProgress, stream_program
 from slicer.settings import apply_overrides, load_profile
 

@@ -6,9 +6,9 @@ import argparse
 import time
 from pathlib import Path
 
-from slicer.models import ModelError, hyperfun_options, load_model
+from slicer.cli.models import ModelError, hyperfun_options, load_model
+from slicer.cli.preview import _save_png
 from slicer.preview.render import VIEWS, parse_size, render_shape
-from slicer.preview_cli import _save_png
 from slicer.settings import apply_overrides, load_profile
 
 __all__ = ["add_commands", "cmd_render"]

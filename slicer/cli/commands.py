@@ -12,9 +12,11 @@ AddCommand = Callable[[argparse._SubParsersAction], None]
 
 def registered() -> list[AddCommand]:
     """Functions that each add subcommands to the main parser."""
-    from printers import cli as printers_cli
-    from slicer import mesh_export, preview_cli, render_cli
-    from slicer.print_job import open_model
+    from slicer.cli import mesh as mesh_export
+    from slicer.cli import preview as preview_cli
+    from slicer.cli import printer as printers_cli
+    from slicer.cli import render as render_cli
+    from slicer.cli.print_job import open_model
 
     def add_printing(sub: argparse._SubParsersAction) -> None:
         printers_cli.add_commands(sub, open_model=open_model)

@@ -166,7 +166,7 @@ def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -
 
 def cmd_mesh(args: argparse.Namespace) -> int:
     """``frepslice mesh MODEL -o model.stl [--resolution R]``."""
-    from slicer.models import load_model
+    from slicer.cli.models import load_model
 
     shape, _ = load_model(args.model)
     report = export_mesh(shape, args.output, args.resolution)

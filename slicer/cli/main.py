@@ -13,9 +13,9 @@ from pathlib import Path
 
 from frep import gallery
 from frep.errors import FrepError
+from slicer.cli.models import ModelError, hyperfun_options, load_model
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
-from slicer.models import ModelError, hyperfun_options, load_model
 from slicer.pipeline import slice_model
 from slicer.raster.settings import profile_process
 from slicer.sample.layers import LayerStack, format_ranges, narrow_layers
@@ -98,8 +98,8 @@ def cmd_slice(args: argparse.Namespace) -> int:
     text = result.gcode.text()
     write_atomic(out, text)
     if preview is not None:
+        from slicer.cli.preview import write_previews
         from slicer.gcode.read import read_extrusions
-        from slicer.preview_cli import write_previews
 
         written = write_previews(read_extrusions(text, profile.filament.diameter), preview,
                                  args.preview_layers, args.preview_size, travel=False)
@@ -236,7 +236,7 @@ def build_parser(extra: Sequence[Callable[[argparse._SubParsersAction], None]] =
 
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from slicer import commands
+    from slicer.cli import commands
 
     return commands.registered()
 
