@@ -9,7 +9,7 @@ from pathlib import Path
 
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.raster.cli_format import CliResult, write_cli
+from slicer.raster.common_layer import CliResult, write_cli
 from slicer.raster.placement import plan_layers
 from slicer.raster.settings import RasterProfile
 from slicer.raster.sl1 import Sl1Result, write_sl1
