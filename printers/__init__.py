@@ -3,8 +3,8 @@
 This package streams any G-code; it does not depend on the modeller or the slicer.
 """
 
-from printers.api import stream
-from printers.errors import (
+from printers.host.api import stream
+from printers.host.errors import (
     AckedLine,
     ConnectionFailed,
     FirmwareError,
@@ -20,9 +20,9 @@ from printers.errors import (
     ResendLimitExceeded,
     ResendWindowExceeded,
 )
-from printers.job import PrintJob
-from printers.sender import Sender
-from printers.settings import (
+from printers.host.job import PrintJob
+from printers.host.sender import Sender
+from printers.host.settings import (
     FlowMode,
     JobStatus,
     Progress,
@@ -30,10 +30,10 @@ from printers.settings import (
     StreamResult,
     StreamSettings,
 )
-from printers.sim_faults import FaultSpec
-from printers.sim_firmware import FirmwareSettings
-from printers.sim_machine import MachineSettings
-from printers.simulated import SimulatedPrinter, SimulatorSettings
+from printers.sim.faults import FaultSpec
+from printers.sim.firmware import FirmwareSettings
+from printers.sim.machine import MachineSettings
+from printers.sim.printer import SimulatedPrinter, SimulatorSettings
 
 __all__ = [
     "AckedLine",

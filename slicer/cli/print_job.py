@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from printers.job import PrintJob
+from printers.host.job import PrintJob
 from slicer.cli.models import load_model
 from slicer.gcode import start_block
 from slicer.pipeline import StageProgress, stream_program

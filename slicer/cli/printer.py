@@ -15,17 +15,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from printers.api import stream
-from printers.errors import FirmwareError, JobAborted, PrinterError
 from printers.gcode import parse_estimate, source_lines
-from printers.job import PrintJob
-from printers.scripts import find_layer_line
-from printers.sender import Sender
-from printers.settings import FlowMode, JobStatus, StreamResult, StreamSettings
-from printers.sim_faults import FAULT_GRAMMAR, FaultSpec
-from printers.sim_firmware import FirmwareSettings
-from printers.sim_machine import MachineSettings
-from printers.simulated import SimulatedPrinter, SimulatorSettings
+from printers.host.api import stream
+from printers.host.errors import FirmwareError, JobAborted, PrinterError
+from printers.host.job import PrintJob
+from printers.host.scripts import find_layer_line
+from printers.host.sender import Sender
+from printers.host.settings import FlowMode, JobStatus, StreamResult, StreamSettings
+from printers.sim.faults import FAULT_GRAMMAR, FaultSpec
+from printers.sim.firmware import FirmwareSettings
+from printers.sim.machine import MachineSettings
+from printers.sim.printer import SimulatedPrinter, SimulatorSettings
 from slicer.cli.terminal import ProgressBar, format_duration
 
 __all__ = ["OpenModel", "add_commands"]

@@ -6,7 +6,7 @@ import shutil
 import sys
 from typing import TextIO
 
-from printers.settings import Progress
+from printers.host.settings import Progress
 
 __all__ = ["ProgressBar", "format_duration", "render"]
 

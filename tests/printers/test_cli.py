@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from printers.job import PrintJob
+from printers.host.job import PrintJob
 from slicer.cli.printer import add_commands
 from tests.printers.conftest import commands, job_log, make_gcode
 

@@ -11,12 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from printers import FlowMode, JobStatus, MachineSettings, SimulatedPrinter, StreamSettings, stream
-from printers.deadlines import MoveModel, move_time
-from printers.flow import Sent, Tag, Window
 from printers.gcode import MachineState, SourceLine
+from printers.host.deadlines import MoveModel, move_time
+from printers.host.flow import Sent, Tag, Window
 from printers.protocol import format_line
-from printers.sim_faults import FaultInjector, FaultSpec
-from printers.sim_firmware import Firmware, FirmwareSettings
+from printers.sim.faults import FaultInjector, FaultSpec
+from printers.sim.firmware import Firmware, FirmwareSettings
 from tests.printers.conftest import commands, job_log, make_gcode
 
 Start = Callable[..., SimulatedPrinter]

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from printers.errors import ResendLimitExceeded, ResendWindowExceeded
-from printers.flow import History, Sent, Tag, Window
 from printers.gcode import SourceLine
+from printers.host.errors import ResendLimitExceeded, ResendWindowExceeded
+from printers.host.flow import History, Sent, Tag, Window
+from printers.host.recovery import Recovery
 from printers.protocol import format_line
-from printers.recovery import Recovery
 
 
 def sent(n: int) -> Sent:

@@ -10,10 +10,20 @@ from pathlib import Path
 import pytest
 
 from printers import (
-    FirmwareError, FlowMode, JobStatus, PortBusy, PortNotFound, PrinterDisconnected,
-    PrinterReset, Progress, Sender, SenderState, SimulatedPrinter, StreamSettings, stream,
+    FirmwareError,
+    FlowMode,
+    JobStatus,
+    PortBusy,
+    PortNotFound,
+    PrinterDisconnected,
+    PrinterReset,
+    Progress,
+    Sender,
+    SenderState,
+    SimulatedPrinter,
+    stream,
 )  # fmt: skip
-from printers.transport import open_serial
+from printers.host.transport import open_serial
 from tests.printers.conftest import FAST, commands, job_log
 
 Start = Callable[..., SimulatedPrinter]

@@ -5,15 +5,15 @@ from __future__ import annotations
 import logging
 from collections import deque
 
-from printers.errors import JobAborted, PrinterDisconnected
-from printers.flow import Sent, Tag
 from printers.gcode import MachineState, SourceLine
+from printers.host.errors import JobAborted, PrinterDisconnected
+from printers.host.flow import Sent, Tag
+from printers.host.recovery import Recovery
+from printers.host.scripts import cancel_script, park_script, unpark_script
+from printers.host.settings import JobStatus, SenderState, StreamSettings
+from printers.host.transport import Transport
+from printers.host.workers import Control, Producer
 from printers.protocol import Position, format_line
-from printers.recovery import Recovery
-from printers.scripts import cancel_script, park_script, unpark_script
-from printers.settings import JobStatus, SenderState, StreamSettings
-from printers.transport import Transport
-from printers.workers import Control, Producer
 
 __all__ = ["Controls"]
 
@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 
 
 class Controls:
-    """The part of :class:`~printers.sender.Sender` that answers user requests.
+    """The part of :class:`~printers.host.sender.Sender` that answers user requests.
 
     Pausing is not just holding the stream: the firmware still has planned moves, so the
     pause sends M400 then M114, records the firmware's position, and parks the head;

@@ -8,7 +8,7 @@ from typing import Protocol
 
 import serial
 
-from printers.errors import PortBusy, PortError, PortNotFound, PortPermissionDenied
+from printers.host.errors import PortBusy, PortError, PortNotFound, PortPermissionDenied
 
 __all__ = ["SerialTransport", "Transport", "open_serial"]
 

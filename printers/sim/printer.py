@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 from types import TracebackType
 from typing import IO
 
-from printers.sim_faults import FaultInjector, FaultSpec
-from printers.sim_firmware import Firmware, FirmwareSettings, LinkEvent
-from printers.sim_machine import MachineSettings
+from printers.sim.faults import FaultInjector, FaultSpec
+from printers.sim.firmware import Firmware, FirmwareSettings, LinkEvent
+from printers.sim.machine import MachineSettings
 
 __all__ = ["FirmwareSettings", "MachineSettings", "SimulatedPrinter", "SimulatorSettings"]
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 
 from printers.gcode import MachineState, SourceLine, source_lines
+from printers.host.settings import StreamSettings
 from printers.protocol import Position
-from printers.settings import StreamSettings
 
 __all__ = ["cancel_script", "find_layer_line", "park_script", "resume_job", "unpark_script"]
 

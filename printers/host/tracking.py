@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from printers.gcode import SourceLine, parse_m73
+from printers.host.settings import Progress, SenderState
 from printers.protocol import Temperature
-from printers.settings import Progress, SenderState
 
 __all__ = ["ProgressTracker"]
 

@@ -10,7 +10,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 from printers.gcode import SourceLine
-from printers.transport import Transport
+from printers.host.transport import Transport
 
 __all__ = ["Control", "Event", "JobChunk", "JobFailed", "LinkLost", "Producer", "Reader", "Received"]
 

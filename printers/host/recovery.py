@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import logging
 
-from printers.errors import ResendLimitExceeded, ResendWindowExceeded
-from printers.flow import History, Window
+from printers.host.errors import ResendLimitExceeded, ResendWindowExceeded
+from printers.host.flow import History, Window
 
 __all__ = ["Recovery"]
 

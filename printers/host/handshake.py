@@ -8,10 +8,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from printers.errors import ConnectionFailed, PrinterDisconnected
+from printers.host.errors import ConnectionFailed, PrinterDisconnected
+from printers.host.settings import StreamSettings
+from printers.host.workers import Event, LinkLost, Received
 from printers.protocol import Capability, FirmwareInfo, Ok, Start, format_line, parse_reply
-from printers.settings import StreamSettings
-from printers.workers import Event, LinkLost, Received
 
 __all__ = ["FirmwareDescription", "handshake"]
 

@@ -7,10 +7,10 @@ import time
 from collections.abc import Callable, Iterable
 
 from printers.gcode import SourceLine, source_lines
-from printers.scripts import resume_job
-from printers.sender import Sender
-from printers.settings import Progress, StreamResult, StreamSettings
-from printers.transport import Transport, open_serial
+from printers.host.scripts import resume_job
+from printers.host.sender import Sender
+from printers.host.settings import Progress, StreamResult, StreamSettings
+from printers.host.transport import Transport, open_serial
 
 __all__ = ["stream"]
 

@@ -6,14 +6,14 @@ import logging
 from collections import deque
 from collections.abc import Callable
 
-from printers.deadlines import Due, Timers
-from printers.errors import PrinterNotResponding
-from printers.flow import History, Sent, Tag, Window
 from printers.gcode import SourceLine
-from printers.handshake import FirmwareDescription
+from printers.host.deadlines import Due, Timers
+from printers.host.errors import PrinterNotResponding
+from printers.host.flow import History, Sent, Tag, Window
+from printers.host.handshake import FirmwareDescription
+from printers.host.recovery import Recovery
+from printers.host.settings import SenderState, StreamSettings
 from printers.protocol import format_line
-from printers.recovery import Recovery
-from printers.settings import SenderState, StreamSettings
 
 __all__ = ["Watchdog"]
 
@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 
 
 class Watchdog:
-    """The part of :class:`~printers.sender.Sender` that acts on its timers.
+    """The part of :class:`~printers.host.sender.Sender` that acts on its timers.
 
     A lost ``ok`` leaves the host counting a line as in flight that the firmware has run.
     In window mode the stream goes on with a smaller window until every line counted in

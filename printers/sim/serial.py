@@ -8,10 +8,10 @@ from collections import deque
 from typing import TYPE_CHECKING
 
 from printers.protocol import checksum
-from printers.sim_faults import FaultInjector
+from printers.sim.faults import FaultInjector
 
 if TYPE_CHECKING:
-    from printers.sim_firmware import FirmwareSettings
+    from printers.sim.firmware import FirmwareSettings
 
 __all__ = ["ERR_CHECKSUM", "ERR_LINE_NO", "ERR_NO_CHECKSUM", "LinkEvent", "SerialInput"]
 
@@ -29,7 +29,7 @@ class LinkEvent(enum.Enum):
 
 
 class SerialInput:
-    """The part of :class:`~printers.sim_firmware.Firmware` that reads the serial line.
+    """The part of :class:`~printers.sim.firmware.Firmware` that reads the serial line.
 
     As in Marlin's ``get_serial_commands()``: bytes wait in a ring of ``rx_buffer - 1``;
     a complete line moves into a command slot when one is free; a numbered line must be

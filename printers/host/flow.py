@@ -39,7 +39,7 @@ class Sent:
     source: SourceLine
     tag: Tag
     #: Seconds the firmware may legitimately keep this line's ``ok`` back, by the host's
-    #: own model (see :mod:`printers.deadlines`).
+    #: own model (see :mod:`printers.host.deadlines`).
     hold: float = 0.0
 
     @property

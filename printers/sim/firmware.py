@@ -9,9 +9,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from printers.gcode import command_word, words
-from printers.sim_faults import FaultInjector
-from printers.sim_machine import Heater, MachineSettings, Planner
-from printers.sim_serial import LinkEvent, SerialInput
+from printers.sim.faults import FaultInjector
+from printers.sim.machine import Heater, MachineSettings, Planner
+from printers.sim.serial import LinkEvent, SerialInput
 
 __all__ = ["Firmware", "FirmwareSettings", "LinkEvent"]
 

@@ -6,9 +6,9 @@ import enum
 import math
 from collections import deque
 
-from printers.flow import LONG_COMMANDS, Tag, Window
 from printers.gcode import MachineState, command_word, words
-from printers.settings import StreamSettings
+from printers.host.flow import LONG_COMMANDS, Tag, Window
+from printers.host.settings import StreamSettings
 
 __all__ = ["HOLD_MARGIN", "LOOKBACK", "Due", "MoveModel", "Timers", "move_time"]
 

@@ -9,24 +9,52 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable
 
-from printers.controls import Controls
-from printers.deadlines import MoveModel, Timers
-from printers.errors import AckedLine, FirmwareError, JobAborted, PrinterDisconnected, PrinterReset
-from printers.flow import History, Sent, Tag, Window
 from printers.gcode import MachineState, SourceLine
-from printers.handshake import FirmwareDescription, handshake
+from printers.host.controls import Controls
+from printers.host.deadlines import MoveModel, Timers
+from printers.host.errors import (
+    AckedLine,
+    FirmwareError,
+    JobAborted,
+    PrinterDisconnected,
+    PrinterReset,
+)
+from printers.host.flow import History, Sent, Tag, Window
+from printers.host.handshake import FirmwareDescription, handshake
+from printers.host.recovery import Recovery
+from printers.host.settings import (
+    FlowMode,
+    JobStatus,
+    Progress,
+    SenderState,
+    StreamResult,
+    StreamSettings,
+)  # fmt: skip
+from printers.host.tracking import ProgressTracker
+from printers.host.transport import Transport
+from printers.host.watchdog import Watchdog
+from printers.host.workers import (
+    Control,
+    Event,
+    JobChunk,
+    JobFailed,
+    LinkLost,
+    Producer,
+    Reader,
+    Received,
+)
 from printers.protocol import (
-    Busy, Error, ErrorKind, Ok, Position, Resend, Start, TemperatureReport, format_line,
+    Busy,
+    Error,
+    ErrorKind,
+    Ok,
+    Position,
+    Resend,
+    Start,
+    TemperatureReport,
+    format_line,
     parse_reply,
 )  # fmt: skip
-from printers.recovery import Recovery
-from printers.settings import (
-    FlowMode, JobStatus, Progress, SenderState, StreamResult, StreamSettings,
-)  # fmt: skip
-from printers.tracking import ProgressTracker
-from printers.transport import Transport
-from printers.watchdog import Watchdog
-from printers.workers import Control, Event, JobChunk, JobFailed, LinkLost, Producer, Reader, Received
 
 __all__ = ["Sender"]
 
@@ -34,7 +62,7 @@ log = logging.getLogger(__name__)
 
 
 class Sender(Controls, Watchdog):
-    """Streams G-code to one printer over a :class:`~printers.transport.Transport`.
+    """Streams G-code to one printer over a :class:`~printers.host.transport.Transport`.
 
     :meth:`run` is the owner thread: it alone writes to the port and changes state. Other
     threads call :meth:`pause`, :meth:`resume`, :meth:`cancel` and :meth:`emergency_stop`,

@@ -1,0 +1,1 @@
+"""The serial host: a sender state machine with a bounded window of unacknowledged lines, over a transport."""
