@@ -15,7 +15,7 @@ import time
 from frep import gallery
 from slicer.gcode import format_duration
 from slicer.pipeline import slice_model
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 
 def _row(name: str, profile, arcs: bool, label: str) -> tuple[str, dict]:

@@ -24,7 +24,7 @@ from frep.shape import Shape
 from slicer.gcode import emit_gcode
 from slicer.plan.planner import plan_layers
 from slicer.sample.layers import slice_layers
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 SETTINGS = ["layer_height=0.2", "perimeters=2", "infill_density=0.2",
             "infill_pattern=rectilinear"]

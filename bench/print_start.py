@@ -17,7 +17,7 @@ import time
 from frep import gallery
 from slicer.cli.print_job import open_model
 from slicer.pipeline import slice_model
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 
 def _row(name: str, profile_name: str, sets: list[str]) -> str:

@@ -13,7 +13,7 @@ from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.preview.thumbnails import thumbnail_block
 from slicer.sample.layers import Layer, LayerStack, slice_layers
 from slicer.sample.stream import stream_layers
-from slicer.settings import Profile, parse_sizes
+from slicer.settings.fdm import Profile, parse_sizes
 
 __all__ = ["SliceResult", "slice_model", "stream_program"]
 

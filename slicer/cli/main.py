@@ -17,16 +17,10 @@ from slicer.cli.models import ModelError, hyperfun_options, load_model
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
 from slicer.pipeline import slice_model
-from slicer.raster.settings import profile_process
 from slicer.sample.layers import LayerStack, format_ranges, narrow_layers
 from slicer.sample.notes import mesh_notes
-from slicer.settings import (
-    ProfileError,
-    apply_overrides,
-    builtin_profiles,
-    load_profile,
-    read_profile_data,
-)
+from slicer.settings.base import ProfileError, builtin_profiles, profile_process, read_profile_data
+from slicer.settings.fdm import apply_overrides, load_profile
 
 __all__ = ["main"]
 
@@ -133,7 +127,7 @@ def _check_preview(folder: Path, spec: str) -> None:
 def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
     from slicer.raster.run import default_extension, output_format, slice_raster
-    from slicer.raster.settings import apply_raster_overrides, profile_from_data
+    from slicer.settings.raster import apply_raster_overrides, profile_from_data
 
     started = time.monotonic()
     if args.preview:

@@ -16,7 +16,7 @@ from slicer.cli.models import ModelError, load_model
 from slicer.gcode.read import Extrusions, read_extrusions
 from slicer.pipeline import slice_model
 from slicer.preview.layers import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 __all__ = ["add_commands", "write_previews"]
 

@@ -8,7 +8,7 @@ from printers.host.job import PrintJob
 from slicer.cli.models import load_model
 from slicer.gcode import start_block
 from slicer.pipeline import StageProgress, stream_program
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 __all__ = ["open_model"]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from slicer.cli.models import ModelError, hyperfun_options, load_model
 from slicer.cli.preview import _save_png
 from slicer.preview.render import VIEWS, parse_size, render_shape
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 __all__ = ["add_commands", "cmd_render"]
 

@@ -14,7 +14,7 @@ from shapely.geometry.base import BaseGeometry
 from slicer.gcode.moves import _bed_temp, _Nozzle, _nozzle_temp, _Writer
 from slicer.gcode.travel import comb_route
 from slicer.plan.toolpaths import Feature, Island, LayerPlan
-from slicer.settings import Profile
+from slicer.settings.fdm import Profile
 
 
 def _speed(profile: Profile, feature: Feature, first_layer: bool) -> float:

@@ -10,7 +10,7 @@ import numpy as np
 from slicer.gcode.arcs import Arc, fit_arcs
 from slicer.gcode.estimate import MotionLog
 from slicer.plan.toolpaths import Path
-from slicer.settings import Profile
+from slicer.settings.fdm import Profile
 
 
 def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> float:

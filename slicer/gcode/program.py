@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from slicer.gcode.layer import _layer_marks, _timed_layer
 from slicer.gcode.moves import _fan, _Nozzle, _progress, _Writer
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
-from slicer.settings import Profile
+from slicer.settings.fdm import Profile
 
 VERSION = "0.2.0"
 

@@ -24,7 +24,7 @@ from slicer.plan.support import (
 from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
 from slicer.sample.layers import Layer, LayerStack
-from slicer.settings import Process
+from slicer.settings.fdm import Process
 
 __all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
 

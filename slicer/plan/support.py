@@ -17,7 +17,7 @@ from frep.contours import polygons_of
 from slicer.plan.infill import hatch_rows, order_lines
 from slicer.plan.toolpaths import Feature, Island, Path
 from slicer.plan.walls import opening
-from slicer.settings import Process
+from slicer.settings.fdm import Process
 
 __all__ = ["SupportColumns", "SupportLayer", "iter_support", "overhangs", "plan_support",
            "support_columns", "support_islands"]

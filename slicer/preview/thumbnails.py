@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 from frep.shape import Shape
 from slicer.preview.render import render_shape
-from slicer.settings import MAX_THUMBNAIL
+from slicer.settings.fdm import MAX_THUMBNAIL
 
 __all__ = ["read_thumbnails", "thumbnail_block", "thumbnail_png"]
 

@@ -11,10 +11,10 @@ from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.raster.common_layer import CliResult, write_cli
 from slicer.raster.placement import plan_layers
-from slicer.raster.settings import RasterProfile
 from slicer.raster.sl1 import Sl1Result, write_sl1
 from slicer.raster.stack import StackResult, write_png_stack
 from slicer.sample.layers import format_ranges
+from slicer.settings.raster import RasterProfile
 
 __all__ = ["FORMATS", "RasterResult", "default_extension", "output_format", "slice_raster"]
 

@@ -16,8 +16,8 @@ from frep.shape import Shape
 from slicer.raster.archive import ZipWriter, png_bytes
 from slicer.raster.bitmap import Grid, Rasterizer, RasterStats
 from slicer.raster.placement import LayerPlan
-from slicer.raster.settings import RasterProfile
 from slicer.raster.stack import check_image_size, layer_bitmaps
+from slicer.settings.raster import RasterProfile
 
 __all__ = ["THUMBNAILS", "Sl1Result", "display_image", "job_name", "write_sl1"]
 

@@ -88,7 +88,7 @@ def test_first_layer_height():
 def test_first_layer_height_reaches_the_gcode():
     from slicer.gcode import extrusion_per_mm
     from slicer.pipeline import slice_model
-    from slicer.settings import apply_overrides, load_profile
+    from slicer.settings.fdm import apply_overrides, load_profile
     from tests.gcode_reader import read_gcode
 
     profile = apply_overrides(load_profile("prusa-mk3s"), ["first_layer_height=0.3",

@@ -13,7 +13,7 @@ import frep
 from slicer.pipeline import slice_model
 from slicer.plan.overhangs import MIN_RUN, split_overhangs
 from slicer.plan.toolpaths import Feature, Path
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 from tests.gcode_reader import extrusions_with_fan, read_gcode
 
 W = 0.45

@@ -12,7 +12,7 @@ from shapely.geometry import Point, Polygon
 import frep
 from slicer.gcode import extrusion_per_mm
 from slicer.pipeline import slice_model
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 from tests.gcode_reader import read_gcode
 
 R = 10.0

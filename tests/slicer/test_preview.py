@@ -14,7 +14,7 @@ import frep
 from slicer.gcode.read import read_extrusions
 from slicer.pipeline import slice_model
 from slicer.preview.layers import BACKGROUND, COLOURS, draw_layer, parse_layer_spec
-from slicer.settings import load_profile
+from slicer.settings.fdm import load_profile
 
 
 @pytest.fixture(scope="module")

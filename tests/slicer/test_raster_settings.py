@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 
 from slicer.cli.main import main
-from slicer.raster.settings import (
+from slicer.settings.base import ProfileError
+from slicer.settings.raster import (
     apply_raster_overrides,
     load_raster_profile,
     profile_from_data,
 )
-from slicer.settings import ProfileError
 
 
 def test_builtin_profiles():

@@ -6,13 +6,8 @@ import dataclasses
 
 import pytest
 
-from slicer.settings import (
-    ProfileError,
-    apply_overrides,
-    builtin_profiles,
-    load_profile,
-    profile_from_dict,
-)
+from slicer.settings.base import ProfileError, builtin_profiles
+from slicer.settings.fdm import apply_overrides, load_profile, profile_from_dict
 
 
 @pytest.mark.parametrize("name", ["prusa-mk3s", "ender3-v2"])

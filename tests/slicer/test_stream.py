@@ -14,7 +14,7 @@ from slicer.plan.planner import iter_plans, plan_layers
 from slicer.sample.extent import footprint
 from slicer.sample.layers import slice_layers
 from slicer.sample.stream import stream_layers
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 from tests.gcode_reader import read_gcode
 
 PITCH = 0.1

@@ -101,7 +101,7 @@ def _columns():
     from slicer.plan.planner import _union
     from slicer.plan.support import support_columns
     from slicer.sample.layers import slice_layers
-    from slicer.settings import apply_overrides, load_profile
+    from slicer.settings.fdm import apply_overrides, load_profile
     prof = apply_overrides(load_profile("prusa-mk3s"), ["support_material=everywhere"])
     stack = slice_layers(frep.sphere(6.0), layer_height=0.2, pitch=0.1,
                          bed=(250.0, 210.0, 210.0))

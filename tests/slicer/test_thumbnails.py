@@ -11,7 +11,7 @@ from PIL import Image
 import frep
 from slicer.gcode.read import read_extrusions
 from slicer.preview.thumbnails import read_thumbnails, thumbnail_block
-from slicer.settings import parse_sizes
+from slicer.settings.fdm import parse_sizes
 
 SIZES = [(16, 16), (220, 124), (48, 96)]
 
@@ -96,7 +96,7 @@ def test_sliced_gcode_carries_the_profile_thumbnails_first():
     import frep
     from slicer.pipeline import slice_model
     from slicer.preview.thumbnails import read_thumbnails
-    from slicer.settings import apply_overrides, load_profile
+    from slicer.settings.fdm import apply_overrides, load_profile
 
     profile = apply_overrides(load_profile("prusa-mk3s"), ["thumbnails=16x16,64x48"])
     text = slice_model(frep.sphere(5), profile).gcode.text()
@@ -110,7 +110,8 @@ def test_sliced_gcode_carries_the_profile_thumbnails_first():
 def test_bad_thumbnail_sizes_name_the_key():
     import pytest
 
-    from slicer.settings import ProfileError, apply_overrides, load_profile
+    from slicer.settings.base import ProfileError
+    from slicer.settings.fdm import apply_overrides, load_profile
 
     with pytest.raises(ProfileError, match=r"\[gcode\] thumbnails: thumbnail size 'big'"):
         apply_overrides(load_profile("prusa-mk3s"), ['thumbnails="big"'])

@@ -18,7 +18,7 @@ import frep
 from slicer.gcode import extrusion_per_mm
 from slicer.pipeline import slice_model
 from slicer.plan.toolpaths import Feature
-from slicer.settings import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile
 
 _WORD = re.compile(r"([A-Z])(-?\d+(?:\.\d*)?)")
 
