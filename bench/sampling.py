@@ -21,7 +21,9 @@ from frep.eval_array import evaluate_xyz
 from frep.expr import BinOp, UnOp, X, Y, Z, binary, unary
 from frep.shape import Shape
 from slicer.sample.adaptive import sample_adaptive
-from slicer.sample.layers import lattice, section, slice_layers
+from slicer.sample.layers import slice_layers
+from slicer.sample.plane import lattice
+from slicer.sample.section import section
 
 BED = (250.0, 210.0, 210.0)
 LAYER = 0.2

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
 from frep.shape import Shape
@@ -11,11 +11,10 @@ from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.preview.thumbnails import thumbnail_block
-from slicer.sample.layers import Layer, LayerStack, slice_layers
-from slicer.sample.stream import stream_layers
+from slicer.sample.layers import Layer, LayerStack, format_ranges, slice_layers, stream_layers
 from slicer.settings.fdm import Profile, parse_sizes
 
-__all__ = ["SliceResult", "slice_model", "stream_program"]
+__all__ = ["ProgramStream", "SliceResult", "slice_model", "slice_notes", "stream_program"]
 
 #: ``progress(stage, done, total)``; stage is "sampling", "toolpaths" or "gcode".
 StageProgress = Callable[[str, int, int], None]
@@ -28,6 +27,9 @@ class SliceResult:
     layers: LayerStack
     toolpaths: ToolpathStack
     gcode: GcodeProgram
+    #: What the stages found for the user: mesh repairs, open holes, self-intersections
+    #: and features narrower than a line (:func:`slice_notes`).
+    notes: tuple[str, ...] = ()
 
 
 def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
@@ -53,32 +55,55 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
         _check_skirt(first, m.bed_x, m.bed_y)
     thumbs = thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"), thumbnails=thumbs)
-    return SliceResult(layers, toolpaths, gcode)
+    notes = slice_notes(shape, layers.layers, toolpaths.layers, profile.print.extrusion_width)
+    return SliceResult(layers, toolpaths, gcode, tuple(notes))
+
+
+class ProgramStream:
+    """G-code text as it is made, layer by layer; iterated once.
+
+    :meth:`notes` gives what the stages found in the layers made so far (all
+    of them once the stream is exhausted), the same notes as
+    :attr:`SliceResult.notes`.
+    """
+
+    def __init__(self, shape: Shape, blocks: Iterator[str], layers: list[Layer],
+                 plans: list[LayerPlan], width: float) -> None:
+        self._shape, self._blocks, self._width = shape, blocks, width
+        self._layers, self._plans = layers, plans
+
+    def __iter__(self) -> Iterator[str]:
+        return self._blocks
+
+    def notes(self) -> list[str]:
+        """Notes for the user on the layers streamed so far."""
+        return slice_notes(self._shape, self._layers, self._plans, self._width)
 
 
 def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
                    keep_position: bool = False, start_sent: bool = False,
-                   progress: StageProgress | None = None) -> Iterator[str]:
+                   progress: StageProgress | None = None) -> ProgramStream:
     """The stages of :func:`slice_model` run layer by layer: G-code text as it is made.
 
     The z range and the footprint are found now, so a model that does not fit
-    fails here; the returned iterator then samples, plans and writes each layer
+    fails here; the returned stream then samples, plans and writes each layer
     while the layers above it are still to come (all of them are sampled first
-    when the profile asks for support). The moves equal :func:`slice_model`'s
-    up to the placement (centred on the model's footprint, not on the union of
-    its sampled sections); M73 counts layers (see
-    :func:`~slicer.gcode.stream_gcode`). ``progress`` gets ``("sampling", done,
-    total)`` as layers arrive. With ``start_sent`` the header and what
-    :func:`~slicer.gcode.start_block` gave are left out.
+    when the profile asks for support). The moves equal :func:`slice_model`'s;
+    M73 counts layers (see :func:`~slicer.gcode.stream_gcode`). ``progress``
+    gets ``("sampling", done, total)`` as layers arrive. With ``start_sent``
+    the header and what :func:`~slicer.gcode.start_block` gave are left out.
     """
     m = profile.machine
     stream = stream_layers(shape, layer_height=profile.print.layer_height,
                            pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                            keep_position=keep_position,
                            first_layer_height=profile.print.first_layer_height)
+    seen: list[Layer] = []
+    planned: list[LayerPlan] = []
 
     def sampled() -> Iterator[Layer]:
         for layer in stream.layers:
+            seen.append(layer)
             if progress is not None:
                 progress("sampling", layer.index + 1, stream.count)
             yield layer
@@ -87,10 +112,41 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
         for plan in plans:
             if plan.index == 0:
                 _check_skirt(plan, m.bed_x, m.bed_y)
+            planned.append(plan)
             yield plan
 
     plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter))
-    return stream_gcode(plans, stream.count, profile, name, start_sent=start_sent)
+    blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent)
+    return ProgramStream(shape, blocks, seen, planned, profile.print.extrusion_width)
+
+
+def slice_notes(shape: Shape, layers: Iterable[Layer], plans: Iterable[LayerPlan],
+                width: float) -> list[str]:
+    """What the stages found, in lines for the user.
+
+    A mesh's repairs (from loading), the layers that cross holes the repair
+    left open or where the mesh self-intersects (found when each layer was
+    cut), and the layers with features narrower than ``width`` (found by the
+    planner). Nothing is recomputed.
+    """
+    out: list[str] = []
+    narrow = [p.index for p in plans if p.narrow]
+    if narrow:
+        out.append(f"features narrower than one extrusion width ({width:g} mm) on layers "
+                   f"{format_ranges(narrow)}")
+    repair = getattr(shape, "repair", None)  # only meshes carry a repair report
+    if repair is None:
+        return out
+    out.extend(repair.notes())
+    layers = list(layers)
+    holes = [layer.index for layer in layers if layer.open_hole]
+    if holes:
+        out.append(f"{repair.name}: layers {format_ranges(holes)} cross holes left open")
+    crossed = [layer.index for layer in layers if layer.crossings]
+    if crossed:
+        out.append(f"{repair.name}: self-intersecting (overlapping shells united) on "
+                   f"layers {format_ranges(crossed)}")
+    return out
 
 
 def _check_skirt(first: LayerPlan, bed_x: float, bed_y: float) -> None:

@@ -135,7 +135,16 @@ class MeshShape(Shape):
 
     def section_polygons(self, z: float) -> list[Any]:
         """Exact section at height ``z`` (model mm): shapely polygons, outer CCW, holes CW."""
-        return self.slicer.section(z).polygons
+        return self.section_at(z).polygons
+
+    def section_at(self, z: float) -> Any:
+        """Exact section at height ``z`` (model mm): a :class:`frep.mesh.section.MeshSection`
+        with the polygons and the crossings of its rings (self-intersections)."""
+        return self.slicer.section(z)
+
+    def open_at(self, z: float) -> bool:
+        """Whether the plane at ``z`` (model mm) crosses a hole the repair left open."""
+        return self.repair is not None and any(lo <= z <= hi for lo, hi in self.repair.open_z)
 
     def affine(self, matrix: np.ndarray, offset: Sequence[float]) -> MeshShape:
         """The mesh moved by ``p -> matrix @ p + offset`` (winding kept outward)."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 __all__ = ["PrintJob"]
@@ -25,6 +25,9 @@ class PrintJob:
         Seconds the print should take, for the ETA.
     name : str
         What to call the job in messages (usually the model file name).
+    notes : callable, optional
+        What making the lines found for the user (a model's narrow features,
+        say), as lines of text; complete once ``lines`` is exhausted.
     """
 
     lines: Iterable[str]
@@ -32,3 +35,4 @@ class PrintJob:
     rx_buffer: int | None = None
     estimated_time: float | None = None
     name: str = "job"
+    notes: Callable[[], list[str]] | None = None

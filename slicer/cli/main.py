@@ -17,10 +17,8 @@ from slicer.cli.models import ModelError, hyperfun_options, load_model
 from slicer.errors import SlicingError
 from slicer.gcode import format_duration
 from slicer.pipeline import slice_model
-from slicer.sample.layers import LayerStack, format_ranges, narrow_layers
-from slicer.sample.notes import mesh_notes
 from slicer.settings.base import ProfileError, builtin_profiles, profile_process, read_profile_data
-from slicer.settings.fdm import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, profile_from_dict
 
 __all__ = ["main"]
 
@@ -80,7 +78,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
     if out.suffix.lower() in _LAYER_FORMATS:
         raise SlicingError(f"{out}: {source} is an FDM profile, which writes G-code; "
                            f"{out.suffix} files need a powder-bed or resin profile")
-    profile = apply_overrides(load_profile(args.profile), args.set)
+    profile = apply_overrides(profile_from_dict(data, source), args.set)
     shape, name = load_model(args.model, hyperfun_options(args))
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
@@ -93,13 +91,13 @@ def cmd_slice(args: argparse.Namespace) -> int:
     write_atomic(out, text)
     if preview is not None:
         from slicer.cli.preview import write_previews
-        from slicer.gcode.read import read_extrusions
+        from slicer.preview.layers import extrusions_of
 
-        written = write_previews(read_extrusions(text, profile.filament.diameter), preview,
+        drawn = [extrusions_of(plan) for plan in result.toolpaths.layers]
+        written = write_previews([e for e in drawn if len(e.segments)], preview,
                                  args.preview_layers, args.preview_size, travel=False)
         print(f"{preview}: {len(written)} layer preview(s)")
-    _report_narrow(result.layers, profile.print.extrusion_width)
-    for line in mesh_notes(shape, result.layers):
+    for line in result.notes:
         print(f"note: {line}", file=sys.stderr)
     st = result.gcode.stats
     print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
@@ -149,13 +147,6 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
         print(f"warning: {warning}", file=sys.stderr)
     print(f"{result.summary}, sliced in {time.monotonic() - started:.1f} s")
     return 0
-
-
-def _report_narrow(stack: LayerStack, width: float) -> None:
-    narrow = sorted(narrow_layers(stack, width))
-    if narrow:
-        print(f"note: features narrower than one extrusion width ({width:g} mm) on layers "
-              f"{format_ranges(narrow)}", file=sys.stderr)
 
 
 def _default_output(model: str) -> str:

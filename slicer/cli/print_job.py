@@ -36,4 +36,4 @@ def open_model(spec: str, profile_name: str | None, sets: list[str], *,
             yield from block.splitlines()
 
     return PrintJob(lines=lines(), baud=profile.serial.baud, rx_buffer=profile.serial.rx_buffer,
-                    estimated_time=None, name=name)
+                    estimated_time=None, name=name, notes=blocks.notes)

@@ -107,6 +107,7 @@ class _Source:
     rx_buffer: int | None
     estimated_time: float | None
     total_lines: int | None
+    notes: Callable[[], list[str]] = list
 
 
 def _gcode_source(path: Path) -> _Source:
@@ -136,13 +137,17 @@ def _model_source(args: argparse.Namespace, open_model: OpenModel | None) -> _So
         )
     first = open_model(args.input, args.profile, list(args.set))
     jobs = iter([first])
+    current = [first]
 
     def read() -> Iterable[str]:
         # A second read (resuming at a layer) slices again; slicing is deterministic.
-        job = next(jobs, None) or open_model(args.input, args.profile, list(args.set))
-        return job.lines
+        current[0] = next(jobs, None) or open_model(args.input, args.profile, list(args.set))
+        return current[0].lines
 
-    return _Source(read, first.baud, first.rx_buffer, first.estimated_time, None)
+    def notes() -> list[str]:
+        return current[0].notes() if current[0].notes is not None else []
+
+    return _Source(read, first.baud, first.rx_buffer, first.estimated_time, None, notes)
 
 
 def _resume_hint(args: argparse.Namespace, line: int | None) -> str:
@@ -184,6 +189,8 @@ def run_print(args: argparse.Namespace, open_model: OpenModel | None = None) -> 
         return _fail(str(exc) + _resume_hint(args, exc.resume_line))
     except PrinterError as exc:
         return _fail(str(exc))
+    for line in source.notes():
+        print(f"note: {line}", file=sys.stderr)
     if result.status is not JobStatus.COMPLETED:
         print(f"print {result.status.value} after {result.lines} lines", file=sys.stderr)
         return EXIT_CANCELLED

@@ -23,7 +23,7 @@ from slicer.plan.support import (
 )
 from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
 from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
-from slicer.sample.layers import Layer, LayerStack
+from slicer.sample.layers import Layer, LayerStack, narrow_features
 from slicer.settings.fdm import Process
 
 __all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
@@ -305,8 +305,9 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             seams: list[np.ndarray] = []
             islands, pos = _islands(layer, ctx, proc, pos, previous, rng, seams)
             previous = np.array(seams) if seams else previous
+            narrow = narrow_features(list(layer.regions), proc.extrusion_width)
             yield LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
-                            tuple(sup_islands))
+                            tuple(sup_islands), tuple(narrow))
     finally:
         if supports is not None:
             supports.close()  # stops the processes making support ahead

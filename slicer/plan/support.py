@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import os
-from collections.abc import Generator, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +12,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
+from slicer.parallel import forked_map
 from slicer.plan.infill import hatch_rows, order_lines
 from slicer.plan.toolpaths import Feature, Island, Path
 from slicer.plan.walls import opening
@@ -124,20 +123,8 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
     return SupportColumns(tuple(areas), tuple(regions), gap, proc)
 
 
-#: The columns a forked support process works on (set in the child only).
-_CHILD_COLUMNS: list[SupportColumns] = []
-
-
-def _adopt(columns: SupportColumns) -> None:
-    _CHILD_COLUMNS[:] = [columns]
-
-
-def _child_layer(k: int) -> SupportLayer:
-    return _CHILD_COLUMNS[0].layer(k)
-
-
 def iter_support(columns: SupportColumns,
-                 workers: int | None = None) -> Generator[SupportLayer, None, None]:
+                 workers: int | None = None) -> Iterator[SupportLayer]:
     """Every layer's support, bottom up, made by ``workers`` processes ahead of the reader.
 
     Layers do not depend on each other once the columns are known, so forked
@@ -146,13 +133,8 @@ def iter_support(columns: SupportColumns,
     columns are inherited by the fork, not pickled; closing the iterator stops
     the processes.
     """
-    n = len(columns.areas)
-    count = workers if workers is not None else min(2, os.cpu_count() or 1)
-    if count <= 1 or n < 4 * count or "fork" not in mp.get_all_start_methods():
-        yield from (columns.layer(k) for k in range(n))
-        return
-    with mp.get_context("fork").Pool(count, initializer=_adopt, initargs=(columns,)) as pool:
-        yield from pool.imap(_child_layer, range(n), chunksize=2)
+    return forked_map(columns.layer, range(len(columns.areas)), workers=workers,
+                      min_per_worker=4)
 
 
 def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:

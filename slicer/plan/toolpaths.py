@@ -65,7 +65,8 @@ class LayerPlan:
     """Everything printed on one layer: skirt and brim first, support, then the islands.
 
     ``support`` holds the support islands (printed before the part, whose
-    overhangs they carry).
+    overhangs they carry); ``narrow`` the parts of the layer's regions
+    narrower than one extrusion width, which walls cannot fill as designed.
     """
 
     index: int
@@ -74,6 +75,7 @@ class LayerPlan:
     skirt: tuple[Path, ...]
     islands: tuple[Island, ...]
     support: tuple[Island, ...] = ()
+    narrow: tuple[Polygon, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

@@ -5,11 +5,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
 from PIL import Image, ImageDraw
 
-from slicer.gcode.read import Extrusions
+from slicer.gcode.read import CATEGORY, Extrusions
+from slicer.plan.toolpaths import LayerPlan
 
-__all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_bitmap", "draw_layer", "legend_rows", "parse_layer_spec"]
+__all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_bitmap", "draw_layer", "extrusions_of",
+           "legend_rows", "parse_layer_spec"]
 
 #: Feature colours, close to what PrusaSlicer's preview uses so users recognise them.
 COLOURS: dict[str, tuple[int, int, int]] = {
@@ -177,3 +180,29 @@ def draw_bitmap(bitmap: Image.Image, pitch: float, index: int, z: float,
     d.line([(bx, by), (bx + bar * mm_px, by)], fill=(0, 0, 0), width=3)
     d.text((bx + bar * mm_px + 6, by - 6), f"{bar:g} mm", fill=(0, 0, 0))
     return img
+
+
+def extrusions_of(plan: LayerPlan) -> Extrusions:
+    """A planned layer as the previewer's segments: what its G-code lays down, no travel.
+
+    Drawn from the toolpaths themselves, so a preview made while slicing needs
+    no G-code read back; categories are those :func:`~slicer.gcode.read.read_extrusions`
+    gives for the same ``;TYPE:`` annotations.
+    """
+    segs: list[np.ndarray] = []
+    widths: list[float] = []
+    cats: list[str] = []
+    paths = [*plan.skirt, *(p for i in plan.support for p in i.paths),
+             *(p for i in plan.islands for p in i.paths)]
+    for path in paths:
+        pts = np.vstack((path.points, path.points[:1])) if path.closed else path.points
+        seg = np.hstack((pts[:-1], pts[1:]))
+        seg = seg[np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]) > 0]
+        name = CATEGORY.get(path.feature.value.lower(), path.feature.value)
+        segs.append(seg)
+        widths.extend([path.width] * len(seg))
+        cats.extend([name] * len(seg))
+    segments = np.vstack(segs) if segs else np.zeros((0, 4))
+    return Extrusions(plan.index, plan.z, segments, np.array(widths), tuple(cats),
+                      np.zeros((0, 4)))
+

@@ -18,7 +18,7 @@ from shapely import affinity
 from frep.shape import Shape
 from slicer.raster.hatch import LayerScan, scan_layer
 from slicer.raster.placement import LayerPlan
-from slicer.sample.layers import section
+from slicer.sample.section import section
 from slicer.settings.raster import CliSettings, Scan
 
 __all__ = ["CliResult", "UNITS", "write_cli"]

@@ -3,35 +3,33 @@
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from multiprocessing.connection import Connection
 
-import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import MultiPolygon, Polygon
-from shapely.geometry.polygon import orient
-from shapely.ops import unary_union
-from skimage import measure
+from shapely.geometry import Polygon
 
 from frep.box import Box
-from frep.contours import polygons_of, rings_to_polygons
+from frep.contours import polygons_of
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.sample.adaptive import GridSpec, refine_crossings, sample_adaptive
-from slicer.sample.extent import check_bbox, check_fits, check_size, find_z_range, section_bounds
-from slicer.sample.plane import Sampler, SelfSectioning, lattice, sample_plane
+from slicer.parallel import forked_map
+from slicer.sample.extent import (
+    check_bbox,
+    check_fits,
+    check_size,
+    find_z_range,
+    footprint,
+    section_bounds,
+)
+from slicer.sample.plane import Sampler
+from slicer.sample.section import Section, cut_section
 
-__all__ = ["Layer", "LayerStack", "Placement", "Sampler", "SelfSectioning", "find_z_range",
-           "format_ranges", "lattice", "narrow_features", "narrow_layers", "section", "slice_layers"]
+__all__ = ["Layer", "LayerStack", "LayerStream", "Placement", "format_ranges", "layer_tops",
+           "narrow_features", "slice_layers", "stream_layers"]
 
 Progress = Callable[[int, int], None]
-
-#: Largest deviation (mm) allowed when thinning contour vertices.
-SIMPLIFY = 0.005
 
 
 @dataclass(frozen=True)
@@ -46,6 +44,9 @@ class Layer:
     z: float
     height: float
     regions: tuple[Polygon, ...]
+    #: What cutting a mesh found here (see :class:`~slicer.sample.section.Section`).
+    crossings: int = 0
+    open_hole: bool = False
 
 
 @dataclass(frozen=True)
@@ -69,136 +70,19 @@ class LayerStack:
         return self.layers[-1].z if self.layers else 0.0
 
 
-def _border_error(z: float) -> SlicingError:
-    return SlicingError(
-        f"the solid reaches its bounding box at z = {z:.3f} mm: give the model a "
-        "larger bounding box (Shape.bounded)")
+@dataclass(frozen=True)
+class LayerStream:
+    """Layers to come: how many, where the model sits, and the layers themselves.
 
-
-def _check_border(vals: np.ndarray, z: float) -> None:
-    border = np.concatenate((vals[0], vals[-1], vals[:, 0], vals[:, -1]))
-    if np.any(border >= 0):
-        raise _border_error(z)
-
-
-def _dense_rings(shape: Shape, grid: GridSpec, vals: np.ndarray) -> list[np.ndarray]:
-    """scikit-image rings over the whole lattice, crossings refined along their edges."""
-    # scikit-image counts a sample equal to the level as outside; FRep counts it inside.
-    tiny = np.where(vals == 0, np.finfo(np.float64).tiny, vals)
-    found = [c for c in measure.find_contours(tiny, 0.0, fully_connected="high") if len(c) >= 4]
-    if not found:
-        return []
-    rc = np.concatenate(found)
-    r, c = rc[:, 0], rc[:, 1]
-    fr, fc = np.floor(r), np.floor(c)
-    horiz = (r == fr) & (c != fc)
-    vert = (c == fc) & (r != fr)
-    on = horiz | vert
-    i = fc[on].astype(np.int64)
-    j = fr[on].astype(np.int64)
-    h = horiz[on]
-    edge = 2 * (j * grid.nx + i) + np.where(h, 0, 1)
-    v0 = vals[j, i]
-    v1 = np.where(h, vals[j, np.minimum(i + 1, grid.nx - 1)], vals[np.minimum(j + 1, grid.ny - 1), i])
-    xy = np.column_stack((grid.x(c), grid.y(r)))  # vertices on samples stay put
-    xy[on] = refine_crossings(shape.tape, grid, edge, v0, v1)
-    return np.split(xy, np.cumsum([len(f) for f in found])[:-1])
-
-
-def _canonical(ring: np.ndarray) -> np.ndarray:
-    """The ring without repeated points, starting at its lowest-leftmost vertex.
-
-    Simplification depends on where a ring starts; a fixed start makes both
-    samplers' polygons identical, not merely close.
+    ``layers`` yields each :class:`Layer` (bed coordinates) in order as soon
+    as it is sampled; it is iterated once. ``bounds`` is the model's footprint
+    on the bed (xmin, ymin, xmax, ymax), known before any layer is sampled.
     """
-    pts = ring[:-1] if len(ring) > 1 and np.array_equal(ring[0], ring[-1]) else ring
-    while len(pts) > 3:
-        keep = np.any(pts != np.roll(pts, 1, axis=0), axis=1)
-        pts = pts[keep]
-        # Zero-width spikes (out and back along a row of samples exactly on the
-        # surface) carry no area; drop their tips.
-        tip = np.all(np.roll(pts, 1, axis=0) == np.roll(pts, -1, axis=0), axis=1)
-        if len(pts) <= 3 or not tip.any():
-            break
-        pts = pts[~tip]
-    if len(pts) == 0:
-        return ring[:1]
-    k = int(np.lexsort((pts[:, 1], pts[:, 0]))[0])
-    pts = np.roll(pts, -k, axis=0)
-    return np.vstack((pts, pts[:1]))
 
-
-def section(shape: Shape, bbox: Box, z: float, pitch: float, *,
-            sampler: Sampler = "adaptive", subpitch: bool = True) -> list[Polygon]:
-    """The model's section at height ``z`` (model coordinates) as oriented polygons.
-
-    Both samplers give the same contours: marching squares on the lattice of
-    multiples of ``pitch``, crossings refined to 1% of the pitch along cell edges.
-    The adaptive sampler with ``subpitch`` also keeps features thinner than the
-    pitch that fall between samples (found by intervals, contoured finer).
-    A :class:`SelfSectioning` shape (a mesh) is cut exactly instead, and only
-    thinned to the same tolerance.
-    """
-    tol = min(SIMPLIFY, pitch / 4)
-    if isinstance(shape, SelfSectioning):
-        exact = shape.section_polygons(z)
-        return _thin(exact, tol)
-    grid = lattice(bbox, z, pitch)
-    add: tuple[Polygon, ...] = ()
-    cut: tuple[Polygon, ...] = ()
-    if sampler == "dense":
-        vals, _, _ = sample_plane(shape, bbox, z, pitch)
-        _check_border(vals, z)
-        rings = _dense_rings(shape, grid, vals)
-    elif sampler == "adaptive":
-        plane = sample_adaptive(shape.tape, grid, subpitch=subpitch)
-        if plane.border_inside:
-            raise _border_error(z)
-        rings, add, cut = plane.rings, plane.add, plane.cut
-    else:
-        raise ValueError(f"unknown sampler {sampler!r}")
-    polys = rings_to_polygons([c for c in map(_canonical, rings) if len(c) >= 4])
-    if add or cut:
-        polys = _merge_subpitch(polys, add, cut, pitch)
-    # Drop the vertices that marching squares leaves every half pitch on
-    # smooth curves; the tolerance is far below what a nozzle resolves.
-    return _thin(polys, tol)
-
-
-def _thin(polys: list[Polygon], tol: float) -> list[Polygon]:
-    """Polygons with vertices closer than ``tol`` to their neighbours' chord removed.
-
-    Plain Douglas-Peucker on all polygons at once is several times faster than the
-    topology-preserving kind; the few it makes invalid (a ring pinched shut or
-    crossing a hole) are redone the careful way.
-    """
-    if not polys:
-        return []
-    fast = shapely.simplify(np.asarray(polys, dtype=object), tol, preserve_topology=False)
-    ok = shapely.is_valid(fast) & ~shapely.is_empty(fast)
-    out = []
-    for p, q, good in zip(polys, fast, ok, strict=True):
-        out.extend(polygons_of(q if good else p.simplify(tol)))
-    return [q for q in out if q.area > 0]
-
-
-def _merge_subpitch(polys: list[Polygon], add: tuple[Polygon, ...], cut: tuple[Polygon, ...],
-                    pitch: float) -> list[Polygon]:
-    """Add (cut) the sub-pitch pieces that the lattice contours do not already hold.
-
-    Slivers between a curved surface and its chords are not features: pieces
-    whose area outside the lattice polygons is below a tenth of a cell are dropped.
-    """
-    base = unary_union(polys) if polys else MultiPolygon()
-    small = 0.1 * pitch * pitch
-    grow = [g for p in polygons_of(unary_union(list(add)).difference(base))
-            for g in [p] if g.area > small]
-    hollow = [g for p in polygons_of(unary_union(list(cut)).intersection(base))
-              for g in [p] if g.area > small]
-    if not grow and not hollow:
-        return polys
-    merged = unary_union([base, *grow]).difference(unary_union(hollow) if hollow else MultiPolygon())
-    return [orient(p, sign=1.0) for p in polygons_of(merged)]
+    count: int
+    placement: Placement
+    bounds: tuple[float, float, float, float]
+    layers: Iterator[Layer]
 
 
 def narrow_features(polys: list[Polygon], width: float) -> list[Polygon]:
@@ -233,18 +117,15 @@ def format_ranges(indices: list[int]) -> str:
     return ", ".join(out)
 
 
-def narrow_layers(stack: LayerStack, width: float) -> dict[int, list[Polygon]]:
-    """Per layer index, the regions narrower than ``width`` (layers without any omitted)."""
-    found = {layer.index: narrow_features(list(layer.regions), width) for layer in stack.layers}
-    return {k: v for k, v in found.items() if v}
+def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
+                  bed: tuple[float, float, float], keep_position: bool = False,
+                  sampler: Sampler = "adaptive", workers: int | None = None,
+                  first_layer_height: float | None = None) -> LayerStream:
+    """Sample ``shape`` layer by layer onto the bed, each layer as soon as it is made.
 
-
-def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
-                 bed: tuple[float, float, float], keep_position: bool = False,
-                 progress: Progress | None = None, sampler: Sampler = "adaptive",
-                 workers: int | None = None,
-                 first_layer_height: float | None = None) -> LayerStack:
-    """Sample ``shape`` layer by layer into a :class:`LayerStack` on the bed.
+    The z range, the footprint and so the placement and the bed checks are
+    settled before this returns; layers are then sampled as the stream is
+    read, ``workers`` processes at a time.
 
     Parameters
     ----------
@@ -255,10 +136,8 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     bed : (3,) float
         Build volume ``(x, y, z)`` in mm, origin at the bed's front-left corner.
     keep_position : bool
-        Keep the model's coordinates instead of centring it on the bed and
-        dropping it to z = 0.
-    progress : callable(done, total), optional
-        Called after each layer, in layer order.
+        Keep the model's coordinates instead of centring its footprint on the
+        bed and dropping it to z = 0.
     sampler : {"adaptive", "dense"}
         How each plane is sampled (same contours; adaptive is much faster).
     workers : int, optional
@@ -270,21 +149,49 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     st = _stacking(shape, layer_height=layer_height, pitch=pitch, bed=bed,
                    keep_position=keep_position, sampler=sampler,
                    first_layer_height=first_layer_height)
-    tops, heights = st.tops, st.heights
-    raw: list[list[Polygon]] = []
-    for polys in _sections(shape, st.bbox, st.zs, pitch, sampler, workers):
-        raw.append(polys)
-        if progress is not None:
-            progress(len(raw), len(tops))
-    offset = _placement(raw, bed, keep_position, st.base)
-    layers = tuple(
-        Layer(i, tops[i], heights[i],
-              tuple(affinity.translate(p, offset[0], offset[1]) for p in polys))
-        for i, polys in enumerate(raw)
-    )
-    bounds = section_bounds([p for layer in layers for p in layer.regions])
+    fx0, fy0, fx1, fy1 = footprint(shape, pitch, layer_height, sampler)
+    if keep_position:
+        offset = (0.0, 0.0, -st.base)
+    else:
+        offset = (bed[0] / 2 - (fx0 + fx1) / 2, bed[1] / 2 - (fy0 + fy1) / 2, -st.base)
+    bounds = (fx0 + offset[0], fy0 + offset[1], fx1 + offset[0], fy1 + offset[1])
     check_fits(bounds, bed)
-    return LayerStack(layers, Placement(offset), bounds)
+
+    def layers() -> Iterator[Layer]:
+        sections = _sections(shape, st.bbox, st.zs, pitch, sampler, workers)
+        try:
+            for i, cut in enumerate(sections):
+                placed = tuple(affinity.translate(p, offset[0], offset[1]) for p in cut.polygons)
+                if placed:
+                    check_fits(section_bounds(list(placed)), bed)
+                yield Layer(i, st.tops[i], st.heights[i], placed, cut.crossings, cut.open_hole)
+        finally:
+            sections.close()  # stops the sampling processes if the reader gives up
+
+    return LayerStream(len(st.tops), Placement(offset), bounds, layers())
+
+
+def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
+                 bed: tuple[float, float, float], keep_position: bool = False,
+                 progress: Progress | None = None, sampler: Sampler = "adaptive",
+                 workers: int | None = None,
+                 first_layer_height: float | None = None) -> LayerStack:
+    """Every layer of :func:`stream_layers`, collected into a :class:`LayerStack`.
+
+    Parameters are as for :func:`stream_layers`; ``progress(done, total)`` is
+    called after each layer, in layer order. ``bounds`` of the stack are those
+    of the sampled regions.
+    """
+    stream = stream_layers(shape, layer_height=layer_height, pitch=pitch, bed=bed,
+                           keep_position=keep_position, sampler=sampler, workers=workers,
+                           first_layer_height=first_layer_height)
+    layers: list[Layer] = []
+    for layer in stream.layers:
+        layers.append(layer)
+        if progress is not None:
+            progress(len(layers), stream.count)
+    bounds = section_bounds([p for layer in layers for p in layer.regions])
+    return LayerStack(tuple(layers), stream.placement, bounds)
 
 
 @dataclass(frozen=True)
@@ -335,61 +242,21 @@ def layer_tops(height: float, layer_height: float,
 
 
 def _sections(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,
-              workers: int | None) -> Iterator[list[Polygon]]:
-    """Sections at ``zs`` in layer order, ``workers`` processes at a time.
+              workers: int | None) -> Iterator[Section]:
+    """Sections at ``zs`` in layer order, made by forked processes ahead of the reader.
 
-    Worker ``k`` takes layers ``k, k + n, ...`` and streams each section back as
-    WKB through a pipe, which blocks when full: memory stays bounded by a few
-    layers. Processes are forked (the model, possibly holding Python callables,
-    is inherited, not pickled); without fork, layers are sampled serially.
+    The model (possibly holding Python callables) is compiled once, then
+    inherited by the processes; each section comes back as WKB.
     """
-    n = workers if workers is not None else min(2, os.cpu_count() or 1)
     _ = shape.tape  # compile once, before forking
-    if n <= 1 or len(zs) < 2 * n or "fork" not in mp.get_all_start_methods():
-        for z in zs:
-            yield section(shape, bbox, z, pitch, sampler=sampler)
-        return
-    ctx = mp.get_context("fork")
-    conns, procs = [], []
-    for k in range(n):
-        recv, send = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=_worker, args=(shape, bbox, zs[k::n], pitch, sampler, send),
-                           daemon=True)
-        proc.start()
-        send.close()
-        conns.append(recv)
-        procs.append(proc)
-    try:
-        for i in range(len(zs)):
-            kind, payload = conns[i % n].recv()
-            if kind == "error":
-                raise payload
-            yield [shapely.from_wkb(w) for w in payload]
-    finally:
-        for proc in procs:
-            if proc.is_alive():
-                proc.terminate()
-            proc.join()
-        for c in conns:
-            c.close()
+    return forked_map(lambda z: cut_section(shape, bbox, z, pitch, sampler=sampler), zs,
+                      workers=workers, encode=_encode, decode=_decode)
 
 
-def _worker(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,
-            conn: Connection) -> None:
-    """Body of a forked sampling process: one message per layer, or the error."""
-    try:
-        for z in zs:
-            conn.send(("ok", [p.wkb for p in section(shape, bbox, z, pitch, sampler=sampler)]))
-    except Exception as exc:  # noqa: BLE001 - any failure goes back to the parent
-        conn.send(("error", exc))
-    finally:
-        conn.close()
+def _encode(cut: Section) -> tuple[list[bytes], int, bool]:
+    return [p.wkb for p in cut.polygons], cut.crossings, cut.open_hole
 
 
-def _placement(raw: list[list[Polygon]], bed: tuple[float, float, float], keep: bool,
-               base: float) -> tuple[float, float, float]:
-    if keep:
-        return (0.0, 0.0, -base)
-    b = section_bounds([p for polys in raw for p in polys])
-    return (bed[0] / 2 - (b[0] + b[2]) / 2, bed[1] / 2 - (b[1] + b[3]) / 2, -base)
-
+def _decode(data: tuple[list[bytes], int, bool]) -> Section:
+    wkbs, crossings, open_hole = data
+    return Section([shapely.from_wkb(w) for w in wkbs], crossings, open_hole)

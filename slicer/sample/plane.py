@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import math
-from typing import Literal, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
-from shapely.geometry import Polygon
 
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
@@ -32,12 +31,18 @@ ROW_POINTS = 1 << 18
 class SelfSectioning(Protocol):
     """A shape that cuts itself exactly (a mesh) instead of being sampled.
 
-    Its ``bbox`` is its exact extent; ``section_polygons(z)`` gives the section
-    at height ``z`` (model coordinates) as polygons, outer rings CCW.
+    Its ``bbox`` is its exact extent; ``section_at(z)`` gives the section at
+    height ``z`` (model coordinates): ``polygons`` (outer rings CCW) and
+    ``crossings`` (rings that cross: the shape self-intersects there);
+    ``open_at(z)`` says whether the plane crosses a hole left open.
     """
 
-    def section_polygons(self, z: float) -> list[Polygon]:
-        """The exact section at ``z``."""
+    def section_at(self, z: float) -> Any:
+        """The exact section at ``z``, with ``polygons`` and ``crossings``."""
+        ...
+
+    def open_at(self, z: float) -> bool:
+        """Whether the plane at ``z`` crosses an opening of the surface."""
         ...
 
 

@@ -15,7 +15,7 @@ from frep.eval_interval import evaluate_interval
 from frep.mesh import MeshShape, from_trimesh
 from frep.periodic import gyroid, lattice
 from frep.shape import Shape
-from slicer.sample.layers import section
+from slicer.sample.section import section
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,9 @@ from frep import jit
 from frep.expr import BinOp, UnOp, X, Y, binary, unary
 from frep.shape import Shape
 from slicer.sample.adaptive import GridSpec, link_rings, refine_crossings, sample_adaptive
-from slicer.sample.layers import lattice, narrow_features, section, slice_layers
+from slicer.sample.layers import narrow_features, slice_layers
+from slicer.sample.plane import lattice
+from slicer.sample.section import section
 
 
 @pytest.fixture(autouse=True, scope="module", params=[

@@ -9,7 +9,8 @@ import pytest
 
 import frep
 from slicer.errors import SlicingError
-from slicer.sample.layers import section, slice_layers
+from slicer.sample.layers import slice_layers
+from slicer.sample.section import section
 
 BED = (250.0, 210.0, 210.0)
 

@@ -15,8 +15,8 @@ import trimesh
 from frep.errors import FrepError
 from frep.mesh import MeshError, MeshShape, load_mesh
 from slicer.cli.models import ModelError, load_model
+from slicer.pipeline import slice_notes
 from slicer.sample.layers import slice_layers
-from slicer.sample.notes import affected_layers
 from tests.gcode_reader import read_gcode
 
 BED = (250.0, 210.0, 210.0)
@@ -104,9 +104,12 @@ def test_large_hole_is_reported_with_the_layers_it_affects(tmp_path, caplog):
     assert -5 < lo < -3 and 3 < hi < 5  # the opening's rim: x = 9 on a radius-10 ball
     assert "open.stl: 1 holes could not be filled" in caplog.text
     stack = slice_layers(shape, layer_height=0.5, pitch=0.05, bed=BED, workers=1)
-    layers = affected_layers(shape, stack)
+    layers = [layer.index for layer in stack.layers if layer.open_hole]
     assert layers and all(lo <= stack.layers[i].z - 0.25 - stack.placement.offset[2] <= hi
                           for i in layers)
+    notes = slice_notes(shape, stack.layers, [], 0.45)
+    assert any(n.startswith("open.stl: layers ") and n.endswith("cross holes left open")
+               for n in notes)
     assert len(layers) == pytest.approx((hi - lo) / 0.5, abs=1)
     # The sections there are still closed regions, cut straight across the opening.
     assert all(len(stack.layers[i].regions) == 1 for i in layers)

@@ -16,7 +16,9 @@ from shapely.geometry import MultiPoint, Polygon, box
 import frep
 from frep.mesh import from_trimesh
 from frep.mesh.section import MeshSlicer, chain_segments, close_gaps, cut_segments
-from slicer.sample.layers import find_z_range, section, slice_layers
+from slicer.sample.extent import find_z_range
+from slicer.sample.layers import slice_layers
+from slicer.sample.section import section
 
 BED = (250.0, 210.0, 210.0)
 
@@ -165,8 +167,8 @@ def test_overlapping_shells_are_reported_with_their_layers(tmp_path):
     import trimesh
 
     from frep.mesh import load_mesh
+    from slicer.pipeline import slice_notes
     from slicer.sample.layers import slice_layers
-    from slicer.sample.notes import mesh_notes, self_intersecting_layers
 
     a = trimesh.creation.box((10, 10, 10))
     b = trimesh.creation.box((10, 10, 10))
@@ -175,10 +177,11 @@ def test_overlapping_shells_are_reported_with_their_layers(tmp_path):
     trimesh.util.concatenate([a, b]).export(path)
     shape = load_mesh(path)
     stack = slice_layers(shape, layer_height=0.2, pitch=0.1, bed=(250, 210, 210))
-    crossed = self_intersecting_layers(shape, stack)
+    crossed = [layer.index for layer in stack.layers if layer.crossings]
     # The shells overlap from z = 5 to z = 10 above the bed's lowest point (5 mm up).
     assert crossed == list(range(25, 50))
-    assert any("self-intersecting" in n and "25-49" in n for n in mesh_notes(shape, stack))
+    notes = slice_notes(shape, stack.layers, [], 0.45)
+    assert any("self-intersecting" in n and "25-49" in n for n in notes)
     # The union is printed: two 10 x 10 squares overlapping in a 5 x 5 corner.
     assert sum(p.area for p in stack.layers[30].regions) == pytest.approx(175.0, rel=1e-6)
 
@@ -188,10 +191,9 @@ def test_a_clean_mesh_reports_no_crossings(tmp_path):
 
     from frep.mesh import load_mesh
     from slicer.sample.layers import slice_layers
-    from slicer.sample.notes import self_intersecting_layers
 
     path = tmp_path / "ball.stl"
     trimesh.creation.icosphere(subdivisions=3, radius=8).export(path)
     shape = load_mesh(path)
     stack = slice_layers(shape, layer_height=0.4, pitch=0.1, bed=(250, 210, 210))
-    assert self_intersecting_layers(shape, stack) == []
+    assert not any(layer.crossings for layer in stack.layers)

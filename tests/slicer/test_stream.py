@@ -12,8 +12,7 @@ from slicer.gcode import emit_gcode, stream_gcode
 from slicer.pipeline import stream_program
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.sample.extent import footprint
-from slicer.sample.layers import slice_layers
-from slicer.sample.stream import stream_layers
+from slicer.sample.layers import slice_layers, stream_layers
 from slicer.settings.fdm import apply_overrides, load_profile
 from tests.gcode_reader import read_gcode
 
