@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
@@ -14,7 +13,10 @@ from pathlib import Path
 from frep import gallery
 from frep.errors import FrepError
 from slicer.cli.models import ModelError, hyperfun_options, load_model
+from slicer.cli.options import add_hyperfun_options, add_keep_position, add_profile_options
+from slicer.cli.terminal import ProgressBar
 from slicer.errors import SlicingError
+from slicer.files import write_atomic
 from slicer.gcode import format_duration
 from slicer.pipeline import slice_model
 from slicer.settings.base import ProfileError, builtin_profiles, profile_process, read_profile_data
@@ -25,43 +27,6 @@ __all__ = ["main"]
 #: Errors caused by the user's input: shown in one line, exit status 1.
 USER_ERRORS: tuple[type[Exception], ...] = (ProfileError, SlicingError, ModelError, FrepError,
                                             OSError)
-
-
-class ProgressBar:
-    """A one-line progress bar on a terminal; silent when stderr is not a terminal."""
-
-    def __init__(self, stream=sys.stderr) -> None:  # type: ignore[no-untyped-def]
-        self.stream = stream
-        self.enabled = stream.isatty()
-        self.last = 0.0
-
-    def __call__(self, stage: str, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        if done < total and now - self.last < 0.05:
-            return
-        self.last = now
-        width = 30
-        filled = int(width * done / max(total, 1))
-        self.stream.write(f"\r{stage:>10} [{'#' * filled}{'.' * (width - filled)}] "
-                          f"{done}/{total}")
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file, so no half file is left."""
-    path = path.resolve()
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def cmd_slice(args: argparse.Namespace) -> int:
@@ -86,7 +51,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
     if preview is not None:
         _check_preview(preview, args.preview_layers)
     result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
-                         progress=ProgressBar())
+                         progress=ProgressBar().stage)
     text = result.gcode.text()
     write_atomic(out, text)
     if preview is not None:
@@ -142,7 +107,7 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     stamp = datetime.fromtimestamp(int(epoch), UTC) if epoch.isdigit() else None
     result = slice_raster(shape, profile, out, name=name, keep_position=args.keep_position,
                           antialias=args.antialias, binary=args.binary, timestamp=stamp,
-                          progress=ProgressBar())
+                          progress=ProgressBar().stage)
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(f"{result.summary}, sliced in {time.monotonic() - started:.1f} s")
@@ -176,14 +141,10 @@ def _add_slice(sub: argparse._SubParsersAction) -> None:
                                    "or .zip (PNG stack); resin (msla) profiles .sl1 or .zip.")
     p.add_argument("model", help="gallery:NAME, model.py, model.hf or a mesh "
                                  "(.stl, .obj, .ply, .off, .3mf)")
-    p.add_argument("-p", "--profile", default="prusa-mk3s",
-                   help="built-in profile name or TOML file (default: prusa-mk3s)")
+    add_profile_options(p)
     p.add_argument("-o", "--output", help="output file (default: MODEL.gcode, MODEL.cli for "
                                           "sls, MODEL.sl1 for msla profiles)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a profile setting, e.g. --set infill_density=0.3")
-    p.add_argument("--keep-position", action="store_true",
-                   help="keep the model's coordinates instead of centring it on the bed")
+    add_keep_position(p)
     p.add_argument("--preview", metavar="DIR",
                    help="also draw layer previews (one PNG per layer) into DIR")
     p.add_argument("--preview-layers", default="all", metavar="SPEC",
@@ -195,13 +156,7 @@ def _add_slice(sub: argparse._SubParsersAction) -> None:
                         "coverage instead of 1-bit pixels")
     p.add_argument("--binary", action="store_true",
                    help="CLI output (.cli): binary geometry instead of ASCII")
-    hf = p.add_argument_group("HyperFun models")
-    hf.add_argument("--object", help="object of the .hf file to slice (default: the last)")
-    hf.add_argument("--param", help="the parameter array a, as a1,a2,...")
-    hf.add_argument("--bbox", help="bounding box x0,y0,z0,x1,y1,z1 in model units "
-                                   "(default -10..10 on each axis)")
-    hf.add_argument("--units", type=float, default=1.0,
-                    help="millimetres per model unit (default 1)")
+    add_hyperfun_options(p)
     p.set_defaults(func=cmd_slice)
 
 

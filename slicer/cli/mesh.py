@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +13,7 @@ from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
 from slicer.errors import SlicingError
+from slicer.files import write_atomic
 
 __all__ = ["MeshReport", "add_commands", "export_mesh", "mesh_of"]
 
@@ -126,18 +126,6 @@ def mesh_of(shape: Shape, resolution: float):  # type: ignore[no-untyped-def]
     return mesh
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path = path.resolve()
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -> MeshReport:
     """Mesh ``shape`` at ``resolution`` mm and write a binary STL to ``path`` atomically.
 
@@ -151,7 +139,7 @@ def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -
     out = Path(path)
     if not out.parent.exists():
         raise SlicingError(f"{out}: the output folder does not exist")
-    _write_atomic(out, mesh.export(file_type="stl"))
+    write_atomic(out, mesh.export(file_type="stl"))
     degenerate = int(np.count_nonzero(~mesh.nondegenerate_faces())) if len(mesh.faces) else 0
     components = int(len(mesh.split(only_watertight=False))) if len(mesh.faces) else 0
     b = mesh.bounds

@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 from PIL import Image
 
 from slicer.cli.models import ModelError, load_model
+from slicer.cli.options import add_profile_options
+from slicer.files import atomic_file
 from slicer.gcode.read import Extrusions, read_extrusions
 from slicer.pipeline import slice_model
 from slicer.preview.layers import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec
@@ -31,15 +31,10 @@ def _bounds(layers: list[Extrusions]) -> tuple[float, float, float, float]:
     return x0 - 1, y0 - 1, x1 + 1, y1 + 1
 
 
-def _save_png(img: Image.Image, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        img.save(tmp, format="PNG")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def save_png(img: Image.Image, path: Path) -> None:
+    """Write ``img`` to ``path`` as PNG, whole or not at all."""
+    with atomic_file(path) as f:
+        img.save(f, format="PNG")
 
 
 def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
@@ -91,13 +86,13 @@ def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignor
         if not out.parent.exists():
             raise ModelError(f"{out}: the output folder does not exist")
         img = draw(chosen[0]) if len(chosen) == 1 else contact_sheet([draw(i) for i in chosen])
-        _save_png(img, out)
+        save_png(img, out)
         return [out]
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for i in chosen:
         path = out / f"layer_{i:04d}.png"
-        _save_png(draw(i), path)
+        save_png(draw(i), path)
         written.append(path)
     return written
 
@@ -140,6 +135,5 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                    help="N, A,B,C, A-B, every:N or all (default every:10)")
     p.add_argument("--size", type=int, default=800, help="image height in pixels")
     p.add_argument("--travel", action="store_true", help="draw travel moves too")
-    p.add_argument("-p", "--profile", default="prusa-mk3s", help="profile for models")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    add_profile_options(p, purpose="for models")
     p.set_defaults(func=cmd_preview)

@@ -6,6 +6,7 @@ from collections.abc import Iterator
 
 from printers.host.job import PrintJob
 from slicer.cli.models import load_model
+from slicer.cli.options import DEFAULT_PROFILE
 from slicer.gcode import start_block
 from slicer.pipeline import StageProgress, stream_program
 from slicer.settings.fdm import apply_overrides, load_profile
@@ -24,7 +25,7 @@ def open_model(spec: str, profile_name: str | None, sets: list[str], *,
     the layers above are still being sampled. No G-code file is written.
     ``progress`` gets ``("sampling", done, total)`` as layers are sampled.
     """
-    profile = apply_overrides(load_profile(profile_name or "prusa-mk3s"), sets)
+    profile = apply_overrides(load_profile(profile_name or DEFAULT_PROFILE), sets)
     shape, name = load_model(spec)
 
     # The z range, footprint and bed checks run now; the layers when read.

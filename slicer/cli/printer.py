@@ -26,7 +26,8 @@ from printers.sim.faults import FAULT_GRAMMAR, FaultSpec
 from printers.sim.firmware import FirmwareSettings
 from printers.sim.machine import MachineSettings
 from printers.sim.printer import SimulatedPrinter, SimulatorSettings
-from slicer.cli.terminal import ProgressBar, format_duration
+from slicer.cli.options import add_profile_options
+from slicer.cli.terminal import ProgressBar, clock
 
 __all__ = ["OpenModel", "add_commands"]
 
@@ -73,9 +74,7 @@ def add_commands(subparsers: Any, open_model: OpenModel | None = None) -> None:
     where.add_argument("--resume-from", type=int, metavar="LINE",
                        help="resume at this input line after a disconnect")
     where.add_argument("--resume-layer", type=int, metavar="N", help="resume at layer N")
-    p.add_argument("-p", "--profile", help="printer/material profile (models only)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a profile setting (models only; repeatable)")  # fmt: skip
+    add_profile_options(p, default=None, purpose="models only (default: prusa-mk3s)")
     p.set_defaults(func=functools.partial(run_print, open_model=open_model))
 
     s = subparsers.add_parser(
@@ -194,7 +193,7 @@ def run_print(args: argparse.Namespace, open_model: OpenModel | None = None) -> 
     if result.status is not JobStatus.COMPLETED:
         print(f"print {result.status.value} after {result.lines} lines", file=sys.stderr)
         return EXIT_CANCELLED
-    print(f"printed {result.lines} lines in {format_duration(result.elapsed)} "
+    print(f"printed {result.lines} lines in {clock(result.elapsed)} "
           f"({result.resends} resends)", file=sys.stderr)  # fmt: skip
     return 0
 

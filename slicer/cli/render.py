@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from slicer.cli.models import ModelError, hyperfun_options, load_model
-from slicer.cli.preview import _save_png
+from slicer.cli.options import add_hyperfun_options, add_keep_position, add_profile_options
+from slicer.cli.preview import save_png
 from slicer.preview.render import VIEWS, parse_size, render_shape
 from slicer.settings.fdm import apply_overrides, load_profile
 
@@ -38,7 +39,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                               colour=not args.no_colour)
     except ValueError as exc:  # an empty or unbounded model
         raise ModelError(f"{name}: {exc}") from None
-    _save_png(result.image, out)
+    save_png(result.image, out)
     painted = ", the model's colours" if result.coloured else ""
     print(f"wrote {out} ({width} x {height}, {args.view} view{painted}) in "
           f"{time.monotonic() - started:.1f} s")
@@ -62,12 +63,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-shadows", action="store_true", help="faster, flatter")
     p.add_argument("--no-colour", action="store_true",
                    help="ignore the model's own colours (HyperFun s[1..3]) and paint it orange")
-    p.add_argument("--keep-position", action="store_true",
-                   help="keep the model's own coordinates instead of centring it on the bed")
-    p.add_argument("-p", "--profile", default="prusa-mk3s", help="profile (for the bed size)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--object", help="HyperFun object name")
-    p.add_argument("--param", help="HyperFun parameters a1,a2,...")
-    p.add_argument("--bbox", help="HyperFun bounding box x0,y0,z0,x1,y1,z1 (model units)")
-    p.add_argument("--units", type=float, default=1.0, help="HyperFun mm per model unit")
+    add_keep_position(p)
+    add_profile_options(p, purpose="for the bed size")
+    add_hyperfun_options(p)
     p.set_defaults(func=cmd_render)

@@ -1,22 +1,25 @@
-"""A one-line progress display for a terminal."""
+"""The one-line progress display of every command: slicing stages and the print's state."""
 
 from __future__ import annotations
 
 import shutil
 import sys
+import time
 from typing import TextIO
 
 from printers.host.settings import Progress
 
-__all__ = ["ProgressBar", "format_duration", "render"]
+__all__ = ["ProgressBar", "clock", "render"]
 
 
-def format_duration(seconds: float | None) -> str:
-    """Return ``h:mm:ss`` (or ``--:--`` when unknown).
+def clock(seconds: float | None) -> str:
+    """Return ``h:mm:ss`` (or ``--:--`` when unknown), the compact form for a running job.
+
+    Durations in G-code and in summaries use :func:`slicer.gcode.format_duration`.
 
     Examples
     --------
-    >>> format_duration(3723.4)
+    >>> clock(3723.4)
     '1:02:03'
     """
     if seconds is None:
@@ -36,7 +39,7 @@ def render(progress: Progress, width: int = 100) -> str:
         f"[{bar}] {percent:5.1f}%" if percent is not None else f"[{bar}]",
         f"lines {lines}",
         f"layer {progress.layer}" if progress.layer is not None else "",
-        f"{format_duration(progress.elapsed)} ETA {format_duration(progress.eta)}",
+        f"{clock(progress.elapsed)} ETA {clock(progress.eta)}",
         " ".join(
             f"{t.sensor}:{t.current:.0f}/{t.target:.0f}" if t.target is not None
             else f"{t.sensor}:{t.current:.0f}"
@@ -49,20 +52,45 @@ def render(progress: Progress, width: int = 100) -> str:
 
 
 class ProgressBar:
-    """A progress callback that redraws one line on a terminal stream."""
+    """One progress line redrawn on a terminal stream; silent when the stream is not one.
+
+    Call it with a print's :class:`~printers.host.settings.Progress`, or use
+    :meth:`stage` as the slicer's ``progress(stage, done, total)`` callback.
+    """
 
     def __init__(self, stream: TextIO | None = None) -> None:
         self._stream = stream or sys.stderr
+        self.enabled = self._stream.isatty()
         self._drawn = False
+        self._last = 0.0
 
     def __call__(self, progress: Progress) -> None:
         """Redraw with ``progress``; messages go on a line of their own."""
+        if not self.enabled:
+            return
         width = shutil.get_terminal_size((100, 20)).columns - 1
         if progress.message:
             self._stream.write("\r\x1b[K" + progress.message + "\n")
         self._stream.write("\r\x1b[K" + render(progress, width))
         self._stream.flush()
         self._drawn = True
+
+    def stage(self, stage: str, done: int, total: int) -> None:
+        """Redraw a slicing stage's bar, at most 20 times a second; a finished stage ends
+        its line."""
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if done < total and now - self._last < 0.05:
+            return
+        self._last = now
+        width = 30
+        filled = int(width * done / max(total, 1))
+        self._stream.write(f"\r{stage:>10} [{'#' * filled}{'.' * (width - filled)}] "
+                           f"{done}/{total}")
+        if done >= total:
+            self._stream.write("\n")
+        self._stream.flush()
 
     def close(self) -> None:
         """End the progress line."""

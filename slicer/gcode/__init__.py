@@ -1,4 +1,4 @@
-"""Stage 3, G-code: toolpaths to G-code text (the only writer), travel, arcs, the time estimate and the reader."""
+"""Stage 3, G-code: toolpaths to text (the only writer), travel, arcs, time estimate, reader."""
 
 from slicer.gcode.moves import extrusion_per_mm
 from slicer.gcode.program import (

@@ -8,12 +8,14 @@ import re
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
+from slicer import __version__
 from slicer.gcode.layer import _layer_marks, _timed_layer
 from slicer.gcode.moves import _fan, _Nozzle, _progress, _Writer
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.settings.fdm import Profile
 
-VERSION = "0.2.0"
+#: The version written in every G-code header, from the package metadata.
+VERSION = __version__
 
 
 @dataclass(frozen=True)

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import io
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 from types import TracebackType
 
 import numpy as np
 from PIL import Image
+
+from slicer.files import atomic_file
 
 __all__ = ["ZipWriter", "png_bytes"]
 
@@ -49,11 +49,8 @@ class ZipWriter:
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path).resolve()
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp",
-                                   dir=self.path.parent)
-        os.close(fd)
-        self.tmp = Path(tmp)
-        self.zip = zipfile.ZipFile(self.tmp, "w")
+        self._file = atomic_file(self.path)
+        self.zip = zipfile.ZipFile(self._file.__enter__(), "w")
 
     def add(self, name: str, data: bytes | str, *, compress: bool | None = None) -> None:
         """Add the entry ``name``; ``compress`` defaults to False for ``.png``, else True."""
@@ -73,7 +70,8 @@ class ZipWriter:
                  tb: TracebackType | None) -> None:
         try:
             self.zip.close()
-            if kind is None:
-                os.replace(self.tmp, self.path)
-        finally:
-            self.tmp.unlink(missing_ok=True)
+        except BaseException as err:
+            self._file.__exit__(type(err), err, err.__traceback__)
+            raise
+        # The archive replaces the target only if it was built without an error.
+        self._file.__exit__(kind, exc, tb)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import datetime as dt
-import os
 import shutil
 import struct
 import tempfile
@@ -16,6 +15,7 @@ import numpy as np
 from shapely import affinity
 
 from frep.shape import Shape
+from slicer.files import atomic_file
 from slicer.raster.hatch import LayerScan, scan_layer
 from slicer.raster.placement import LayerPlan
 from slicer.sample.section import section
@@ -148,7 +148,9 @@ def write_cli(shape: Shape, plan: LayerPlan, out: Path, *, scan: Scan, cli: CliS
         else:
             dims = (0.0, 0.0, 0.0, 0.0, 0.0, plan.z_top[-1])
         spool.seek(0)
-        _write_atomic(out, _header(binary, cli.label, date, dims, plan.count), spool)
+        with atomic_file(out) as f:
+            f.write(_header(binary, cli.label, date, dims, plan.count))
+            shutil.copyfileobj(spool, f)
     return CliResult(plan.count, geo.polylines, geo.hatches, geo.contour_mm, geo.hatch_mm)
 
 
@@ -164,16 +166,3 @@ def _emit(geo: _Geometry, layer: LayerScan, scan: Scan) -> None:
             geo.polyline(ring, direction)
     if not scan.hatch_first:
         geo.hatch(layer.hatches)
-
-
-def _write_atomic(out: Path, header: bytes, body: IO[bytes]) -> None:
-    path = Path(out).resolve()
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(header)
-            shutil.copyfileobj(body, f)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

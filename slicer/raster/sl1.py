@@ -13,6 +13,7 @@ from PIL import Image
 from skimage import measure
 
 from frep.shape import Shape
+from slicer import __version__
 from slicer.raster.archive import ZipWriter, png_bytes
 from slicer.raster.bitmap import Grid, Rasterizer, RasterStats
 from slicer.raster.placement import LayerPlan
@@ -29,7 +30,7 @@ THUMBNAILS = ((400, 400), (800, 480))
 #: Colour of the solid in thumbnails (resin orange).
 RESIN = np.array([255, 140, 20], dtype=np.float64)
 
-VERSION = "frepslice-0.1.0"
+VERSION = f"frepslice-{__version__}"
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ from typing import Any
 #: The processes a profile can be for: filament, powder bed, resin.
 PROCESSES = ("fdm", "sls", "msla")
 
-__all__ = ["PROCESSES", "ProfileError", "build_profile", "build_section", "builtin_profiles", "check_value", "override",
-           "parse_overrides", "profile_process", "read_profile_data", "section_values",
-           "setting"]
+__all__ = ["PROCESSES", "ProfileError", "build_profile", "build_section", "builtin_profiles",
+           "check_value", "override", "parse_overrides", "profile_process", "read_profile_data",
+           "section_values", "setting"]
 
 
 class ProfileError(Exception):
@@ -41,7 +41,8 @@ def check_value(where: str, f: dataclasses.Field, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ProfileError(f"{where}: expected an integer (got {value!r})")
     elif kind is float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        if (isinstance(value, bool) or not isinstance(value, int | float)
+                or not math.isfinite(value)):
             raise ProfileError(f"{where}: expected a number (got {value!r})")
         value = float(value)
     elif kind is str and not isinstance(value, str):

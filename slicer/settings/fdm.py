@@ -68,7 +68,8 @@ class Temperatures:
     """Nozzle and bed temperatures in degrees Celsius."""
 
     nozzle: float = setting(210.0, "nozzle temperature", lo=0, hi=450)
-    nozzle_first_layer: float = setting(215.0, "nozzle temperature on the first layer", lo=0, hi=450)
+    nozzle_first_layer: float = setting(215.0, "nozzle temperature on the first layer", lo=0,
+                                        hi=450)
     bed: float = setting(60.0, "bed temperature", lo=0, hi=150)
     bed_first_layer: float = setting(60.0, "bed temperature on the first layer", lo=0, hi=150)
 
@@ -101,7 +102,8 @@ class Process:
     fill_gaps: bool = setting(True, "fill gaps between perimeters with lines of the gap's width")
     overhangs: bool = setting(True, "print walls over air (bead centre outside the layer below) "
                          "as overhang perimeters, at bridge speed with the bridge fan")
-    min_line_width: float = setting(0.2, "narrowest thin-wall or gap-fill line, mm", lo=0.01, hi=5.0)
+    min_line_width: float = setting(0.2, "narrowest thin-wall or gap-fill line, mm", lo=0.01,
+                                    hi=5.0)
     infill_pattern: str = setting("rectilinear", "sparse infill pattern",
                              choices=("rectilinear", "grid", "triangles", "honeycomb",
                                       "concentric", "gyroid"))

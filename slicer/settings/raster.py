@@ -15,7 +15,7 @@ from slicer.settings.base import (
     setting,
 )
 
-__all__ = ["CliSettings", "Display", "Layers", "Machine", "Material", "RasterProfile", "Scan",
+__all__ = ["CliSettings", "Display", "Layers", "BuildMachine", "Material", "RasterProfile", "Scan",
            "apply_raster_overrides", "load_raster_profile", "profile_process"]
 
 #: Processes this package slices for.
@@ -23,12 +23,14 @@ RASTER_PROCESSES = ("sls", "msla")
 
 
 @dataclass(frozen=True)
-class Machine:
+class BuildMachine:
     """The build area and the largest image the machine (or its software) takes."""
 
     name: str = setting("generic", "machine name shown in outputs")
-    build_x: float = setting(200.0, "build area in x, mm (msla: from the display)", above=0, hi=2000)
-    build_y: float = setting(200.0, "build area in y, mm (msla: from the display)", above=0, hi=2000)
+    build_x: float = setting(200.0, "build area in x, mm (msla: from the display)", above=0,
+                             hi=2000)
+    build_y: float = setting(200.0, "build area in y, mm (msla: from the display)", above=0,
+                             hi=2000)
     max_z: float = setting(200.0, "build height, mm", above=0, hi=2000)
     max_image_px: int = setting(16384, "largest image side in pixels", lo=16, hi=65536)
 
@@ -77,7 +79,8 @@ class Display:
 
     printer_model: str = setting("SL1S", "printerModel the firmware checks")
     printer_variant: str = setting("", "printerVariant (a mismatch only warns)")
-    printer_profile: str = setting("Original Prusa SL1S SPEED", "printerProfile written to config.ini")
+    printer_profile: str = setting("Original Prusa SL1S SPEED",
+                                   "printerProfile written to config.ini")
     pixels_x: int = setting(2560, "display pixels along the printer's x axis", lo=16, hi=65536)
     pixels_y: int = setting(1620, "display pixels along the printer's y axis", lo=16, hi=65536)
     orientation: str = setting("portrait", "image orientation; portrait: printer x runs down the "
@@ -100,8 +103,8 @@ class Material:
 
 
 _SECTIONS: dict[str, dict[str, type]] = {
-    "sls": {"machine": Machine, "layers": Layers, "scan": Scan, "cli": CliSettings},
-    "msla": {"machine": Machine, "layers": Layers, "display": Display, "material": Material},
+    "sls": {"machine": BuildMachine, "layers": Layers, "scan": Scan, "cli": CliSettings},
+    "msla": {"machine": BuildMachine, "layers": Layers, "display": Display, "material": Material},
 }
 
 
@@ -112,7 +115,7 @@ class RasterProfile:
     name: str = "generic"
     process: str = "sls"
     source: str = "<defaults>"
-    machine: Machine = field(default_factory=Machine)
+    machine: BuildMachine = field(default_factory=BuildMachine)
     layers: Layers = field(default_factory=Layers)
     scan: Scan = field(default_factory=Scan)
     cli: CliSettings = field(default_factory=CliSettings)
@@ -136,7 +139,7 @@ def _validate(p: RasterProfile, source: str) -> RasterProfile:
     if p.process == "msla":
         m = p.machine
         for key in ("build_x", "build_y"):
-            if getattr(m, key) != getattr(Machine(), key):
+            if getattr(m, key) != getattr(BuildMachine(), key):
                 raise ProfileError(f"{source} [machine] {key}: a resin printer's build area "
                                    "is its display ([display] pixels_x, pixels_y)")
         for key in ("pixels_x", "pixels_y"):
