@@ -14,20 +14,20 @@ import numpy as np
 
 from frep import jit
 from frep.interval_ops import (  # the kernels, one per op
-    _INF,
-    _UNARY,
+    INF,
+    UNARY_BOUNDS,
+    Arr,
     Interval,
-    _any_nan,
-    _Arr,
-    _atan2,
-    _compare,
-    _div,
-    _mod,
-    _mul,
-    _or,
-    _pow,
-    _r_func,
-    _unbounded,
+    any_nan,
+    either_flag,
+    interval_atan2,
+    interval_compare,
+    interval_div,
+    interval_mod,
+    interval_mul,
+    interval_pow,
+    interval_r_func,
+    is_unbounded,
 )
 from frep.tape import Tape
 
@@ -85,8 +85,8 @@ def _plan(tape: Tape) -> tuple[tuple[int, ...], tuple[float | None, ...]]:
     return tuple(last), tuple(expo)
 
 
-def evaluate_interval(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
-                      zlo: _Arr, zhi: _Arr) -> tuple[_Arr, _Arr]:
+def evaluate_interval(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr,
+                      zlo: Arr, zhi: Arr) -> tuple[Arr, Arr]:
     """Bounds of the field over boxes ``[xlo, xhi] x [ylo, yhi] x [zlo, zhi]``.
 
     Parameters
@@ -118,13 +118,13 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _
     bad = ~np.isfinite(lo) | ~np.isfinite(hi)
     if nan is not None:
         bad = bad | np.broadcast_to(nan, n)
-    lo = np.where(bad, np.minimum(np.where(np.isnan(lo), -_INF, lo), -1.0), lo)
-    hi = np.where(np.isnan(hi), _INF, hi)
+    lo = np.where(bad, np.minimum(np.where(np.isnan(lo), -INF, lo), -1.0), lo)
+    hi = np.where(np.isnan(hi), INF, hi)
     return lo, hi
 
 
-def interval_sign(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr,
-                  zlo: _Arr, zhi: _Arr) -> _Arr:
+def interval_sign(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr,
+                  zlo: Arr, zhi: Arr) -> Arr:
     """Per box: 1 if proven inside (f >= 0 everywhere), -1 if proven outside, 0 if unknown.
 
     Returns
@@ -135,8 +135,8 @@ def interval_sign(tape: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr,
     return np.where(lo >= 0, 1, np.where(hi < 0, -1, 0)).astype(np.int8)
 
 
-def _run(prog: Tape | IntervalProgram, xlo: _Arr, xhi: _Arr, ylo: _Arr, yhi: _Arr, zlo: _Arr,
-         zhi: _Arr) -> Interval:
+def _run(prog: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, zlo: Arr,
+         zhi: Arr) -> Interval:
     if not isinstance(prog, IntervalProgram):
         prog = prepare(prog)
     tape, last, expo, unb = prog.tape, prog.last, prog.expo, prog.unbounded
@@ -162,10 +162,10 @@ def _step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[
     if op == "var":
         lo, hi = coords[int(ins.value)]
         return lo, hi, None
-    if op in _UNARY:
+    if op in UNARY_BOUNDS:
         al, ah, an = slots[args[0]]
-        lo, hi, nan = _UNARY[op](al, ah)
-        return lo, hi, _any_nan(an, nan)
+        lo, hi, nan = UNARY_BOUNDS[op](al, ah)
+        return lo, hi, any_nan(an, nan)
     if op == "select":
         (cl, ch, cn), (al, ah, an), (bl, bh, bn) = (slots[a] for a in args)
         # NaN != 0 is true: a NaN condition picks the first branch.
@@ -175,33 +175,33 @@ def _step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[
             take_b = take_b & ~cn
         lo = np.where(take_a, al, np.where(take_b, bl, np.minimum(al, bl)))
         hi = np.where(take_a, ah, np.where(take_b, bh, np.maximum(ah, bh)))
-        return lo, hi, _any_nan(an, bn)
+        return lo, hi, any_nan(an, bn)
     if op == "extern":
         fn = ins.fn
         assert fn is not None
         if fn.bounds is None:
             shape = np.broadcast(*(slots[a][0] for a in args)).shape
-            return np.full(shape, -_INF), np.full(shape, _INF), None
+            return np.full(shape, -INF), np.full(shape, INF), None
         lo, hi = _extern_bounds(fn.bounds, [slots[a] for a in args])
-        return lo, hi, _any_nan(*(slots[a][2] for a in args))
+        return lo, hi, any_nan(*(slots[a][2] for a in args))
     (al, ah, an), (bl, bh, bn) = slots[args[0]], slots[args[1]]
-    nan = _any_nan(an, bn)
+    nan = any_nan(an, bn)
     if op in ("lt", "le", "gt", "ge", "eq", "ne"):
-        lo, hi = _compare(op, al, ah, bl, bh)
+        lo, hi = interval_compare(op, al, ah, bl, bh)
         if nan is not None:  # NaN compares false (ne: true): anything in [0, 1]
             lo, hi = np.where(nan, 0.0, lo), np.where(nan, 1.0, hi)
         return lo, hi, None
     if unb[args[0]] or unb[args[1]]:
-        inf_in = _unbounded(al, ah) | _unbounded(bl, bh)
+        inf_in = is_unbounded(al, ah) | is_unbounded(bl, bh)
     else:
         inf_in = None
     if op == "add":
-        return al + bl, ah + bh, _or(nan, inf_in)
+        return al + bl, ah + bh, either_flag(nan, inf_in)
     if op == "sub":
-        return al - bh, ah - bl, _or(nan, inf_in)
+        return al - bh, ah - bl, either_flag(nan, inf_in)
     if op == "mul":
-        lo, hi = _mul(al, ah, bl, bh)
-        return lo, hi, _or(nan, inf_in)
+        lo, hi = interval_mul(al, ah, bl, bh)
+        return lo, hi, either_flag(nan, inf_in)
     if op == "min":
         return np.minimum(al, bl), np.minimum(ah, bh), nan
     if op == "max":
@@ -210,24 +210,24 @@ def _step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[
         alpha = ins.value
         if not -1.0 < alpha <= 1.0:  # outside the monotone family: know nothing
             shape = np.broadcast(al, bl).shape
-            return np.full(shape, -_INF), np.full(shape, _INF), None
-        lo, hi = _r_func(op == "r_union", alpha, al, ah, bl, bh)
-        return lo, hi, _or(nan, inf_in)
+            return np.full(shape, -INF), np.full(shape, INF), None
+        lo, hi = interval_r_func(op == "r_union", alpha, al, ah, bl, bh)
+        return lo, hi, either_flag(nan, inf_in)
     if op == "div":
-        lo, hi, dn = _div(al, ah, bl, bh)
+        lo, hi, dn = interval_div(al, ah, bl, bh)
     elif op == "pow":
-        lo, hi, dn = _pow(al, ah, bl, bh, expo[i])
+        lo, hi, dn = interval_pow(al, ah, bl, bh, expo[i])
     elif op == "mod":
-        lo, hi, dn = _mod(al, ah, bl, bh)
+        lo, hi, dn = interval_mod(al, ah, bl, bh)
     elif op == "atan2":
-        lo, hi, dn = _atan2(al, ah, bl, bh)
+        lo, hi, dn = interval_atan2(al, ah, bl, bh)
     else:
         raise ValueError(f"unknown opcode {op!r}")
-    return lo, hi, _any_nan(nan, dn, inf_in)
+    return lo, hi, any_nan(nan, dn, inf_in)
 
 
 def _extern_bounds(bounds: Callable[..., tuple[float, float]],
-                   args: list[Interval]) -> tuple[_Arr, _Arr]:
+                   args: list[Interval]) -> tuple[Arr, Arr]:
     """An extern's ``bounds`` over every box: vectorised if it accepts arrays, else per box."""
     shape = np.broadcast(*(np.asarray(a[0]) for a in args),
                          *(np.asarray(a[1]) for a in args)).shape

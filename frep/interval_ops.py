@@ -11,11 +11,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-_Arr = np.ndarray
+Arr = np.ndarray
 #: ``(lo, hi, maybe_nan)``; ``maybe_nan`` is None when no point can be NaN.
-Interval = tuple[_Arr, _Arr, "_Arr | None"]
+Interval = tuple[Arr, Arr, "Arr | None"]
 
-_INF = np.inf
+INF = np.inf
 _PI = math.pi
 _TWO_PI = 2 * math.pi
 # Absolute slack per unit of operand magnitude for formulas evaluated with
@@ -23,12 +23,13 @@ _TWO_PI = 2 * math.pi
 _REL = 8 * np.finfo(np.float64).eps
 
 
-def _widen(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr]:
+def _widen(lo: Arr, hi: Arr) -> tuple[Arr, Arr]:
     # libm functions are faithfully but not monotonically rounded: one ulp out.
-    return np.nextafter(lo, -_INF), np.nextafter(hi, _INF)
+    return np.nextafter(lo, -INF), np.nextafter(hi, INF)
 
 
-def _any_nan(*flags: _Arr | None) -> _Arr | None:
+def any_nan(*flags: Arr | None) -> Arr | None:
+    """Union of the "may be NaN" flags given (None where none can be)."""
     out = None
     for f in flags:
         if f is not None:
@@ -36,11 +37,13 @@ def _any_nan(*flags: _Arr | None) -> _Arr | None:
     return out
 
 
-def _unbounded(lo: _Arr, hi: _Arr) -> _Arr:
+def is_unbounded(lo: Arr, hi: Arr) -> Arr:
+    """Where the interval ``[lo, hi]`` reaches an infinity."""
     return ~(np.isfinite(lo) & np.isfinite(hi))
 
 
-def _or(a: _Arr | None, b: _Arr | None) -> _Arr | None:
+def either_flag(a: Arr | None, b: Arr | None) -> Arr | None:
+    """Elementwise ``a | b`` of two optional flag arrays."""
     if b is None:
         return a
     return b if a is None else (a | b)
@@ -48,27 +51,27 @@ def _or(a: _Arr | None, b: _Arr | None) -> _Arr | None:
 
 # ---- unary operations: (lo, hi) -> (lo, hi, new nan condition or None) ----
 
-def _neg(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _neg(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     return -hi, -lo, None
 
 
-def _abs(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _abs(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     out_lo = np.where(lo >= 0, lo, np.where(hi <= 0, -hi, 0.0))
     return out_lo, np.maximum(np.abs(lo), np.abs(hi)), None
 
 
-def _square(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _square(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     l2, h2 = lo * lo, hi * hi
     out_lo = np.where(lo >= 0, l2, np.where(hi <= 0, h2, 0.0))
     return out_lo, np.maximum(l2, h2), None
 
 
-def _sqrt(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _sqrt(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     a, b = _widen(np.sqrt(np.maximum(lo, 0.0)), np.sqrt(np.maximum(hi, 0.0)))
     return np.maximum(a, 0.0), b, lo < 0
 
 
-def _periodic(lo: _Arr, hi: _Arr, phase: float) -> tuple[_Arr, _Arr, _Arr | None]:
+def _periodic(lo: Arr, hi: Arr, phase: float) -> tuple[Arr, Arr, Arr | None]:
     """Bounds of cos(t - phase): maxima at phase + 2k pi, minima at phase + pi + 2k pi."""
     f = np.cos if phase == 0.0 else np.sin
     a, b = f(lo), f(hi)
@@ -77,35 +80,35 @@ def _periodic(lo: _Arr, hi: _Arr, phase: float) -> tuple[_Arr, _Arr, _Arr | None
     has_max = phase + k_max * _TWO_PI <= hi
     k_min = np.ceil((lo - phase - _PI) / _TWO_PI)
     has_min = phase + _PI + k_min * _TWO_PI <= hi
-    wide = (hi - lo >= _TWO_PI) | _unbounded(lo, hi)
+    wide = (hi - lo >= _TWO_PI) | is_unbounded(lo, hi)
     out_hi = np.where(has_max | wide, 1.0, np.minimum(out_hi, 1.0))
     out_lo = np.where(has_min | wide, -1.0, np.maximum(out_lo, -1.0))
-    return out_lo, out_hi, _unbounded(lo, hi)
+    return out_lo, out_hi, is_unbounded(lo, hi)
 
 
-def _cos(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _cos(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     return _periodic(lo, hi, 0.0)
 
 
-def _sin(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _sin(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     # sin(t) = cos(t - pi/2): maxima at pi/2 + 2k pi; endpoints use sin itself.
     return _periodic(lo, hi, _PI / 2)
 
 
-def _tan(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def _tan(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
     a, b = _widen(np.tan(lo), np.tan(hi))
     k = np.ceil((lo - _PI / 2) / _PI)
     # A pole inside, or rounding that makes the endpoints disagree: unbounded.
-    pole = (_PI / 2 + k * _PI <= hi) | (hi - lo >= _PI) | (a > b) | _unbounded(lo, hi)
-    return np.where(pole, -_INF, a), np.where(pole, _INF, b), _unbounded(lo, hi)
+    pole = (_PI / 2 + k * _PI <= hi) | (hi - lo >= _PI) | (a > b) | is_unbounded(lo, hi)
+    return np.where(pole, -INF, a), np.where(pole, INF, b), is_unbounded(lo, hi)
 
 
-def _monotone(fn: Callable[[_Arr], _Arr], dom_lo: float = -_INF,
-              dom_hi: float = _INF, decreasing: bool = False,
-              exact: bool = False) -> Callable[[_Arr, _Arr], tuple[_Arr, _Arr, _Arr | None]]:
+def _monotone(fn: Callable[[Arr], Arr], dom_lo: float = -INF,
+              dom_hi: float = INF, decreasing: bool = False,
+              exact: bool = False) -> Callable[[Arr, Arr], tuple[Arr, Arr, Arr | None]]:
     """A monotone function on [dom_lo, dom_hi]; NaN possible outside the domain."""
 
-    def op(lo: _Arr, hi: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+    def op(lo: Arr, hi: Arr) -> tuple[Arr, Arr, Arr | None]:
         a = fn(np.clip(lo, dom_lo, dom_hi))
         b = fn(np.clip(hi, dom_lo, dom_hi))
         if decreasing:
@@ -113,14 +116,14 @@ def _monotone(fn: Callable[[_Arr], _Arr], dom_lo: float = -_INF,
         if not exact:
             a, b = _widen(a, b)
         nan = None
-        if dom_lo > -_INF or dom_hi < _INF:
+        if dom_lo > -INF or dom_hi < INF:
             nan = (lo < dom_lo) | (hi > dom_hi)
         return a, b, nan
 
     return op
 
 
-_UNARY: dict[str, Callable[[_Arr, _Arr], tuple[_Arr, _Arr, _Arr | None]]] = {
+UNARY_BOUNDS: dict[str, Callable[[Arr, Arr], tuple[Arr, Arr, Arr | None]]] = {
     "neg": _neg,
     "abs": _abs,
     "square": _square,
@@ -142,7 +145,8 @@ _UNARY: dict[str, Callable[[_Arr, _Arr], tuple[_Arr, _Arr, _Arr | None]]] = {
 
 # ---- binary operations ----
 
-def _mul(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr]:
+def interval_mul(al: Arr, ah: Arr, bl: Arr, bh: Arr) -> tuple[Arr, Arr]:
+    """Bounds of ``a * b`` over intervals ``a = [al, ah]`` and ``b = [bl, bh]``."""
     if np.ndim(bl) == 0 and bl == bh:  # times a constant: most products in models
         return (al * bl, ah * bl) if bl >= 0 else (ah * bl, al * bl)
     if np.ndim(al) == 0 and al == ah:
@@ -152,7 +156,8 @@ def _mul(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr]:
             np.maximum(np.maximum(p1, p2), np.maximum(p3, p4)))
 
 
-def _div(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def interval_div(al: Arr, ah: Arr, bl: Arr, bh: Arr) -> tuple[Arr, Arr, Arr | None]:
+    """Bounds of ``a / b`` and where they may be NaN (``b`` straddling zero)."""
     if np.ndim(bl) == 0 and bl == bh and bl != 0:
         return ((al / bl, ah / bl) if bl > 0 else (ah / bl, al / bl)) + (None,)
     zero = (bl <= 0) & (bh >= 0)
@@ -160,10 +165,10 @@ def _div(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | Non
     lo = np.minimum(np.minimum(q1, q2), np.minimum(q3, q4))
     hi = np.maximum(np.maximum(q1, q2), np.maximum(q3, q4))
     nan = zero & (al <= 0) & (ah >= 0)
-    return np.where(zero, -_INF, lo), np.where(zero, _INF, hi), nan
+    return np.where(zero, -INF, lo), np.where(zero, INF, hi), nan
 
 
-def _int_pow(lo: _Arr, hi: _Arr, n: int) -> tuple[_Arr, _Arr, _Arr | None]:
+def _int_pow(lo: Arr, hi: Arr, n: int) -> tuple[Arr, Arr, Arr | None]:
     if n == 0:
         one = np.ones_like(lo + hi)
         return one, one, None
@@ -174,11 +179,12 @@ def _int_pow(lo: _Arr, hi: _Arr, n: int) -> tuple[_Arr, _Arr, _Arr | None]:
         if n % 2 == 0:
             out_lo = np.where(spans, 0.0, out_lo)
         return out_lo, out_hi, None
-    return np.where(spans, -_INF, out_lo), np.where(spans, _INF, out_hi), None
+    return np.where(spans, -INF, out_lo), np.where(spans, INF, out_hi), None
 
 
-def _pow(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr,
-         exponent: float | None) -> tuple[_Arr, _Arr, _Arr | None]:
+def interval_pow(al: Arr, ah: Arr, bl: Arr, bh: Arr,
+         exponent: float | None) -> tuple[Arr, Arr, Arr | None]:
+    """Bounds of ``a ** b`` and where they may be NaN."""
     if exponent is not None and float(exponent).is_integer() and abs(exponent) < 2**31:
         return _int_pow(al, ah, int(exponent))
     if exponent is not None:
@@ -188,16 +194,16 @@ def _pow(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr,
         return np.maximum(lo, 0.0), hi, al < 0
     # Variable exponent: a^b = exp(b log a) where a > 0; otherwise unknown.
     pos = al > 0
-    ll, lh, _ = _UNARY["log"](np.where(pos, al, 1.0), np.where(pos, ah, 1.0))
-    ml, mh = _mul(ll, lh, bl, bh)
-    el, eh, _ = _UNARY["exp"](ml, mh)
+    ll, lh, _ = UNARY_BOUNDS["log"](np.where(pos, al, 1.0), np.where(pos, ah, 1.0))
+    ml, mh = interval_mul(ll, lh, bl, bh)
+    el, eh, _ = UNARY_BOUNDS["exp"](ml, mh)
     # Rounding of b log a is relative to its size; power rounds once.
     el = el * (1 - _REL * (1 + np.abs(ml)))
     eh = eh * (1 + _REL * (1 + np.abs(mh)))
-    return np.where(pos, el, -_INF), np.where(pos, eh, _INF), ~pos
+    return np.where(pos, el, -INF), np.where(pos, eh, INF), ~pos
 
 
-def _mod(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def interval_mod(al: Arr, ah: Arr, bl: Arr, bh: Arr) -> tuple[Arr, Arr, Arr | None]:
     """np.fmod: the sign of the dividend, magnitude below |divisor| and |dividend|."""
     m = np.maximum(np.abs(bl), np.abs(bh))
     lo = np.where(al >= 0, 0.0, np.maximum(al, -m))
@@ -212,11 +218,11 @@ def _mod(al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr, _Arr | Non
     sl, sh = al - kl * bl - slack, ah - kl * bl + slack
     lo = np.where(same, np.maximum(sl, lo), lo)
     hi = np.where(same, np.minimum(sh, hi), hi)
-    nan = ((bl <= 0) & (bh >= 0)) | _unbounded(al, ah)
+    nan = ((bl <= 0) & (bh >= 0)) | is_unbounded(al, ah)
     return lo, hi, nan
 
 
-def _atan2(yl: _Arr, yh: _Arr, xl: _Arr, xh: _Arr) -> tuple[_Arr, _Arr, _Arr | None]:
+def interval_atan2(yl: Arr, yh: Arr, xl: Arr, xh: Arr) -> tuple[Arr, Arr, Arr | None]:
     """np.arctan2(y, x): continuous on a box missing the cut {x <= 0, y = 0}."""
     c = [np.arctan2(y, x) for y in (yl, yh) for x in (xl, xh)]
     lo = np.minimum(np.minimum(c[0], c[1]), np.minimum(c[2], c[3]))
@@ -228,7 +234,8 @@ def _atan2(yl: _Arr, yh: _Arr, xl: _Arr, xh: _Arr) -> tuple[_Arr, _Arr, _Arr | N
     return lo, hi, None
 
 
-def _compare(op: str, al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Arr]:
+def interval_compare(op: str, al: Arr, ah: Arr, bl: Arr, bh: Arr) -> tuple[Arr, Arr]:
+    """Bounds (0 or 1) of the comparison ``a op b``."""
     if op == "lt":
         yes, no = ah < bl, al >= bh
     elif op == "le":
@@ -244,15 +251,15 @@ def _compare(op: str, al: _Arr, ah: _Arr, bl: _Arr, bh: _Arr) -> tuple[_Arr, _Ar
     return np.where(yes, 1.0, 0.0), np.where(no, 0.0, 1.0)
 
 
-def _r_func(union: bool, alpha: float, al: _Arr, ah: _Arr, bl: _Arr,
-            bh: _Arr) -> tuple[_Arr, _Arr]:
+def interval_r_func(union: bool, alpha: float, al: Arr, ah: Arr, bl: Arr,
+            bh: Arr) -> tuple[Arr, Arr]:
     """R-functions are increasing in each argument: [R(lo1, lo2), R(hi1, hi2)]."""
     if alpha == 1.0:
         return (np.maximum(al, bl), np.maximum(ah, bh)) if union else \
             (np.minimum(al, bl), np.minimum(ah, bh))
     s = 1.0 if union else -1.0
 
-    def r(a: _Arr, b: _Arr) -> _Arr:
+    def r(a: Arr, b: Arr) -> Arr:
         if alpha == 0.0:
             return a + b + s * np.sqrt(a * a + b * b)
         q = np.maximum(a * a + b * b - 2 * alpha * a * b, 0.0)

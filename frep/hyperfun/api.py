@@ -27,7 +27,7 @@ from frep.hyperfun import ast
 from frep.hyperfun.domain import ArrDomain, HFExtern, NotLowerable, SymDomain
 from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
 from frep.hyperfun.execute import Executor
-from frep.hyperfun.library import _Degenerate
+from frep.hyperfun.library import Degenerate
 from frep.hyperfun.parser import parse
 from frep.shape import Shape
 from frep.tape import Tape, compile_expr
@@ -238,7 +238,7 @@ def _lower(program: ast.Program, obj: ast.Object, avals: list[float], path: str,
     xs, aslots, s = _args(d, obj, [Var(0), Var(1), Var(2)], avals)
     try:
         value = Executor(d, program, path).run_object(obj, xs, aslots, s)
-    except _Degenerate as exc:
+    except Degenerate as exc:
         raise HyperFunError(str(exc), path, obj.line, obj.col) from None
     err = d.err
     field = value if err is None else Select(err, Const(ERROR_VALUE), value)
@@ -296,7 +296,7 @@ def _interpreted(program: ast.Program, obj: ast.Object, avals: list[float], path
 
     try:  # wrong-size arrays are static: report them now, as the lowering does
         run(np.zeros(1), np.zeros(1), np.zeros(1))
-    except _Degenerate as exc:
+    except Degenerate as exc:
         raise HyperFunError(str(exc), path, obj.line, obj.col) from None
     attrs = tuple(HFExtern(attribute(i), name=f"hyperfun-s{i + 1}:{obj.name}")
                   for i in range(obj.sdim))

@@ -13,12 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from frep.hyperfun import ast
+from frep.hyperfun import ast, library_attr, library_conv, library_numeric  # noqa: F401  (register)
 from frep.hyperfun.catalog import BUILTINS
 from frep.hyperfun.domain import ArrDomain, NotLowerable
 from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
-from frep.hyperfun import library_attr, library_conv, library_numeric  # noqa: F401  (register)
-from frep.hyperfun.library import LIBRARY_IMPL, _Degenerate
+from frep.hyperfun.library import LIBRARY_IMPL, Degenerate
 from frep.hyperfun.ops import binop, builtin, hf_round, truth, unop
 
 __all__ = ["MAX_LOOP_ITERATIONS", "Env", "Executor"]
@@ -291,8 +290,8 @@ class Executor:
                                 self.path, e.line, e.col)
         try:
             result = impl(d, *args)
-        except (IndexError, _Degenerate) as exc:
-            detail = str(exc) if isinstance(exc, _Degenerate) else "an array argument is too short"
+        except (IndexError, Degenerate) as exc:
+            detail = str(exc) if isinstance(exc, Degenerate) else "an array argument is too short"
             raise HyperFunError(f"{e.name}: {detail}", self.path, e.line, e.col) from None
         for items, values in arrays:  # arrays are passed by reference
             for i, v in enumerate(values):

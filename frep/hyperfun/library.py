@@ -13,8 +13,8 @@ from collections.abc import Callable
 from typing import Any
 
 from frep.expr import BinOp, RKind, UnOp
-from frep.hyperfun.domain import EPS
 from frep.hyperfun import ops
+from frep.hyperfun.domain import EPS
 
 __all__ = ["LIBRARY_IMPL", "SENTINEL"]
 
@@ -33,7 +33,7 @@ def _register(*names: str) -> Callable[[Callable[..., V]], Callable[..., V]]:
     return deco
 
 
-class _Ops:
+class Ops:
     """Infix helpers so formulas read like the reference's C."""
 
     def __init__(self, d: Any) -> None:
@@ -91,29 +91,30 @@ class _Ops:
         return self.d.rfunc(RKind.UNION, a, b)
 
 
-def _x3(x: list[V]) -> list[V]:
+def coords3(x: list[V]) -> list[V]:
+    """The first three items of the coordinate array ``x`` (an error if it is shorter)."""
     if len(x) < 3:
-        raise _Degenerate("the point array needs 3 items")
+        raise Degenerate("the point array needs 3 items")
     return x[:3]
 
 
-class _Degenerate(Exception):
+class Degenerate(Exception):
     """A statically wrong-size array: the reference returns its sentinel."""
 
 
 # -- primitives -------------------------------------------------------------------------
 @_register("hfsphere")
 def hf_sphere(d: Any, x: list[V], c: list[V], r: V) -> V:
-    o = _Ops(d)
-    x0, x1, x2 = _x3(x)
+    o = Ops(d)
+    x0, x1, x2 = coords3(x)
     xt, yt, zt = o.sub(x0, c[0]), o.sub(x1, c[1]), o.sub(x2, c[2])
     return o.sub(o.mul(r, r), o.add(o.sq(xt), o.sq(yt), o.sq(zt)))
 
 
 @_register("hfellipsoid")
 def hf_ellipsoid(d: Any, x: list[V], c: list[V], a: V, b: V, c3: V) -> V:
-    o = _Ops(d)
-    x0, x1, x2 = _x3(x)
+    o = Ops(d)
+    x0, x1, x2 = coords3(x)
     t = [o.div(o.sub(x0, c[0]), a), o.div(o.sub(x1, c[1]), b), o.div(o.sub(x2, c[2]), c3)]
     val = o.sub(o.sub(o.sub(o.c(1.0), o.sq(t[0])), o.sq(t[1])), o.sq(t[2]))
     bad = d.bin(BinOp.MAX, d.bin(BinOp.MAX, o.lt(a, o.c(EPS)), o.lt(b, o.c(EPS))),
@@ -124,15 +125,15 @@ def hf_ellipsoid(d: Any, x: list[V], c: list[V], a: V, b: V, c3: V) -> V:
 _AXES = {"x": (0, 1, 2), "y": (1, 0, 2), "z": (2, 0, 1)}
 
 
-def _centered(o: _Ops, x: list[V], c: list[V], axis: str) -> tuple[V, V, V]:
-    x3 = _x3(x)
+def _centered(o: Ops, x: list[V], c: list[V], axis: str) -> tuple[V, V, V]:
+    x3 = coords3(x)
     k, u, v = _AXES[axis]
     return o.sub(x3[k], c[k]), o.sub(x3[u], c[u]), o.sub(x3[v], c[v])
 
 
 def _cylinder(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], r: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         _, u, v = _centered(o, x, c, axis)
         return o.sub(o.mul(r, r), o.add(o.sq(u), o.sq(v)))
     return fn
@@ -140,7 +141,7 @@ def _cylinder(axis: str) -> Callable[..., V]:
 
 def _ellcyl(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], a: V, b: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         _, u, v = _centered(o, x, c, axis)
         return o.sub(o.sub(o.c(1.0), o.sq(o.div(u, a))), o.sq(o.div(v, b)))
     return fn
@@ -148,7 +149,7 @@ def _ellcyl(axis: str) -> Callable[..., V]:
 
 def _cone(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], r: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         k, u, v = _centered(o, x, c, axis)
         return o.sub(o.sub(o.sq(k), o.sq(o.div(u, r))), o.sq(o.div(v, r)))
     return fn
@@ -156,7 +157,7 @@ def _cone(axis: str) -> Callable[..., V]:
 
 def _ellcone(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], a: V, b: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         k, u, v = _centered(o, x, c, axis)
         return o.sub(o.sub(o.sq(k), o.sq(o.div(u, a))), o.sq(o.div(v, b)))
     return fn
@@ -164,7 +165,7 @@ def _ellcone(axis: str) -> Callable[..., V]:
 
 def _torus(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], big: V, small: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         k, u, v = _centered(o, x, c, axis)
         uv = o.add(o.sq(u), o.sq(v))
         val = o.sub(o.sub(o.mul(small, small), o.add(uv, o.sq(k))), o.mul(big, big))
@@ -182,8 +183,8 @@ for _ax in "xyz":
 
 @_register("hfblock")
 def hf_block(d: Any, x: list[V], v: list[V], dx: V, dy: V, dz: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     sides = []
     for i, w in enumerate((dx, dy, dz)):
         sides.append(o.mul(o.sub(x3[i], v[i]), o.sub(o.add(v[i], w), x3[i])))
@@ -195,8 +196,8 @@ def hf_block(d: Any, x: list[V], v: list[V], dx: V, dy: V, dz: V) -> V:
 
 @_register("hfsuperell")
 def hf_superell(d: Any, x: list[V], c: list[V], a: V, b: V, c3: V, s1: V, s2: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     t = [o.un(UnOp.ABS, o.div(o.sub(x3[i], c[i]), w)) for i, w in enumerate((a, b, c3))]
     e2 = o.div(o.c(2.0), s2)
     e1 = o.div(o.c(2.0), s1)
@@ -206,26 +207,26 @@ def hf_superell(d: Any, x: list[V], c: list[V], a: V, b: V, c3: V, s1: V, s2: V)
 
 
 # -- blends -----------------------------------------------------------------------------
-def _displacement(o: _Ops, f1: V, f2: V, a0: V, a1: V, a2: V) -> V:
+def _displacement(o: Ops, f1: V, f2: V, a0: V, a1: V, a2: V) -> V:
     return o.div(a0, o.add(o.c(1.0), o.sq(o.div(f1, a1)), o.sq(o.div(f2, a2))))
 
 
 @_register("hfblenduni")
 def hf_blend_uni(d: Any, f1: V, f2: V, a0: V, a1: V, a2: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     return o.add(o.union(f1, f2), _displacement(o, f1, f2, a0, a1, a2))
 
 
 @_register("hfblendint")
 def hf_blend_int(d: Any, f1: V, f2: V, a0: V, a1: V, a2: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     return o.add(o.inter(f1, f2), _displacement(o, f1, f2, a0, a1, a2))
 
 
 # -- space mappings (rewrite the array, return 1) ---------------------------------------
 @_register("hfshift3d")
 def hf_shift3d(d: Any, xt: list[V], dx: V, dy: V, dz: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     for i, w in enumerate((dx, dy, dz)[:len(xt)]):
         xt[i] = o.sub(xt[i], w)
     return o.c(1.0)
@@ -233,7 +234,7 @@ def hf_shift3d(d: Any, xt: list[V], dx: V, dy: V, dz: V) -> V:
 
 @_register("hfscale3d")
 def hf_scale3d(d: Any, xt: list[V], sx: V, sy: V, sz: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     for i, w in enumerate((sx, sy, sz)[:len(xt)]):
         xt[i] = o.div(xt[i], w)
     return o.c(1.0)
@@ -241,7 +242,7 @@ def hf_scale3d(d: Any, xt: list[V], sx: V, sy: V, sz: V) -> V:
 
 @_register("hfstretch3d")
 def hf_stretch3d(d: Any, xt: list[V], x0: list[V], sx: V, sy: V, sz: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     for i, w in enumerate((sx, sy, sz)[:len(xt)]):
         xt[i] = o.add(x0[i], o.div(o.sub(xt[i], x0[i]), w))
     return o.c(1.0)
@@ -252,9 +253,9 @@ _ROT = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}
 
 def _rotate(axis: str) -> Callable[..., V]:
     def fn(d: Any, xt: list[V], theta: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         i, j = _ROT[axis]
-        _x3(xt)
+        coords3(xt)
         ct, st = o.un(UnOp.COS, theta), o.un(UnOp.SIN, theta)
         u, v = xt[i], xt[j]
         xt[i] = o.add(o.mul(u, ct), o.mul(v, st))
@@ -265,8 +266,8 @@ def _rotate(axis: str) -> Callable[..., V]:
 
 def _twist(axis: str) -> Callable[..., V]:
     def fn(d: Any, xt: list[V], p1: V, p2: V, t1: V, t2: V) -> V:
-        o = _Ops(d)
-        _x3(xt)
+        o = Ops(d)
+        coords3(xt)
         k = _AXES[axis][0]
         i, j = _ROT[axis]
         t = o.div(o.sub(xt[k], p1), o.sub(p2, p1))
@@ -281,8 +282,8 @@ def _twist(axis: str) -> Callable[..., V]:
 
 def _taper(axis: str) -> Callable[..., V]:
     def fn(d: Any, xt: list[V], p1: V, p2: V, s1: V, s2: V) -> V:
-        o = _Ops(d)
-        _x3(xt)
+        o = Ops(d)
+        coords3(xt)
         k = _AXES[axis][0]
         i, j = _ROT[axis]
         p = xt[k]
@@ -307,8 +308,8 @@ _ = ops
 # -- noise, blobby and convolution families ------------------------------------------------
 @_register("hfnoiseg")
 def hf_noise_g(d: Any, x: list[V], amp: V, freq: V, phase: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     arg = [o.mul(freq, t) for t in x3]
     s = [o.un(UnOp.SIN, t) for t in arg]
     a1d = o.div(amp, o.c(1.17))
@@ -320,15 +321,15 @@ def hf_noise_g(d: Any, x: list[V], amp: V, freq: V, phase: V) -> V:
     return o.mul(ser[0], ser[1], ser[2])
 
 
-def _r2(o: _Ops, x3: list[V], cx: V, cy: V, cz: V) -> V:
+def _r2(o: Ops, x3: list[V], cx: V, cy: V, cz: V) -> V:
     return o.add(o.sq(o.sub(x3[0], cx)), o.sq(o.sub(x3[1], cy)), o.sq(o.sub(x3[2], cz)))
 
 
 @_register("hfblobby")
 def hf_blobby(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], a: list[V],
               b: list[V], t: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     acc = o.c(0.0)
     for i in range(len(x0)):
         r2 = _r2(o, x3, x0[i], y0[i], z0[i])
@@ -339,8 +340,8 @@ def hf_blobby(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], a: list
 @_register("hfmetaball")
 def hf_metaball(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], b: list[V],
                 dd: list[V], t: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     acc = o.c(0.0)
     for i in range(len(x0)):
         r = o.sqrt(_r2(o, x3, x0[i], y0[i], z0[i]))
@@ -356,8 +357,8 @@ def hf_metaball(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], b: li
 @_register("hfsoft")
 def hf_soft(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], dd: list[V],
             t: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     acc = o.c(0.0)
     for i in range(len(x0)):
         r2 = _r2(o, x3, x0[i], y0[i], z0[i])
@@ -372,8 +373,8 @@ def hf_soft(d: Any, x: list[V], x0: list[V], y0: list[V], z0: list[V], dd: list[
 
 @_register("hfconvpoint")
 def hf_conv_point(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     acc = o.c(0.0)
     for n in range(len(s)):
         r2 = _r2(o, x3, vect[3 * n], vect[3 * n + 1], vect[3 * n + 2])
@@ -382,7 +383,7 @@ def hf_conv_point(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
 
 
 def _conv_segment(d: Any, x3: list[V], b: list[V], e: list[V], s: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     diff = [o.sub(e[k], b[k]) for k in range(3)]
     length = o.sqrt(o.add(*(o.sq(v) for v in diff)))
     d.fail(d.bin(BinOp.EQ, length, o.c(0.0)))  # the reference aborts on a zero-length segment
@@ -405,8 +406,8 @@ def _conv_segment(d: Any, x3: list[V], b: list[V], e: list[V], s: V) -> V:
 
 @_register("hfconvline")
 def hf_conv_line(d: Any, x: list[V], begin: list[V], end: list[V], s: list[V], t: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     acc = o.c(0.0)
     for n in range(len(s)):
         acc = o.add(acc, _conv_segment(d, x3, begin[3 * n:3 * n + 3], end[3 * n:3 * n + 3], s[n]))
@@ -415,8 +416,8 @@ def hf_conv_line(d: Any, x: list[V], begin: list[V], end: list[V], s: list[V], t
 
 @_register("hfconvcurve")
 def hf_conv_curve(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     acc = o.c(0.0)
     for n in range(len(s)):
         seg = _conv_segment(d, x3, vect[3 * n:3 * n + 3], vect[3 * n + 3:3 * n + 6], s[n])
@@ -427,7 +428,7 @@ def hf_conv_curve(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
 # -- distance primitives ----------------------------------------------------------------
 def _dtorus(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], big: V, small: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         k, u, v = _centered(o, x, c, axis)
         ring = o.sub(o.sqrt(o.add(o.sq(u), o.sq(v))), big)
         return o.sub(small, o.sqrt(o.add(o.sq(ring), o.sq(k))))
@@ -436,7 +437,7 @@ def _dtorus(axis: str) -> Callable[..., V]:
 
 def _dcone(axis: str) -> Callable[..., V]:
     def fn(d: Any, x: list[V], c: list[V], r: V) -> V:
-        o = _Ops(d)
+        o = Ops(d)
         k, u, v = _centered(o, x, c, axis)
         t = o.un(UnOp.ATAN, r)
         return o.sub(o.mul(o.un(UnOp.ABS, k), o.un(UnOp.SIN, t)),
@@ -451,8 +452,8 @@ for _ax in "xyz":
 
 @_register("hfdcylinder")
 def hf_dcylinder(d: Any, x: list[V], c: list[V], u: list[V], r: V) -> V:
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     w = [o.sub(x3[k], c[k]) for k in range(3)]
     norm = o.sqrt(o.add(*(o.sq(v) for v in u[:3])))
     uh = [o.div(v, norm) for v in u[:3]]
@@ -463,10 +464,10 @@ def hf_dcylinder(d: Any, x: list[V], c: list[V], u: list[V], r: V) -> V:
 
 @_register("hfsawtooth")
 def hf_sawtooth(d: Any, t: V, n: V, a: V, f: V) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     nc = d.const_of(n)
     if nc is None:
-        raise _Degenerate("hfSawtooth needs a constant number of terms")
+        raise Degenerate("hfSawtooth needs a constant number of terms")
     acc = o.c(0.0)
     for i in range(1, int(nc)):
         acc = o.add(acc, o.div(o.un(UnOp.SIN, o.mul(o.c(2.0 * 3.141592653589793 * i), f, t)),

@@ -13,7 +13,7 @@ from typing import Any
 from frep.expr import BinOp
 from frep.hyperfun import ops
 from frep.hyperfun.catalog import ATTRIBUTES, VALUE_ATTRIBUTES
-from frep.hyperfun.library import LIBRARY_IMPL, _Ops
+from frep.hyperfun.library import LIBRARY_IMPL, Ops
 from frep.hyperfun.library_colour import COLOUR
 from frep.hyperfun.library_noise import TEXTURES
 
@@ -24,7 +24,7 @@ V = Any
 
 def hfa_clamp(d: Any, f: V, a: V, b: V) -> V:
     """``f`` clamped to ``[a, b]`` (``a`` tested first)."""
-    o = _Ops(d)
+    o = Ops(d)
     return o.sel(o.lt(f, a), a, o.sel(o.gt(f, b), b, f))
 
 
@@ -35,20 +35,20 @@ def hfa_pulse(d: Any, f: V, a: V, b: V) -> V:
     (``step(f, a) - step(b, f)``), so the pulse is 1 between the *second* and the
     *first* bound; reproduced as it behaves.
     """
-    o = _Ops(d)
+    o = Ops(d)
     outside = d.bin(BinOp.MAX, o.lt(f, b), o.gt(f, a))
     return o.sub(o.c(1.0), outside)
 
 
 def hfa_step(d: Any, f: V, a: V) -> V:
     """0 where ``f < a``, else 1."""
-    o = _Ops(d)
+    o = Ops(d)
     return o.sub(o.c(1.0), o.lt(f, a))
 
 
 def hfa_smoothstep(d: Any, f: V, a: V, b: V) -> V:
     """0 below ``a``, 1 above ``b``, the cubic ``t^2 (3 - 2t)`` between."""
-    o = _Ops(d)
+    o = Ops(d)
     t = o.div(o.sub(f, a), o.sub(b, a))
     cubic = o.mul(t, t, o.sub(o.c(3.0), o.mul(o.c(2.0), t)))
     return o.sel(o.gt(f, b), o.c(1.0), o.sel(o.lt(f, a), o.c(0.0), cubic))
@@ -56,7 +56,7 @@ def hfa_smoothstep(d: Any, f: V, a: V, b: V) -> V:
 
 def hfa_modulo(d: Any, a: V, b: V) -> V:
     """``a`` modulo ``b``: ``a - trunc(a / b) * b``, plus ``b`` when negative."""
-    o = _Ops(d)
+    o = Ops(d)
     r = o.sub(a, o.mul(ops.trunc(d, o.div(a, b)), b))
     return o.sel(o.lt(r, o.c(0.0)), o.add(r, b), r)
 

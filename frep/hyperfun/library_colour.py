@@ -28,7 +28,7 @@ from typing import Any
 from frep.expr import BinOp, UnOp
 from frep.hyperfun import ops
 from frep.hyperfun.domain import EPS
-from frep.hyperfun.library import _Degenerate, _Ops
+from frep.hyperfun.library import Degenerate, Ops
 
 __all__ = ["COLOUR"]
 
@@ -38,13 +38,13 @@ V = Any
 def _need(name: str, arrays: dict[str, list[V]], size: int) -> None:
     for label, arr in arrays.items():
         if len(arr) < size:
-            raise _Degenerate(f"{name}: array {label} needs at least {size} items "
+            raise Degenerate(f"{name}: array {label} needs at least {size} items "
                               f"(has {len(arr)})")
 
 
 def hfa_setcolor(d: Any, f: V, s: list[V], r: V, g: V, b: V) -> V:
     """``s[1..3] = (r, g, b)`` where ``f >= 0``."""
-    o = _Ops(d)
+    o = Ops(d)
     _need("hfA_SetColor", {"s": s}, 3)
     on = d.bin(BinOp.GE, f, o.c(0.0))
     for i, v in enumerate((r, g, b)):
@@ -54,7 +54,7 @@ def hfa_setcolor(d: Any, f: V, s: list[V], r: V, g: V, b: V) -> V:
 
 def hfa_setattributes(d: Any, f: V, s: list[V], s1: list[V]) -> V:
     """``s = s1`` item by item (as many as both have) where ``f >= 0``."""
-    o = _Ops(d)
+    o = Ops(d)
     on = d.bin(BinOp.GE, f, o.c(0.0))
     for i in range(min(len(s), len(s1))):
         s[i] = o.sel(on, s1[i], s[i])
@@ -69,7 +69,7 @@ def hfa_union(d: Any, f1: V, f2: V, out: list[V], c1: list[V], c2: list[V], op: 
     0 ``c1``, 1 ``c2``, 2 ``c1 + c2``, 3 the smaller, 4 the larger item; any other
     ``op`` writes nothing.
     """
-    o = _Ops(d)
+    o = Ops(d)
     _need("hfA_Union", {"input1": c1, "input2": c2}, len(out))
     u = o.union(f1, f2)
     write = o.gt(u, o.c(-EPS))
@@ -93,7 +93,7 @@ def hfa_lerp(d: Any, s: list[V], s1: list[V], s2: list[V], f: V, fmin: V, fmax: 
 
     Returns t (unclamped).
     """
-    o = _Ops(d)
+    o = Ops(d)
     _need("hfA_Lerp", {"s1": s1, "s2": s2}, len(s))
     t = o.div(o.sub(f, fmin), o.sub(fmax, fmin))
     below, above = o.lt(t, o.c(0.0)), o.gt(t, o.c(1.0))
@@ -113,10 +113,10 @@ def hfa_cerp(d: Any, s: list[V], s1: list[V], s2: list[V], f: V, fmin: V, fmax: 
 
 def _table(d: Any, name: str, t: V, out: list[V], cmap: list[V], entry: list[V],
            smooth: bool) -> V:
-    o = _Ops(d)
+    o = Ops(d)
     n, dim = len(entry), len(out)
     if len(cmap) < dim * n:
-        raise _Degenerate(f"{name}: the attribute array needs {dim} items per entry "
+        raise Degenerate(f"{name}: the attribute array needs {dim} items per entry "
                           f"({dim * n}, has {len(cmap)})")
     # Below the first entry the loop does not run and the last set is what stays.
     ran = o.sub(o.c(1.0), o.lt(t, entry[0]))
@@ -149,7 +149,7 @@ _CR = ((-0.5, 1.5, -1.5, 0.5), (1.0, -2.5, 2.0, -0.5), (-0.5, 0.0, 0.5, 0.0),
 """Catmull-Rom basis, rows for the t^3, t^2, t and constant coefficients."""
 
 
-def _catmull_rom(o: _Ops, k: list[V], t: V) -> V:
+def _catmull_rom(o: Ops, k: list[V], t: V) -> V:
     c3, c2, c1, c0 = (o.add(*(o.mul(o.c(w), v) for w, v in zip(row, k, strict=True)))
                       for row in _CR)
     return o.add(o.mul(o.add(o.mul(o.add(o.mul(c3, t), c2), t), c1), t), c0)
@@ -161,11 +161,11 @@ def hfa_spline(d: Any, s: list[V], knot: list[V], x: V, xmin: V, xmax: V) -> V:
     ``u = (x - xmin) / (xmax - xmin)``: the first set below 0, the last above 1,
     else ``nspans = sets - 3`` spans over [0, 1].
     """
-    o = _Ops(d)
+    o = Ops(d)
     dim = len(s)
     size = len(knot) // dim
     if size < 4:
-        raise _Degenerate(f"hfA_Spline needs at least 4 knots of {dim} items "
+        raise Degenerate(f"hfA_Spline needs at least 4 knots of {dim} items "
                           f"(has {len(knot)} items)")
     nspans = size - 3
     u = o.div(o.sub(x, xmin), o.sub(xmax, xmin))
@@ -185,17 +185,17 @@ def hfa_spline(d: Any, s: list[V], knot: list[V], x: V, xmin: V, xmax: V) -> V:
     return o.c(1.0)
 
 
-def _min(o: _Ops, a: V, b: V) -> V:
+def _min(o: Ops, a: V, b: V) -> V:
     return o.sel(o.lt(a, b), a, b)
 
 
-def _max(o: _Ops, a: V, b: V) -> V:
+def _max(o: Ops, a: V, b: V) -> V:
     return o.sel(o.gt(a, b), a, b)
 
 
 def hfa_rgbtohsv(d: Any, rgb: list[V], hsv: list[V]) -> V:
     """``hsv`` = (hue in degrees, saturation, value) of ``rgb``; hue in (-60, 300]."""
-    o = _Ops(d)
+    o = Ops(d)
     _need("hfA_RGBToHSV", {"rgb": rgb, "hsv": hsv}, 3)
     r, g, b = rgb[0], rgb[1], rgb[2]
     lo, hi = _min(o, r, _min(o, g, b)), _max(o, r, _max(o, g, b))
@@ -218,7 +218,7 @@ def hfa_rgbtohsv(d: Any, rgb: list[V], hsv: list[V]) -> V:
 _TURNS = 4
 
 
-def _wrap_hue(o: _Ops, h: V) -> V:
+def _wrap_hue(o: Ops, h: V) -> V:
     """Into [0, 360] by repeated +-360, as the reference's two while loops."""
     d = o.d
     lim = 360.0 * _TURNS
@@ -236,7 +236,7 @@ def _wrap_hue(o: _Ops, h: V) -> V:
 
 def hfa_hsvtorgb(d: Any, hsv: list[V], rgb: list[V]) -> V:
     """``rgb`` of (hue in degrees, saturation, value) ``hsv``: Bourke's hexcone."""
-    o = _Ops(d)
+    o = Ops(d)
     _need("hfA_HSVToRGB", {"hsv": hsv, "rgb": rgb}, 3)
     h, s, v = _wrap_hue(o, hsv[0]), hsv[1], hsv[2]
     c = lambda k: o.c(float(k))  # noqa: E731

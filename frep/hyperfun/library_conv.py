@@ -12,7 +12,7 @@ from typing import Any
 
 from frep.expr import BinOp, UnOp
 from frep.hyperfun.domain import EPS, HFExtern, NotLowerable
-from frep.hyperfun.library import LIBRARY_IMPL, _Degenerate, _Ops, _x3
+from frep.hyperfun.library import LIBRARY_IMPL, Degenerate, Ops, coords3
 from frep.hyperfun.sardf import int_sardf, uni_sardf
 
 __all__: list[str] = []
@@ -29,15 +29,15 @@ _OVER_S = math.sin(_PI_ARC / 180.0 * -180.0)
 _OVER_Z = _OVER_C + 1.0 * (1.0 - _OVER_C)
 
 
-def _norm(o: _Ops, v: list[V]) -> V:
+def _norm(o: Ops, v: list[V]) -> V:
     return o.sqrt(o.add(*(o.sq(c) for c in v)))
 
 
-def _dot(o: _Ops, a: list[V], b: list[V]) -> V:
+def _dot(o: Ops, a: list[V], b: list[V]) -> V:
     return o.add(*(o.mul(p, q) for p, q in zip(a, b, strict=True)))
 
 
-def _sub3(o: _Ops, a: list[V], b: list[V]) -> list[V]:
+def _sub3(o: Ops, a: list[V], b: list[V]) -> list[V]:
     return [o.sub(p, q) for p, q in zip(a, b, strict=True)]
 
 
@@ -46,8 +46,8 @@ def hf_conv_line_r(d: Any, x: list[V], begin: list[V], end: list[V], r: V) -> V:
 
     The threshold comes from the last segment, as in the reference.
     """
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     one = o.c(1.0)
     # S = 1 / R when R < 1, else 1.
     s = o.div(one, o.sel(o.lt(r, one), r, one))
@@ -82,14 +82,14 @@ def hf_conv_line_r(d: Any, x: list[V], begin: list[V], end: list[V], r: V) -> V:
     return o.sub(f, t)
 
 
-def _pick(o: _Ops, cond: V, a: list[V], b: list[V]) -> list[V]:
+def _pick(o: Ops, cond: V, a: list[V], b: list[V]) -> list[V]:
     return [o.sel(cond, p, q) for p, q in zip(a, b, strict=True)]
 
 
 def hf_conv_triangle(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
     """Triangles ``vect[9n .. 9n+8]`` with kernel widths ``s[n]``, minus threshold ``t``."""
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     f = o.c(0.0)
     for n in range(len(s)):
         p1, p2, p3 = (vect[9 * n + 3 * k:9 * n + 3 * k + 3] for k in range(3))
@@ -99,24 +99,24 @@ def hf_conv_triangle(d: Any, x: list[V], vect: list[V], s: list[V], t: V) -> V:
 
 def hf_conv_mesh(d: Any, x: list[V], vect: list[V], tri: list[V], s: list[V], t: V) -> V:
     """Triangles given by 1-based vertex indices ``tri`` into the vertex array ``vect``."""
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     f = o.c(0.0)
     for n in range(len(s)):
         corners = []
         for k in range(3):
             index = d.const_of(tri[3 * n + k])
             if index is None:
-                raise _Degenerate("hfConvMesh needs constant vertex indices")
+                raise Degenerate("hfConvMesh needs constant vertex indices")
             i = int(index) - 1
             if i < 0 or 3 * i + 3 > len(vect):
-                raise _Degenerate(f"hfConvMesh vertex index {i + 1} is out of range")
+                raise Degenerate(f"hfConvMesh vertex index {i + 1} is out of range")
             corners.append(vect[3 * i:3 * i + 3])
         f = o.add(f, _triangle(o, x3, *corners, s[n]))
     return o.sub(f, t)
 
 
-def _triangle(o: _Ops, x3: list[V], p1: list[V], p2: list[V], p3: list[V], sn: V) -> V:
+def _triangle(o: Ops, x3: list[V], p1: list[V], p2: list[V], p3: list[V], sn: V) -> V:
     """One triangle's closed-form kernel integral."""
     two = o.c(2.0)
     l0 = _norm(o, _sub3(o, p2, p1))
@@ -171,12 +171,12 @@ def _triangle(o: _Ops, x3: list[V], p1: list[V], p2: list[V], p3: list[V], sn: V
     return o.div(total, o.mul(two, q, sn))
 
 
-def _atanh(o: _Ops, v: V) -> V:
+def _atanh(o: Ops, v: V) -> V:
     one = o.c(1.0)
     return o.mul(o.c(0.5), o.un(UnOp.LOG, o.div(o.add(one, v), o.sub(one, v))))
 
 
-def _arc_term(o: _Ops, px: V, py: V, pz: V, r: V, s: V, th: V) -> V:
+def _arc_term(o: Ops, px: V, py: V, pz: V, r: V, s: V, th: V) -> V:
     """One arc of angle ``th`` (radians, at most pi) in its own frame."""
     two, one = o.c(2.0), o.c(1.0)
     ss = o.sq(s)
@@ -214,8 +214,8 @@ def hf_conv_arc(d: Any, x: list[V], center: list[V], radius: list[V], theta: lis
     arrays on every call, so its results drift with the number of evaluations; here
     the arrays are left alone and each call sees them as given (one EPS added).
     """
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     rd = _PI_ARC / 180.0
     one = o.c(1.0)
     f = o.c(0.0)
@@ -258,7 +258,7 @@ LIBRARY_IMPL["hfconvarc"] = hf_conv_arc
 LIBRARY_IMPL["hfconvmesh"] = hf_conv_mesh
 
 
-def _fillet(o: _Ops, f1: V, f2: V, r: V, union: bool) -> V:
+def _fillet(o: Ops, f1: V, f2: V, r: V, union: bool) -> V:
     """SARDF fillets: a circular blend of radius ``r`` where |f1 - f2| <= r, else max/min.
 
     Where the quadratic has no real root the reference returns 0.
@@ -280,12 +280,12 @@ def _fillet(o: _Ops, f1: V, f2: V, r: V, union: bool) -> V:
 
 def hf_dblend_uni(d: Any, f1: V, f2: V, r: V) -> V:
     """``hfDBlendUni(f1, f2, r)``: union with a fillet of radius ``r``."""
-    return _fillet(_Ops(d), f1, f2, r, union=True)
+    return _fillet(Ops(d), f1, f2, r, union=True)
 
 
 def hf_dblend_int(d: Any, f1: V, f2: V, r: V) -> V:
     """``hfDBlendInt(f1, f2, r)``: intersection with a fillet of radius ``r``."""
-    return _fillet(_Ops(d), f1, f2, r, union=False)
+    return _fillet(Ops(d), f1, f2, r, union=False)
 
 
 LIBRARY_IMPL["hfdblenduni"] = hf_dblend_uni
@@ -300,9 +300,9 @@ def _space_map(d: Any, xt: list[V], source: list[V], target: list[V], b: list[V]
     reference. The weight is ``(1 - r)^3 / (1 + r)`` for ``r <= 1`` (cubic) or
     ``exp(-r^2)``, with ``r`` the anisotropic distance to the target.
     """
-    o = _Ops(d)
+    o = Ops(d)
     if len(xt) < 3:
-        raise _Degenerate("the point array needs 3 items")
+        raise Degenerate("the point array needs 3 items")
     one = o.c(1.0)
     for i in range(0, len(source) - 2, 3):
         dt = [o.sub(target[i + k], source[i + k]) for k in range(3)]
@@ -336,7 +336,7 @@ LIBRARY_IMPL["hfspacemapcubic"] = hf_space_map_cubic
 LIBRARY_IMPL["hfspacemapexp"] = hf_space_map_exp
 
 
-def _bernstein(o: _Ops, i: int, n: int, t: V) -> V:
+def _bernstein(o: Ops, i: int, n: int, t: V) -> V:
     coef = math.comb(n, i)
     return o.mul(o.c(float(coef)), o.d.bin(BinOp.POW, o.sub(o.c(1.0), t), o.c(float(n - i))),
                  o.d.bin(BinOp.POW, t, o.c(float(i))))
@@ -348,14 +348,14 @@ def hf_bezier_volume(d: Any, x: list[V], l: V, m: V, n: V, bbox: list[V], w: lis
     As in the reference, the second degree applies to z and the third to y, and the
     weights are indexed ``i*m*n + j*n + k``; the result is R0-intersected with the box.
     """
-    o = _Ops(d)
-    x3 = _x3(x)
+    o = Ops(d)
+    x3 = coords3(x)
     sizes = [d.const_of(v) for v in (l, m, n)]
     if any(s is None or s < 1 for s in sizes) or len(bbox) < 6:
-        raise _Degenerate("hfBezierVolume needs constant degrees and a 6-item box")
+        raise Degenerate("hfBezierVolume needs constant degrees and a 6-item box")
     nl, nm, nn = (int(s) for s in sizes)  # type: ignore[arg-type]
     if len(w) < nl * nm * nn:
-        raise _Degenerate(f"hfBezierVolume needs {nl * nm * nn} weights, got {len(w)}")
+        raise Degenerate(f"hfBezierVolume needs {nl * nm * nn} weights, got {len(w)}")
     u = [o.div(o.sub(x3[k], bbox[k]), o.sub(bbox[k + 3], bbox[k])) for k in range(3)]
     bu = [_bernstein(o, i, nl - 1, u[0]) for i in range(nl)]
     bv = [_bernstein(o, j, nm - 1, u[2]) for j in range(nm)]
@@ -398,7 +398,7 @@ def hf_dint(d: Any, f1: V, f2: V, r: V, alpha: V) -> V:
 
 def hf_dsub(d: Any, f1: V, f2: V, r: V, alpha: V) -> V:
     """``hfDSub(f1, f2, r, alpha)``: SARDF intersection with the negated second field."""
-    return _sardf(d, int_sardf, f1, _Ops(d).neg(f2), r, alpha)
+    return _sardf(d, int_sardf, f1, Ops(d).neg(f2), r, alpha)
 
 
 LIBRARY_IMPL["hfduni"] = hf_duni

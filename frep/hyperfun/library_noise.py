@@ -19,7 +19,7 @@ import numpy as np
 
 from frep.expr import BinOp, UnOp
 from frep.hyperfun.domain import HFExtern, NotLowerable
-from frep.hyperfun.library import _Degenerate, _Ops
+from frep.hyperfun.library import Degenerate, Ops
 
 __all__ = ["GRAD3", "NOISE_SEED", "PERM", "TEXTURES", "glibc_rand", "noise3", "turbulence"]
 
@@ -152,7 +152,7 @@ def _extern(d: Any, name: str, fn: Any, args: list[V], bounds: Any) -> V:
 
 def _x3(x: list[V], name: str) -> list[V]:
     if len(x) < 3:
-        raise _Degenerate(f"{name} needs a point array of 3 items")
+        raise Degenerate(f"{name} needs a point array of 3 items")
     return x[:3]
 
 
@@ -184,7 +184,7 @@ _G_MIN = math.pow(-_GC, 3)   # the reference's pow(-a1 * c, 3), a1 = 1
 _G_MAX = -_G_MIN
 
 
-def _gardner(o: _Ops, p: list[V], freq: V, phase: V) -> V:
+def _gardner(o: Ops, p: list[V], freq: V, phase: V) -> V:
     """Gardner's series with unit amplitude, scaled from [-c^3, c^3] to [0, 1]."""
     arg = [o.mul(freq, t) for t in p]
     s = [o.un(UnOp.SIN, t) for t in arg]
@@ -200,26 +200,26 @@ def _gardner(o: _Ops, p: list[V], freq: V, phase: V) -> V:
 
 def hfa_noiseg(d: Any, x: list[V], freq: V, phase: V) -> V:
     """Gardner's solid noise at ``x[1..3]``, normalised to [0, 1]."""
-    return _gardner(_Ops(d), _x3(x, "hfA_NoiseG"), freq, phase)
+    return _gardner(Ops(d), _x3(x, "hfA_NoiseG"), freq, phase)
 
 
 def hfa_wave(d: Any, t: V, c1: V, c2: V, freq: V) -> V:
     """``(1 + sin(freq t)) / 2`` mapped onto the interval between ``c1`` and ``c2``."""
-    o = _Ops(d)
+    o = Ops(d)
     c = o.div(o.add(o.c(1.0), o.un(UnOp.SIN, o.mul(freq, t))), o.c(2.0))
     down = o.add(o.mul(c, o.sub(c1, c2)), c2)
     up = o.add(o.mul(c, o.sub(c2, c1)), c1)
     return o.sel(o.gt(c1, c2), down, up)
 
 
-def _cycle(o: _Ops, v: V) -> V:
+def _cycle(o: Ops, v: V) -> V:
     """``(1 + sin(2 pi i / 1000)) / 2``, i the first three decimals of frac(v)."""
     i = o.un(UnOp.FLOOR, o.mul(o.sub(v, o.un(UnOp.FLOOR, v)), o.c(1000.0)))
     return o.div(o.add(o.c(1.0), o.un(UnOp.SIN, o.div(o.mul(i, o.c(2.0), o.c(math.pi)),
                                                      o.c(1000.0)))), o.c(2.0))
 
 
-def _crackles(o: _Ops, p: list[V], freq: V) -> V:
+def _crackles(o: Ops, p: list[V], freq: V) -> V:
     ab = [o.sqrt(o.mul(v, v)) for v in p]
     phase = o.div(o.add(ab[0], ab[1], ab[2]), o.c(3.0))
     x, y, z = p
@@ -233,10 +233,10 @@ def _crackles(o: _Ops, p: list[V], freq: V) -> V:
 def _banded(d: Any, name: str, noise: V, out: list[V], colour: list[V], prob: list[V],
             first_wins: bool) -> V:
     """Set ``out`` to the attribute set of the band of ``prob`` holding ``noise``."""
-    o = _Ops(d)
+    o = Ops(d)
     n_prob, dim = len(prob), len(out)
     if len(colour) < dim * max(n_prob - 1, 0):
-        raise _Degenerate(f"{name}: the attribute array needs {dim} items per band "
+        raise Degenerate(f"{name}: the attribute array needs {dim} items per band "
                           f"({dim * (n_prob - 1)})")
     if n_prob < len(colour):
         colour[n_prob] = o.c(1.1)  # the reference marks the item after the bands, every call
@@ -252,13 +252,13 @@ def _banded(d: Any, name: str, noise: V, out: list[V], colour: list[V], prob: li
 def hfa_crackles(d: Any, x: list[V], out: list[V], freq: V, colour: list[V],
                  prob: list[V]) -> V:
     """Crackle pattern: bands of ``prob`` pick sets of ``colour`` (the last band hit wins)."""
-    noise = _crackles(_Ops(d), _x3(x, "hfA_Crackles"), freq)
+    noise = _crackles(Ops(d), _x3(x, "hfA_Crackles"), freq)
     return _banded(d, "hfA_Crackles", noise, out, colour, prob, first_wins=False)
 
 
 def hfa_circles(d: Any, x: list[V], out: list[V], colour: list[V], prob: list[V]) -> V:
     """Concentric shells: frac(|x|) picks a band of ``prob``, hence a set of ``colour``."""
-    o = _Ops(d)
+    o = Ops(d)
     p = _x3(x, "hfA_Circles")
     r = o.sqrt(o.add(o.mul(p[0], p[0]), o.mul(p[1], p[1]), o.mul(p[2], p[2])))
     noise = d.bin(BinOp.MOD, r, o.c(1.0))
@@ -272,14 +272,14 @@ def hfa_checkerboard(d: Any, x: list[V], block: list[V], gap: list[V], out: list
     A point is in a block when strictly inside it on all three axes. The reference
     writes nothing when the two attribute arrays differ in size.
     """
-    o = _Ops(d)
+    o = Ops(d)
     p = _x3(x, "hfA_CheckerBoard")
     if len(block) < 3 or len(gap) < 3:
-        raise _Degenerate("hfA_CheckerBoard needs block and gap sizes of 3 items")
+        raise Degenerate("hfA_CheckerBoard needs block and gap sizes of 3 items")
     if len(c_block) != len(c_gap):
         return o.c(1.0)
     if len(out) < len(c_block):
-        raise _Degenerate("hfA_CheckerBoard: the output array is shorter than the attributes")
+        raise Degenerate("hfA_CheckerBoard: the output array is shorter than the attributes")
     inside: V = o.c(1.0)
     for i in range(3):
         period = o.add(gap[i], block[i])

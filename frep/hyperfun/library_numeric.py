@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from frep.hyperfun.domain import EPS, HFExtern, NotLowerable
-from frep.hyperfun.library import LIBRARY_IMPL, SENTINEL, _x3
+from frep.hyperfun.library import LIBRARY_IMPL, SENTINEL, coords3
 
 __all__ = ["dellipsoid"]
 
@@ -62,7 +62,7 @@ def dellipsoid(x, y, z, cx: float, cy: float, cz: float, a: float, b: float,  # 
 
 def hf_dellipsoid(d: Any, x: list[V], center: list[V], a: V, b: V, c: V) -> V:
     """``hfDEllipsoid(x, center, a, b, c)``."""
-    x3 = _x3(x)
+    x3 = coords3(x)
     if len(center) < 3:
         return d.const(SENTINEL)
     params = [*center[:3], a, b, c]

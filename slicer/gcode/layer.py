@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from slicer.gcode.moves import _bed_temp, _Nozzle, _nozzle_temp, _Writer
+from slicer.gcode.moves import Nozzle, Writer, bed_temp, nozzle_temp
 from slicer.gcode.travel import comb_route
 from slicer.plan.toolpaths import Feature, Island, LayerPlan
 from slicer.settings.fdm import Profile
@@ -55,7 +55,8 @@ def _travel_area(island: Island | None, w: float) -> _Area | None:
     return _Area(allowed, route)
 
 
-def _layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
+def layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
+    """The comments (and Klipper status) that open a layer for viewers and hosts."""
     marks = [";LAYER_CHANGE", f";Z:{plan.z:.3f}", f";HEIGHT:{plan.height:.3f}",
              f";LAYER:{plan.index}"]
     if flavor == "klipper":
@@ -63,9 +64,9 @@ def _layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
     return marks
 
 
-def _layer_block(plan: LayerPlan, profile: Profile, state: _Nozzle, scale: float) -> _Writer:
+def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float) -> Writer:
     """The moves of one layer (its annotations and M73 are added by the caller)."""
-    wr = _Writer(profile, state, scale)
+    wr = Writer(profile, state, scale)
     first = plan.index == 0
     w = profile.print.width_on(plan.index)
     c = profile.cooling
@@ -75,9 +76,9 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: _Nozzle, scale: float
     if plan.index == 1:
         t = profile.temperature
         if t.nozzle != t.nozzle_first_layer:
-            wr.out.append(_nozzle_temp(wr.flavor, t.nozzle) + " ; after the first layer")
+            wr.out.append(nozzle_temp(wr.flavor, t.nozzle) + " ; after the first layer")
         if t.bed != t.bed_first_layer:
-            wr.out.append(_bed_temp(wr.flavor, t.bed) + " ; after the first layer")
+            wr.out.append(bed_temp(wr.flavor, t.bed) + " ; after the first layer")
     layer_fan = c.fan_speed if plan.index >= c.disable_fan_first_layers else 0.0
     wr.fan(layer_fan)
     feature, width = None, 0.0
@@ -117,7 +118,7 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: _Nozzle, scale: float
     return wr
 
 
-def _timed_layer(plan: LayerPlan, profile: Profile, state: _Nozzle) -> _Writer:
+def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle) -> Writer:
     """The layer's moves, slowed down when they would take less than the minimum layer time."""
     before = dataclasses.replace(state)
     wr = _layer_block(plan, profile, state, 1.0)

@@ -25,17 +25,20 @@ def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> f
 
 # -- flavours: the commands that differ between firmwares ---------------------------------
 
-def _progress(flavor: str, pct: int, minutes: int) -> str:
+def progress_command(flavor: str, pct: int, minutes: int) -> str:
+    """The M73 progress command in the flavour's form."""
     return f"M73 P{pct}" if flavor in ("marlin", "klipper") else f"M73 P{pct} R{minutes}"
 
 
-def _fan(flavor: str, speed: float) -> str:
+def fan_command(flavor: str, speed: float) -> str:
+    """The part-cooling fan at ``speed`` (0..1) in the flavour's form."""
     if flavor == "reprapfirmware":
         return f"M106 P0 S{speed:.2f}"
     return "M107" if speed <= 0 else f"M106 S{round(255 * speed)}"
 
 
-def _nozzle_temp(flavor: str, t: float) -> str:
+def nozzle_temp(flavor: str, t: float) -> str:
+    """Set the nozzle to ``t`` degrees C without waiting, in the flavour's form."""
     if flavor == "klipper":
         return f"SET_HEATER_TEMPERATURE HEATER=extruder TARGET={t:g}"
     if flavor == "reprapfirmware":
@@ -43,14 +46,15 @@ def _nozzle_temp(flavor: str, t: float) -> str:
     return f"M104 S{t:g}"
 
 
-def _bed_temp(flavor: str, t: float) -> str:
+def bed_temp(flavor: str, t: float) -> str:
+    """Set the bed to ``t`` degrees C without waiting, in the flavour's form."""
     if flavor == "klipper":
         return f"SET_HEATER_TEMPERATURE HEATER=heater_bed TARGET={t:g}"
     return f"M140 S{t:g}"
 
 
 @dataclass
-class _Nozzle:
+class Nozzle:
     """Where the machine is, carried from layer to layer while the program is written."""
 
     x: float = 0.0
@@ -68,10 +72,10 @@ def _unit(dx: float, dy: float) -> tuple[float, float]:
     return (dx / d, dy / d) if d > 0 else (1.0, 0.0)
 
 
-class _Writer:
+class Writer:
     """Accumulates the moves of one layer, tracking nozzle state, E and motion."""
 
-    def __init__(self, profile: Profile, state: _Nozzle, scale: float = 1.0) -> None:
+    def __init__(self, profile: Profile, state: Nozzle, scale: float = 1.0) -> None:
         self.p = profile
         self.s = state
         self.scale = scale  # extrusion speeds times this (slowing down short layers)
@@ -99,7 +103,7 @@ class _Writer:
 
     def fan(self, speed: float) -> None:
         if self.s.fan is None or abs(self.s.fan - speed) > 1e-9:
-            self.out.append(_fan(self.flavor, speed))
+            self.out.append(fan_command(self.flavor, speed))
             self.s.fan = speed
 
     def _z(self, z: float) -> None:

@@ -9,8 +9,8 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 from slicer import __version__
-from slicer.gcode.layer import _layer_marks, _timed_layer
-from slicer.gcode.moves import _fan, _Nozzle, _progress, _Writer
+from slicer.gcode.layer import layer_marks, timed_layer
+from slicer.gcode.moves import Nozzle, Writer, fan_command, progress_command
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.settings.fdm import Profile
 
@@ -85,10 +85,10 @@ def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "mo
                thumbnails: str = "") -> GcodeProgram:
     """Write ``toolpaths`` as G-code for the profile's firmware, with viewer annotations,
     progress (M73), fan and cooling, and time and filament estimates."""
-    state = _Nozzle()
+    state = Nozzle()
     writers = []
     for i, plan in enumerate(toolpaths.layers):
-        writers.append(_timed_layer(plan, profile, state))
+        writers.append(timed_layer(plan, profile, state))
         if progress is not None:
             progress(i + 1, len(toolpaths.layers))
     times = [sum(wr.log.times().values()) for wr in writers]
@@ -123,11 +123,11 @@ def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
     if not start_sent:
         yield _header(profile, model_name)
     yield start[len(early):] if start_sent and start.startswith(early) else start
-    state = _Nozzle()
+    state = Nozzle()
     writers = []
     done = 0.0
     for i, plan in enumerate(plans):
-        wr = _timed_layer(plan, profile, state)
+        wr = timed_layer(plan, profile, state)
         writers.append(wr)
         remaining = done / i * (count - i) if i else 0.0
         yield _block(plan, wr, profile, int(100 * i / count) if count else 0,
@@ -136,12 +136,13 @@ def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
     yield _end(profile, _stats(writers, profile))
 
 
-def _block(plan: LayerPlan, wr: _Writer, profile: Profile, pct: int, minutes: int) -> str:
+def _block(plan: LayerPlan, wr: Writer, profile: Profile, pct: int, minutes: int) -> str:
     flavor = profile.machine.flavor
-    return "\n".join([*_layer_marks(plan, flavor), _progress(flavor, pct, minutes), *wr.out]) + "\n"
+    lines = [*layer_marks(plan, flavor), progress_command(flavor, pct, minutes), *wr.out]
+    return "\n".join(lines) + "\n"
 
 
-def _stats(writers: list[_Writer], profile: Profile) -> GcodeStats:
+def _stats(writers: list[Writer], profile: Profile) -> GcodeStats:
     by_feature: dict[str, float] = {}
     for wr in writers:
         for k, v in wr.log.times().items():
@@ -189,8 +190,8 @@ def _end(profile: Profile, stats: GcodeStats) -> str:
     per = "".join(f"; estimated time [{k}] = {format_duration(v)}\n"
                   for k, v in sorted(stats.time_by_feature.items()) if v > 0.5)
     return (
-        _progress(flavor, 100, 0) + "\n"
-        + _fan(flavor, 0.0) + "\n"
+        progress_command(flavor, 100, 0) + "\n"
+        + fan_command(flavor, 0.0) + "\n"
         + _expand(profile.gcode.end, profile)
         + f"; filament used [mm] = {stats.filament_mm:.2f}\n"
         + f"; filament used [g] = {stats.filament_g:.2f}\n"
