@@ -14,7 +14,8 @@ from slicer.preview.thumbnails import thumbnail_block
 from slicer.sample.layers import Layer, LayerStack, format_ranges, slice_layers, stream_layers
 from slicer.settings.fdm import Profile, parse_sizes
 
-__all__ = ["ProgramStream", "SliceResult", "slice_model", "slice_notes", "stream_program"]
+__all__ = ["ProgramStream", "SliceResult", "slice_model", "slice_notes", "slice_warnings",
+           "stream_program"]
 
 #: ``progress(stage, done, total)``; stage is "sampling", "toolpaths" or "gcode".
 StageProgress = Callable[[str, int, int], None]
@@ -30,6 +31,8 @@ class SliceResult:
     #: What the stages found for the user: mesh repairs, open holes, self-intersections
     #: and features narrower than a line (:func:`slice_notes`).
     notes: tuple[str, ...] = ()
+    #: What will go wrong on the printer unless the user acts (:func:`slice_warnings`).
+    warnings: tuple[str, ...] = ()
 
 
 def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
@@ -56,7 +59,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     thumbs = thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"), thumbnails=thumbs)
     notes = slice_notes(shape, layers.layers, toolpaths.layers, profile.print.extrusion_width)
-    return SliceResult(layers, toolpaths, gcode, tuple(notes))
+    warnings = slice_warnings(toolpaths.layers)
+    return SliceResult(layers, toolpaths, gcode, tuple(notes), tuple(warnings))
 
 
 class ProgramStream:
@@ -78,6 +82,10 @@ class ProgramStream:
     def notes(self) -> list[str]:
         """Notes for the user on the layers streamed so far."""
         return slice_notes(self._shape, self._layers, self._plans, self._width)
+
+    def warnings(self) -> list[str]:
+        """Warnings on the layers streamed so far (:func:`slice_warnings`)."""
+        return slice_warnings(self._plans)
 
 
 def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
@@ -118,6 +126,18 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
     plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter))
     blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent)
     return ProgramStream(shape, blocks, seen, planned, profile.print.extrusion_width)
+
+
+def slice_warnings(plans: Iterable[LayerPlan]) -> list[str]:
+    """What will print wrongly unless the user acts: islands that start in mid-air."""
+    floating = [p for p in plans if p.floating]
+    if not floating:
+        return []
+    count = sum(p.floating for p in floating)
+    where = format_ranges([p.index for p in floating])
+    return [f"{count} island{'s' if count > 1 else ''} start{'' if count > 1 else 's'} in "
+            f"mid-air, with nothing below, on layer{'s' if len(floating) > 1 else ''} {where}: "
+            "turn on support (--set support_material=everywhere)"]
 
 
 def slice_notes(shape: Shape, layers: Iterable[Layer], plans: Iterable[LayerPlan],

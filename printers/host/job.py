@@ -27,7 +27,8 @@ class PrintJob:
         What to call the job in messages (usually the model file name).
     notes : callable, optional
         What making the lines found for the user (a model's narrow features,
-        say), as lines of text; complete once ``lines`` is exhausted.
+        say), as lines to print after the job; complete once ``lines`` is
+        exhausted.
     """
 
     lines: Iterable[str]

@@ -13,14 +13,19 @@ from pathlib import Path
 from frep import gallery
 from frep.errors import FrepError
 from slicer.cli.models import ModelError, hyperfun_options, load_model
-from slicer.cli.options import add_hyperfun_options, add_keep_position, add_profile_options
+from slicer.cli.options import (
+    add_hyperfun_options,
+    add_keep_position,
+    add_profile_options,
+    echo_overrides,
+)
 from slicer.cli.terminal import ProgressBar
 from slicer.errors import SlicingError
 from slicer.files import write_atomic
 from slicer.gcode import format_duration
 from slicer.pipeline import slice_model
 from slicer.settings.base import ProfileError, builtin_profiles, profile_process, read_profile_data
-from slicer.settings.fdm import apply_overrides, profile_from_dict
+from slicer.settings.fdm import apply_overrides, override_lines, profile_from_dict
 
 __all__ = ["main"]
 
@@ -44,6 +49,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
         raise SlicingError(f"{out}: {source} is an FDM profile, which writes G-code; "
                            f"{out.suffix} files need a powder-bed or resin profile")
     profile = apply_overrides(profile_from_dict(data, source), args.set)
+    echo_overrides(override_lines(profile, args.set))
     shape, name = load_model(args.model, hyperfun_options(args))
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
@@ -64,6 +70,8 @@ def cmd_slice(args: argparse.Namespace) -> int:
         print(f"{preview}: {len(written)} layer preview(s)")
     for line in result.notes:
         print(f"note: {line}", file=sys.stderr)
+    for line in result.warnings:
+        print(f"warning: {line}", file=sys.stderr)
     st = result.gcode.stats
     print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
           f"({st.filament_g:.1f} g), estimated print time {format_duration(st.time_s)}, "
@@ -90,13 +98,18 @@ def _check_preview(folder: Path, spec: str) -> None:
 def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
     from slicer.raster.run import default_extension, output_format, slice_raster
-    from slicer.settings.raster import apply_raster_overrides, profile_from_data
+    from slicer.settings.raster import (
+        apply_raster_overrides,
+        profile_from_data,
+        raster_override_lines,
+    )
 
     started = time.monotonic()
     if args.preview:
         raise SlicingError("--preview draws FDM toolpaths; for layer images use "
                            "'frepslice preview OUT.zip -o sheet.png'")
     profile = apply_raster_overrides(profile_from_data(data, source), args.set)
+    echo_overrides(raster_override_lines(profile, args.set))
     shape, name = load_model(args.model, hyperfun_options(args))
     out = Path(args.output) if args.output else \
         Path(_default_output(args.model)).with_suffix(default_extension(profile.process))

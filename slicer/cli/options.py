@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
-__all__ = ["DEFAULT_PROFILE", "add_hyperfun_options", "add_keep_position", "add_profile_options"]
+from slicer.settings.fdm import DEFAULT_PROFILE
 
-#: The profile a command uses when none is given.
-DEFAULT_PROFILE = "prusa-mk3s"
+__all__ = ["DEFAULT_PROFILE", "add_hyperfun_options", "add_keep_position", "add_profile_options",
+           "echo_overrides"]
 
 
 def add_profile_options(p: argparse.ArgumentParser, *, default: str | None = DEFAULT_PROFILE,
@@ -42,3 +43,10 @@ def add_hyperfun_options(p: argparse.ArgumentParser) -> None:
                                    "(default -10..10 on each axis)")
     hf.add_argument("--units", type=float, default=1.0,
                     help="millimetres per model unit (default 1)")
+
+
+def echo_overrides(lines: list[str]) -> None:
+    """Say what each ``--set`` set, ``set [section] key = value (unit)``, on stderr: a bare
+    key resolves to one section's setting, which may not be the one the user meant."""
+    for line in lines:
+        print(f"set {line}", file=sys.stderr)

@@ -11,12 +11,12 @@ from pathlib import Path
 from PIL import Image
 
 from slicer.cli.models import ModelError, load_model
-from slicer.cli.options import add_profile_options
+from slicer.cli.options import add_profile_options, echo_overrides
 from slicer.files import atomic_file
 from slicer.gcode.read import Extrusions, read_extrusions
 from slicer.pipeline import slice_model
 from slicer.preview.layers import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec
-from slicer.settings.fdm import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
 __all__ = ["add_commands", "write_previews"]
 
@@ -114,6 +114,7 @@ def cmd_preview(args: argparse.Namespace) -> int:
         diameter = 1.75
     else:
         profile = apply_overrides(load_profile(args.profile), args.set)
+        echo_overrides(override_lines(profile, args.set))
         shape, name = load_model(args.input)
         text = slice_model(shape, profile, name=name).gcode.text()
         diameter = profile.filament.diameter

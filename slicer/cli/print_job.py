@@ -6,10 +6,10 @@ from collections.abc import Iterator
 
 from printers.host.job import PrintJob
 from slicer.cli.models import load_model
-from slicer.cli.options import DEFAULT_PROFILE
+from slicer.cli.options import DEFAULT_PROFILE, echo_overrides
 from slicer.gcode import start_block
-from slicer.pipeline import StageProgress, stream_program
-from slicer.settings.fdm import apply_overrides, load_profile
+from slicer.pipeline import ProgramStream, StageProgress, stream_program
+from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
 __all__ = ["open_model"]
 
@@ -26,6 +26,7 @@ def open_model(spec: str, profile_name: str | None, sets: list[str], *,
     ``progress`` gets ``("sampling", done, total)`` as layers are sampled.
     """
     profile = apply_overrides(load_profile(profile_name or DEFAULT_PROFILE), sets)
+    echo_overrides(override_lines(profile, sets))
     shape, name = load_model(spec)
 
     # The z range, footprint and bed checks run now; the layers when read.
@@ -37,4 +38,10 @@ def open_model(spec: str, profile_name: str | None, sets: list[str], *,
             yield from block.splitlines()
 
     return PrintJob(lines=lines(), baud=profile.serial.baud, rx_buffer=profile.serial.rx_buffer,
-                    estimated_time=None, name=name, notes=blocks.notes)
+                    estimated_time=None, name=name, notes=lambda: messages(blocks))
+
+
+def messages(stream: ProgramStream) -> list[str]:
+    """The stream's notes and warnings, as the command line prints them."""
+    return ([f"note: {n}" for n in stream.notes()]
+            + [f"warning: {w}" for w in stream.warnings()])

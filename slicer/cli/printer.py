@@ -189,7 +189,7 @@ def run_print(args: argparse.Namespace, open_model: OpenModel | None = None) -> 
     except PrinterError as exc:
         return _fail(str(exc))
     for line in source.notes():
-        print(f"note: {line}", file=sys.stderr)
+        print(line, file=sys.stderr)
     if result.status is not JobStatus.COMPLETED:
         print(f"print {result.status.value} after {result.lines} lines", file=sys.stderr)
         return EXIT_CANCELLED

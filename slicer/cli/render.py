@@ -7,10 +7,15 @@ import time
 from pathlib import Path
 
 from slicer.cli.models import ModelError, hyperfun_options, load_model
-from slicer.cli.options import add_hyperfun_options, add_keep_position, add_profile_options
+from slicer.cli.options import (
+    add_hyperfun_options,
+    add_keep_position,
+    add_profile_options,
+    echo_overrides,
+)
 from slicer.cli.preview import save_png
 from slicer.preview.render import VIEWS, parse_size, render_shape
-from slicer.settings.fdm import apply_overrides, load_profile
+from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
 __all__ = ["add_commands", "cmd_render"]
 
@@ -30,6 +35,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     if not 1 <= args.supersample <= 4:
         raise ModelError(f"--supersample: must be 1..4 (got {args.supersample})")
     profile = apply_overrides(load_profile(args.profile), args.set)
+    echo_overrides(override_lines(profile, args.set))
     shape, name = load_model(args.model, hyperfun_options(args))
     bed = (profile.machine.bed_x, profile.machine.bed_y)
     try:

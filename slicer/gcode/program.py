@@ -171,13 +171,44 @@ def _header(profile: Profile, model_name: str) -> str:
     ]) + "\n"
 
 
+#: A start G-code that mentions these sets the bed (nozzle) temperature itself.
+_SETS_BED = re.compile(r"\bM1(?:40|90)\b|heater_bed|\{temperature\.bed", re.IGNORECASE)
+_SETS_NOZZLE = re.compile(r"\bM10[49]\b|\bM568\b|\bM116\b|HEATER=extruder|"
+                          r"\{temperature\.nozzle", re.IGNORECASE)
+
+
+def heat_commands(profile: Profile) -> str:
+    """Heat and wait for the bed, then the nozzle, unless the start G-code does either itself.
+
+    A profile whose start G-code only homes (a partial profile, the bare
+    defaults) would otherwise extrude cold; one that heats in its own way
+    (commands, or a macro given ``{temperature....}``) is left as it is, and
+    ``gcode.autoemit_temperatures = false`` turns this off.
+    """
+    if not profile.gcode.autoemit_temperatures:
+        return ""
+    flavor, start, t = profile.machine.flavor, profile.gcode.start, profile.temperature
+    out = []
+    if not _SETS_BED.search(start):
+        out += [f"M140 S{t.bed_first_layer:g} ; set bed temperature",
+                f"M190 S{t.bed_first_layer:g} ; wait for bed temperature"]
+    if not _SETS_NOZZLE.search(start):
+        if flavor == "reprapfirmware":
+            out += [f"M568 P0 S{t.nozzle_first_layer:g} A2 ; tool 0 temperature",
+                    "M116 P0 ; wait for tool 0"]
+        else:
+            out += [f"M104 S{t.nozzle_first_layer:g} ; set extruder temperature",
+                    f"M109 S{t.nozzle_first_layer:g} ; wait for extruder temperature"]
+    return "".join(line + "\n" for line in out)
+
+
 def _start(profile: Profile, layers: int = 0) -> str:
     mode = "M82 ; absolute extrusion" if profile.gcode.absolute_extrusion else \
         "M83 ; relative extrusion"
     extra = f"SET_PRINT_STATS_INFO TOTAL_LAYER={layers}\n" \
         if profile.machine.flavor == "klipper" and layers else ""
-    return (_expand(profile.gcode.start, profile) + f"G21 ; millimetres\nG90\n{mode}\nG92 E0\n"
-            + extra)
+    return (heat_commands(profile) + _expand(profile.gcode.start, profile)
+            + f"G21 ; millimetres\nG90\n{mode}\nG92 E0\n" + extra)
 
 
 def start_block(profile: Profile) -> str:

@@ -306,8 +306,11 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             islands, pos = _islands(layer, ctx, proc, pos, previous, rng, seams)
             previous = np.array(seams) if seams else previous
             narrow = narrow_features(list(layer.regions), proc.extrusion_width)
+            floating = 0
+            if i > 0 and supports is None:
+                floating = sum(1 for r in layer.regions if not r.intersects(regions[i - 1]))
             yield LayerPlan(layer.index, layer.z, layer.height, skirt, tuple(islands),
-                            tuple(sup_islands), tuple(narrow))
+                            tuple(sup_islands), tuple(narrow), floating)
     finally:
         if supports is not None:
             supports.close()  # stops the processes making support ahead

@@ -66,7 +66,9 @@ class LayerPlan:
 
     ``support`` holds the support islands (printed before the part, whose
     overhangs they carry); ``narrow`` the parts of the layer's regions
-    narrower than one extrusion width, which walls cannot fill as designed.
+    narrower than one extrusion width, which walls cannot fill as designed;
+    ``floating`` counts the islands that start here with nothing below them
+    (no layer, no support): they would be printed in mid-air.
     """
 
     index: int
@@ -76,6 +78,7 @@ class LayerPlan:
     islands: tuple[Island, ...]
     support: tuple[Island, ...] = ()
     narrow: tuple[Polygon, ...] = ()
+    floating: int = 0
 
 
 @dataclass(frozen=True, eq=False)

@@ -217,6 +217,11 @@ def _stacking(shape: Shape, *, layer_height: float, pitch: float,
         raise SlicingError(f"the model extends below the bed (lowest point z = {zmin:.3f} mm)"
                            "; drop --keep-position to place it on the bed")
     base = 0.0 if keep_position else zmin
+    h0 = layer_height if first_layer_height is None else first_layer_height
+    if keep_position and zmin > h0 / 2:
+        raise SlicingError(f"with --keep-position the model starts at z = {zmin:.3f} mm, so the "
+                           "first layer would be empty and the layers above it printed in "
+                           "mid-air; drop --keep-position to set it on the bed")
     height = zmax - base
     if height > bed[2] + 1e-9:
         raise SlicingError(f"the model is {height:.2f} mm tall; the build volume is "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 from collections.abc import Iterable
 from dataclasses import field
@@ -15,8 +16,8 @@ from typing import Any
 PROCESSES = ("fdm", "sls", "msla")
 
 __all__ = ["PROCESSES", "ProfileError", "build_profile", "build_section", "builtin_profiles",
-           "check_value", "override", "parse_overrides", "profile_process", "read_profile_data",
-           "section_values", "setting"]
+           "check_value", "is_builtin", "override", "parse_overrides", "profile_process",
+           "read_profile_data", "section_values", "setting", "unit_of", "describe_overrides"]
 
 
 class ProfileError(Exception):
@@ -92,6 +93,16 @@ def builtin_profiles() -> dict[str, str]:
     return out
 
 
+#: How the source of a built-in profile starts.
+BUILTIN = "profiles/"
+
+
+def is_builtin(source: str) -> bool:
+    """Whether ``source`` (as :func:`read_profile_data` names it) is a built-in profile."""
+    name = source[len(BUILTIN):].removesuffix(".toml")
+    return source.startswith(BUILTIN) and name in builtin_profiles()
+
+
 def read_profile_data(name_or_path: str) -> tuple[dict[str, Any], str]:
     """The parsed TOML of a built-in profile (by name) or a file (by path), and its source.
 
@@ -107,7 +118,7 @@ def read_profile_data(name_or_path: str) -> tuple[dict[str, Any], str]:
         if not res.is_file():
             known = ", ".join(builtin_profiles())
             raise ProfileError(f"unknown profile {name_or_path!r} (built-in: {known})")
-        text, source = res.read_text(encoding="utf-8"), f"profiles/{name_or_path}.toml"
+        text, source = res.read_text(encoding="utf-8"), f"{BUILTIN}{name_or_path}.toml"
     try:
         return tomllib.loads(text), source
     except tomllib.TOMLDecodeError as exc:
@@ -204,3 +215,36 @@ def override(profile: Any, overrides: list[str], sections: Iterable[str],
     changes = {sec: build_section("--set", sec, body, getattr(profile, sec))
                for sec, body in data.items()}
     return dataclasses.replace(profile, **changes)
+
+
+_UNIT = re.compile(r"(?:,| in) (mm/s\^2|mm/s|mm\^2|mm\^3|mm|s|g/cm\^3|g|m|degrees Celsius|"
+                   r"degrees|px|%)(?=$|[ ,;.)(])")
+
+
+def unit_of(cls: type, name: str) -> str:
+    """The unit of setting ``name`` of the settings class ``cls``, from its documentation
+    (its own line, else the class's), or ``""``."""
+    doc = next(f.metadata.get("doc", "") for f in dataclasses.fields(cls) if f.name == name)
+    for text in (doc, (cls.__doc__ or "").strip().splitlines()[0].rstrip(".")):
+        m = _UNIT.search(text)
+        if m:
+            return m.group(1)
+    return ""
+
+
+def describe_overrides(profile: Any, overrides: list[str], sections: Iterable[str]) -> list[str]:
+    """What each ``--set`` item set, as ``[section] key = value (unit)``, so a bare key that
+    named another setting than meant is seen at once."""
+    out = []
+    keys = section_values(profile, sections)
+    for item in overrides:  # one at a time, so the lines come in the order given
+        for sec, body in parse_overrides([item], keys).items():
+            cls = type(getattr(profile, sec))
+            for key in body:
+                value = getattr(getattr(profile, sec), key)
+                shown = (str(value).lower() if isinstance(value, bool)
+                         else f'"{value}"' if isinstance(value, str) else f"{value:g}"
+                         if isinstance(value, float) else str(value))
+                unit = unit_of(cls, key)
+                out.append(f"[{sec}] {key} = {shown}" + (f" ({unit})" if unit else ""))
+    return out

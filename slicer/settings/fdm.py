@@ -9,6 +9,8 @@ from typing import Any
 from slicer.settings.base import (
     ProfileError,
     build_profile,
+    describe_overrides,
+    is_builtin,
     override,
     read_profile_data,
     section_values,
@@ -16,6 +18,7 @@ from slicer.settings.base import (
 )
 
 __all__ = [
+    "DEFAULT_PROFILE",
     "MAX_THUMBNAIL",
     "Filament",
     "GcodeSettings",
@@ -28,6 +31,7 @@ __all__ = [
     "Cooling",
     "Temperatures",
     "apply_overrides",
+    "override_lines",
     "load_profile",
     "parse_sizes",
 ]
@@ -207,6 +211,9 @@ class GcodeSettings:
                               lo=0.001, hi=1.0)
     thumbnails: str = setting("", "PNG thumbnails embedded at the top, as WxH,WxH "
                          "(e.g. 16x16,220x124); empty: none")
+    autoemit_temperatures: bool = setting(
+        True, "heat the bed and nozzle to their first-layer temperatures and wait, before the "
+        "start G-code, unless it sets those temperatures itself")
 
 
 @dataclass(frozen=True)
@@ -275,12 +282,36 @@ def _validate_whole(source: str, p: Profile) -> Profile:
     return p
 
 
-def profile_from_dict(data: dict[str, Any], source: str) -> Profile:
-    """Build a validated profile from parsed TOML ``data``; ``source`` names it in errors."""
+#: The printer a profile file builds on unless it says ``inherits = "..."``.
+DEFAULT_PROFILE = "prusa-mk3s"
+
+#: How deep ``inherits`` may chain before it is taken for a loop.
+MAX_INHERITS = 8
+
+
+def profile_from_dict(data: dict[str, Any], source: str, *, _depth: int = 0) -> Profile:
+    """Build a validated profile from parsed TOML ``data``; ``source`` names it in errors.
+
+    A profile file holds only what differs from the profile it inherits:
+    ``inherits = "NAME"`` (a built-in profile or another file), by default
+    :data:`DEFAULT_PROFILE`, so a file with a few keys still describes a whole
+    printer that heats before it prints. ``inherits = ""`` starts from the bare
+    defaults, as the built-in profiles do.
+    """
     body = data.get("process", "fdm")
     if body != "fdm":
         raise ProfileError(f"{source} process: {body!r} is not an FDM process")
-    return _validate_whole(source, build_profile(data, source, Profile(), _SECTIONS))
+    parent = data.get("inherits", "" if is_builtin(source) else DEFAULT_PROFILE)
+    if not isinstance(parent, str):
+        raise ProfileError(f"{source} inherits: expected a profile name or file (got {parent!r})")
+    if _depth >= MAX_INHERITS:
+        raise ProfileError(f"{source} inherits: more than {MAX_INHERITS} levels (a loop?)")
+    base = Profile()
+    if parent:
+        parent_data, parent_source = read_profile_data(parent)
+        base = profile_from_dict(parent_data, parent_source, _depth=_depth + 1)
+    own = {k: v for k, v in data.items() if k != "inherits"}
+    return _validate_whole(source, build_profile(own, source, base, _SECTIONS))
 
 
 def load_profile(name_or_path: str) -> Profile:
@@ -292,6 +323,11 @@ def load_profile(name_or_path: str) -> Profile:
 def apply_overrides(profile: Profile, overrides: list[str]) -> Profile:
     """Apply ``--set key=value`` overrides; ``key`` is ``section.key`` or an unambiguous key."""
     return _validate_whole("--set", override(profile, overrides, _SECTIONS))
+
+
+def override_lines(profile: Profile, overrides: list[str]) -> list[str]:
+    """``[section] key = value (unit)`` for each override as applied to ``profile``."""
+    return describe_overrides(profile, overrides, _SECTIONS)
 
 
 #: The largest side (px) of a G-code thumbnail.

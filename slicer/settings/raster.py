@@ -8,6 +8,7 @@ from typing import Any
 from slicer.settings.base import (
     ProfileError,
     build_profile,
+    describe_overrides,
     override,
     profile_process,
     read_profile_data,
@@ -16,7 +17,8 @@ from slicer.settings.base import (
 )
 
 __all__ = ["CliSettings", "Display", "Layers", "BuildMachine", "Material", "RasterProfile", "Scan",
-           "apply_raster_overrides", "load_raster_profile", "profile_process"]
+           "apply_raster_overrides", "load_raster_profile", "profile_process",
+           "raster_override_lines"]
 
 #: Processes this package slices for.
 RASTER_PROCESSES = ("sls", "msla")
@@ -175,3 +177,8 @@ def apply_raster_overrides(profile: RasterProfile, overrides: list[str]) -> Rast
     changed = override(profile, overrides, _SECTIONS[profile.process],
                        unknown=f"unknown section for process {profile.process!r}")
     return _validate(changed, "--set")
+
+
+def raster_override_lines(profile: RasterProfile, overrides: list[str]) -> list[str]:
+    """``[section] key = value (unit)`` for each override as applied to ``profile``."""
+    return describe_overrides(profile, overrides, _SECTIONS[profile.process])
