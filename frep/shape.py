@@ -11,8 +11,7 @@ import numpy as np
 
 from frep.box import Box
 from frep.eval_array import evaluate_tape
-from frep.expr import X, Y, Z, Expr, Remap, RFunc, RKind, as_expr, binary, unary
-from frep.expr import BinOp, UnOp
+from frep.expr import BinOp, Expr, Remap, RFunc, RKind, UnOp, X, Y, Z, as_expr, binary, unary
 from frep.tape import Tape, compile_expr
 
 __all__ = ["Shape", "complement", "difference", "intersection", "union"]
@@ -77,9 +76,18 @@ class Shape:
             box = Box.of(box[0], box[1])
         return Shape(self.field, box)
 
-    def translate(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0) -> Shape:
-        """Move by ``(dx, dy, dz)`` millimetres."""
-        return self.affine(np.eye(3), (dx, dy, dz))
+    def translate(self, dx: float | Sequence[float] = 0.0, dy: float = 0.0,
+                  dz: float = 0.0) -> Shape:
+        """Move by ``(dx, dy, dz)`` millimetres; one ``(3,)`` vector works too."""
+        if np.ndim(dx) == 1:
+            if dy or dz or len(dx) != 3:  # type: ignore[arg-type]
+                raise TypeError("translate takes dx, dy, dz, or one vector (dx, dy, dz)")
+            dx, dy, dz = dx  # type: ignore[misc]
+        try:
+            offset = tuple(float(v) for v in (dx, dy, dz))  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            raise TypeError(f"translate takes numbers in mm (got {dx!r}, {dy!r}, {dz!r})") from None
+        return self.affine(np.eye(3), offset)
 
     def scale(self, sx: float, sy: float | None = None, sz: float | None = None) -> Shape:
         """Scale about the origin; one factor scales uniformly."""

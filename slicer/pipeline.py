@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
+import shapely
+
 from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
@@ -128,16 +130,36 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
     return ProgramStream(shape, blocks, seen, planned, profile.print.extrusion_width)
 
 
+#: A model whose every side is shorter than this (mm) was likely made in other units.
+TINY = 5.0
+
+
 def slice_warnings(plans: Iterable[LayerPlan]) -> list[str]:
-    """What will print wrongly unless the user acts: islands that start in mid-air."""
+    """What will print wrongly unless the user acts: a model too small to have been meant
+    in millimetres, islands that start in mid-air."""
+    plans = list(plans)
+    out = _size_warning(plans)
     floating = [p for p in plans if p.floating]
     if not floating:
-        return []
+        return out
     count = sum(p.floating for p in floating)
     where = format_ranges([p.index for p in floating])
-    return [f"{count} island{'s' if count > 1 else ''} start{'' if count > 1 else 's'} in "
-            f"mid-air, with nothing below, on layer{'s' if len(floating) > 1 else ''} {where}: "
-            "turn on support (--set support_material=everywhere)"]
+    return [*out, f"{count} island{'s' if count > 1 else ''} start{'' if count > 1 else 's'} "
+            f"in mid-air, with nothing below, on layer{'s' if len(floating) > 1 else ''} "
+            f"{where}: turn on support (--set support_material=everywhere)"]
+
+
+def _size_warning(plans: list[LayerPlan]) -> list[str]:
+    regions = [i.outline for p in plans for i in p.islands]
+    if not regions:
+        return []
+    x0, y0, x1, y1 = shapely.total_bounds(regions)
+    size = (x1 - x0, y1 - y0, plans[-1].z)
+    if max(size) >= TINY:
+        return []
+    dims = " x ".join(f"{d:.1f}" for d in size)
+    return [f"the model is only {dims} mm; if it was made in other units, scale it "
+            "(--units 10 for centimetres, 25.4 for inches on a HyperFun model)"]
 
 
 def slice_notes(shape: Shape, layers: Iterable[Layer], plans: Iterable[LayerPlan],

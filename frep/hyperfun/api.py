@@ -62,6 +62,9 @@ class HyperFunShape(Shape):
     attributes: tuple[Expr, ...] = ()
     warnings: tuple[str, ...] = ()
     sets_s: bool = False
+    #: Items of the object's parameter array ``a`` (its declared size) and how many were given.
+    param_count: int = 0
+    params_given: int = 0
 
     @cached_property
     def attribute_tapes(self) -> tuple[Tape, ...]:
@@ -201,7 +204,7 @@ def loads(text: str, object: str | None = None, a: Sequence[float] | None = None
         log.warning("%s", w)
     box = DEFAULT_BOX if bbox is None else _as_box(bbox)
     common = dict(bbox=box, object_name=obj.name, warnings=tuple(warnings),
-                  sets_s=_writes_s(obj))
+                  sets_s=_writes_s(obj), param_count=obj.adim, params_given=len(a or []))
     if strategy not in ("auto", "lower", "interpret"):
         raise ValueError(f"unknown strategy {strategy!r}")
     if strategy != "interpret":

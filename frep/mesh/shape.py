@@ -62,16 +62,19 @@ class MeshRepair:
         """One line per repair or remaining defect (empty for a clean mesh)."""
         out = []
         if self.removed_faces:
-            out.append(f"{self.name}: removed {self.removed_faces} degenerate or duplicate faces")
+            faces = _count(self.removed_faces, "degenerate or duplicate face")
+            out.append(f"{self.name}: removed {faces}")
         if self.flipped_faces:
-            out.append(f"{self.name}: flipped {self.flipped_faces} faces to consistent winding")
+            out.append(f"{self.name}: flipped {_count(self.flipped_faces, 'face')} to consistent "
+                       "winding")
         if self.inverted:
             out.append(f"{self.name}: the mesh was inside out; turned it outward")
         if self.holes_filled:
-            out.append(f"{self.name}: filled {self.holes_filled} small holes")
+            out.append(f"{self.name}: filled {_count(self.holes_filled, 'small hole')}")
         if self.open_z:
             spans = ", ".join(f"z {a:.2f}..{b:.2f}" for a, b in self.open_z)
-            out.append(f"{self.name}: {len(self.open_z)} holes could not be filled ({spans} mm); "
+            holes = _count(len(self.open_z), "hole")
+            out.append(f"{self.name}: {holes} could not be filled ({spans} mm); "
                        "sections there are closed across the gap")
         if not self.winding_consistent:
             out.append(f"{self.name}: face winding is inconsistent; solid and holes are told "
@@ -87,6 +90,11 @@ def _field(holder: MeshShape) -> Extern:
         return holder.distance_grid.bounds(xb, yb, zb)
 
     return Extern(fn, name=f"mesh:{holder.name}", bounds=bounds)
+
+
+def _count(n: int, noun: str) -> str:
+    """``1 hole``, ``2 holes``: a count with its noun."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from frep import gallery
 from frep.errors import FrepError
-from slicer.cli.models import ModelError, hyperfun_options, load_model
+from slicer import __version__
+from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
 from slicer.cli.options import (
     add_hyperfun_options,
     add_keep_position,
@@ -56,8 +57,11 @@ def cmd_slice(args: argparse.Namespace) -> int:
     preview = Path(args.preview) if args.preview else None
     if preview is not None:
         _check_preview(preview, args.preview_layers)
-    result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
-                         progress=ProgressBar().stage)
+    try:
+        result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
+                             progress=ProgressBar().stage)
+    except SlicingError as exc:
+        raise explain(shape, exc) from None
     text = result.gcode.text()
     write_atomic(out, text)
     if preview is not None:
@@ -118,9 +122,12 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
         raise ModelError(f"{out}: the output folder does not exist")
     epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
     stamp = datetime.fromtimestamp(int(epoch), UTC) if epoch.isdigit() else None
-    result = slice_raster(shape, profile, out, name=name, keep_position=args.keep_position,
-                          antialias=args.antialias, binary=args.binary, timestamp=stamp,
-                          progress=ProgressBar().stage)
+    try:
+        result = slice_raster(shape, profile, out, name=name, keep_position=args.keep_position,
+                              antialias=args.antialias, binary=args.binary, timestamp=stamp,
+                              progress=ProgressBar().stage)
+    except SlicingError as exc:
+        raise explain(shape, exc) from None
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(f"{result.summary}, sliced in {time.monotonic() - started:.1f} s")
@@ -178,6 +185,7 @@ def build_parser(extra: Sequence[Callable[[argparse._SubParsersAction], None]] =
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(
         prog="frepslice", description="Slice solids defined by functions, straight to printers.")
+    parser.add_argument("--version", action="version", version=f"frepslice {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_slice(sub)
     sub.add_parser("profiles", help="list the built-in printer profiles").set_defaults(

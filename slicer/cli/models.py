@@ -11,8 +11,9 @@ from pathlib import Path
 from frep import gallery
 from frep.box import Box
 from frep.shape import Shape
+from slicer.errors import SlicingError
 
-__all__ = ["MESH_FORMATS", "HyperFunOptions", "ModelError", "load_model"]
+__all__ = ["MESH_FORMATS", "HyperFunOptions", "ModelError", "explain", "load_model"]
 
 #: Mesh file suffixes (read by :func:`frep.mesh.load_mesh`).
 MESH_FORMATS = (".stl", ".obj", ".ply", ".off", ".3mf")
@@ -79,7 +80,9 @@ def _load_python(path: Path) -> Shape:
     if model is None:
         raise ModelError(f"{path}: defines no 'model' (assign a frep shape to 'model')")
     if not isinstance(model, Shape):
-        raise ModelError(f"{path}: 'model' is a {type(model).__name__}, not a frep shape")
+        kind = type(model).__name__
+        article = "an" if kind[:1].lower() in "aeiou" else "a"
+        raise ModelError(f"{path}: 'model' is {article} {kind}, not a frep shape")
     return model
 
 
@@ -115,3 +118,18 @@ def hyperfun_options(args: argparse.Namespace) -> HyperFunOptions:
         raise ModelError(f"--units: must be positive (got {args.units:g})")
     return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
                            units=args.units)
+
+
+def explain(shape: Shape, exc: SlicingError) -> SlicingError:
+    """``exc`` with the fix a HyperFun model needs: ``--bbox`` where the message says
+    ``Shape.bounded`` (the Python way), ``--param`` where an empty model was given none of
+    the parameters its object declares."""
+    from frep.hyperfun.api import HyperFunShape
+
+    if not isinstance(shape, HyperFunShape):
+        return exc
+    text = str(exc).replace("(Shape.bounded)", "(--bbox=x0,y0,z0,x1,y1,z1 in model units)")
+    if text.startswith("the model is empty") and shape.param_count and not shape.params_given:
+        text += (f"; object {shape.object_name} declares {shape.param_count} parameter(s) "
+                 f"a[1..{shape.param_count}], all 0 unless given: --param a1,a2,...")
+    return SlicingError(text)

@@ -15,7 +15,13 @@ from slicer.cli.options import add_profile_options, echo_overrides
 from slicer.files import atomic_file
 from slicer.gcode.read import Extrusions, read_extrusions
 from slicer.pipeline import slice_model
-from slicer.preview.layers import contact_sheet, draw_bitmap, draw_layer, parse_layer_spec
+from slicer.preview.layers import (
+    contact_sheet,
+    draw_bitmap,
+    draw_layer,
+    extrusions_of,
+    parse_layer_spec,
+)
 from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
 __all__ = ["add_commands", "write_previews"]
@@ -47,7 +53,9 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
     except ValueError as exc:
         raise ModelError(f"--layers {spec}: {exc}") from None
     bounds = _bounds(layers)
-    cats = sorted({c for i in chosen for c in layers[i].categories})
+    sheet = out.suffix.lower() == ".png" and len(chosen) > 1
+    # A contact sheet's legend covers every layer on it; a layer's own image lists its own.
+    cats = sorted({c for i in chosen for c in layers[i].categories}) if sheet else None
 
     def draw(i: int) -> Image.Image:
         return draw_layer(layers[i], bounds, size, travel, categories=cats)
@@ -82,6 +90,9 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
 
 
 def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignore[no-untyped-def]
+    if out.suffix and out.suffix.lower() != ".png" and not out.is_dir():
+        raise ModelError(f"{out}: previews are PNG images; name a .png file, or a folder "
+                         "(without a suffix) for one image per layer")
     if out.suffix.lower() == ".png":
         if not out.parent.exists():
             raise ModelError(f"{out}: the output folder does not exist")
@@ -116,8 +127,14 @@ def cmd_preview(args: argparse.Namespace) -> int:
         profile = apply_overrides(load_profile(args.profile), args.set)
         echo_overrides(override_lines(profile, args.set))
         shape, name = load_model(args.input)
-        text = slice_model(shape, profile, name=name).gcode.text()
-        diameter = profile.filament.diameter
+        result = slice_model(shape, profile, name=name)
+        if not args.travel:  # the toolpaths in hand; travel moves only the G-code has
+            drawn = [e for e in map(extrusions_of, result.toolpaths.layers) if len(e.segments)]
+            written = write_previews(drawn, Path(args.output), args.layers, args.size, False)
+            print(f"wrote {len(written)} image(s): {written[0]}"
+                  + (" ..." if len(written) > 1 else ""))
+            return 0
+        text, diameter = result.gcode.text(), profile.filament.diameter
     written = write_previews(read_extrusions(text, diameter), Path(args.output), args.layers,
                              args.size, args.travel)
     print(f"wrote {len(written)} image(s): {written[0]}" + (" ..." if len(written) > 1 else ""))

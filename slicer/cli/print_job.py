@@ -5,8 +5,9 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from printers.host.job import PrintJob
-from slicer.cli.models import load_model
+from slicer.cli.models import explain, load_model
 from slicer.cli.options import DEFAULT_PROFILE, echo_overrides
+from slicer.errors import SlicingError
 from slicer.gcode import start_block
 from slicer.pipeline import ProgramStream, StageProgress, stream_program
 from slicer.settings.fdm import apply_overrides, load_profile, override_lines
@@ -30,7 +31,10 @@ def open_model(spec: str, profile_name: str | None, sets: list[str], *,
     shape, name = load_model(spec)
 
     # The z range, footprint and bed checks run now; the layers when read.
-    blocks = stream_program(shape, profile, name=name, start_sent=True, progress=progress)
+    try:
+        blocks = stream_program(shape, profile, name=name, start_sent=True, progress=progress)
+    except SlicingError as exc:
+        raise explain(shape, exc) from None
 
     def lines() -> Iterator[str]:
         yield from start_block(profile).splitlines()

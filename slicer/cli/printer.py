@@ -40,7 +40,12 @@ EXIT_ERROR, EXIT_USAGE, EXIT_CANCELLED = 1, 2, 130
 
 
 class UserError(Exception):
-    """A mistake in the command line or its inputs; reported in one line."""
+    """A mistake in the command line; reported in one line, exit status 2."""
+
+
+class InputError(UserError):
+    """An input that cannot be used (a missing or unreadable file): exit status 1, as for
+    every other command."""
 
 
 def add_commands(subparsers: Any, open_model: OpenModel | None = None) -> None:
@@ -118,7 +123,7 @@ def _gcode_source(path: Path) -> _Source:
         with path.open(encoding="ascii", errors="replace") as handle:
             total = sum(1 for _ in source_lines(handle))
     except OSError as exc:
-        raise UserError(f"cannot read {path}: {exc.strerror or exc}") from exc
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
     estimate = next((t for t in map(parse_estimate, reversed(tail.splitlines())) if t), None)
 
     def read() -> Iterator[str]:
@@ -180,6 +185,8 @@ def run_print(args: argparse.Namespace, open_model: OpenModel | None = None) -> 
             except ValueError as exc:
                 raise UserError(f"{args.input}: {exc}") from None
         result = _print_with_controls(args, source, settings, resume_from)
+    except InputError as exc:
+        return _fail(str(exc))
     except UserError as exc:
         return _fail(str(exc), EXIT_USAGE)
     except FirmwareError as exc:

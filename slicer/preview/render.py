@@ -324,6 +324,8 @@ def _label(img: Image.Image, box: Box, cam: Camera) -> None:
 def parse_size(text: str) -> tuple[int, int]:
     """``W`` or ``WxH`` in pixels; ValueError if malformed."""
     w, sep, h = text.lower().partition("x")
+    if not (w.strip().isdigit() and (h.strip().isdigit() or not sep)):
+        raise ValueError(f"image size {text!r}: expected W or WxH in pixels, e.g. 400 or 640x480")
     width, height = int(w), int(h) if sep else int(w)
     if not (1 <= width <= 8192 and 1 <= height <= 8192):
         raise ValueError(f"image size {text!r} out of range 1..8192")

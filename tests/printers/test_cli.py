@@ -71,7 +71,7 @@ def test_simulate_print_disconnect_and_resume(simulate: tuple[str, Path], tmp_pa
 @pytest.mark.parametrize(
     ("args", "words", "status"),
     [
-        (["print", "missing.gcode", "--port", "/dev/null"], "cannot read missing.gcode", 2),
+        (["print", "missing.gcode", "--port", "/dev/null"], "cannot read missing.gcode", 1),
         (["print", "model.hf", "--port", "/dev/null"], "model.hf: no such model file", 1),
         (["simulate", "--faults", "explode=1"], "fault spec item 'explode=1'", 2),
     ],

@@ -56,7 +56,7 @@ BAD = {
     "wrong type": (["gallery:sphere", "--set", "perimeters=two"], "expected an integer"),
     "raising model": (["raises.py"], "raises.py: the model file raised ZeroDivisionError"),
     "no model": (["empty.py"], "empty.py: defines no 'model'"),
-    "not a shape": (["number.py"], "'model' is a int, not a frep shape"),
+    "not a shape": (["number.py"], "'model' is an int, not a frep shape"),
     "too large": (["huge.py"], "the build volume is 250 mm"),
     "wider than the bed": (["wide.py"], "does not fit the bed"),
     "reaches its box": (["clipped.py"], "reaches its bounding box"),

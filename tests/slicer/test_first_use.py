@@ -139,3 +139,57 @@ def test_slice_echoes_sets_and_writes_a_file_others_can_read(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "set [speed] infill = 50 (mm/s)" in r.stderr.splitlines()
     assert stat.S_IMODE((tmp_path / "s.gcode").stat().st_mode) == 0o644
+
+
+SPHERE_HF = """my_model(x[3], a[{n}])
+{{
+  array c[3];
+  c = [0, 0, 0];
+  my_model = hfSphere(x, c, {r});
+}}
+"""
+
+
+def test_a_unit_scale_model_is_warned_about_with_the_fix(tmp_path):
+    (tmp_path / "tiny.hf").write_text(SPHERE_HF.format(n=1, r="0.8"))
+    r = run("slice", "tiny.hf", "-o", "t.gcode", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert ("warning: the model is only 1.6 x 1.6 x 1.6 mm; if it was made in other units, "
+            "scale it (--units 10") in r.stderr
+
+
+def test_a_model_needing_its_parameters_says_param(tmp_path):
+    (tmp_path / "p.hf").write_text(SPHERE_HF.format(n=2, r="a[1]"))
+    r = run("slice", "p.hf", "-o", "p.gcode", cwd=tmp_path)
+    assert r.returncode == 1 and "the model is empty" in r.stderr
+    assert "declares 2 parameter(s) a[1..2]" in r.stderr and "--param a1,a2" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert run("slice", "p.hf", "--param", "5", "-o", "p.gcode", cwd=tmp_path).returncode == 0
+
+
+def test_a_clipped_hyperfun_model_is_told_about_bbox(tmp_path):
+    (tmp_path / "big.hf").write_text(SPHERE_HF.format(n=1, r="12"))
+    r = run("slice", "big.hf", "-o", "b.gcode", cwd=tmp_path)
+    assert r.returncode == 1 and "--bbox=x0,y0,z0,x1,y1,z1" in r.stderr
+    assert "Shape.bounded" not in r.stderr
+    ok = run("slice", "big.hf", "--bbox=-13,-13,-13,13,13,13", "-o", "b.gcode", cwd=tmp_path)
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_small_command_line_traps(tmp_path):
+    r = run("--version", cwd=tmp_path)
+    assert r.returncode == 0 and r.stdout.startswith("frepslice 0.")
+    r = run("preview", "gallery:sphere", "-o", "l.jpg", "--layers", "3", cwd=tmp_path)
+    assert r.returncode == 1 and "previews are PNG images" in r.stderr
+    assert not (tmp_path / "l.jpg").exists()
+    r = run("render", "gallery:sphere", "-o", "r.png", "--size", "10x", cwd=tmp_path)
+    assert r.returncode == 1 and "expected W or WxH in pixels" in r.stderr
+    assert "invalid literal" not in r.stderr
+
+
+def test_translate_takes_a_vector_or_numbers():
+    a = frep.sphere(1).translate((1, 2, 3))
+    b = frep.sphere(1).translate(1, 2, 3)
+    assert a.bbox == b.bbox
+    with pytest.raises(TypeError, match="translate takes numbers in mm"):
+        frep.sphere(1).translate("a")

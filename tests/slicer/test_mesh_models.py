@@ -91,7 +91,7 @@ def test_small_hole_is_filled(tmp_path, caplog):
         shape = load_mesh(path)
     assert shape.repair.holes_filled == 1 and shape.repair.watertight
     assert shape.mesh.is_watertight
-    assert "holed.stl: filled 1 small holes" in caplog.text
+    assert "holed.stl: filled 1 small hole" in caplog.text
 
 
 def test_large_hole_is_reported_with_the_layers_it_affects(tmp_path, caplog):
@@ -102,7 +102,7 @@ def test_large_hole_is_reported_with_the_layers_it_affects(tmp_path, caplog):
         shape = load_mesh(path, max_hole=5.0)
     (lo, hi), = shape.repair.open_z
     assert -5 < lo < -3 and 3 < hi < 5  # the opening's rim: x = 9 on a radius-10 ball
-    assert "open.stl: 1 holes could not be filled" in caplog.text
+    assert "open.stl: 1 hole could not be filled" in caplog.text
     stack = slice_layers(shape, layer_height=0.5, pitch=0.05, bed=BED, workers=1)
     layers = [layer.index for layer in stack.layers if layer.open_hole]
     assert layers and all(lo <= stack.layers[i].z - 0.25 - stack.placement.offset[2] <= hi
