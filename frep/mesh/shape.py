@@ -256,6 +256,19 @@ def _as_trimesh(vertices: np.ndarray, faces: np.ndarray) -> Any:
 def _read_trimesh(p: Path, suffix: str) -> tuple[np.ndarray, np.ndarray]:
     import trimesh
 
+    from frep.mesh.stl import StlError, is_binary_stl, read_stl
+
+    if suffix == ".stl":
+        try:
+            return read_stl(p)
+        except StlError as exc:
+            raise MeshError(str(exc)) from None
+    with p.open("rb") as f:
+        head = f.read(1 << 16)
+    if suffix in (".obj", ".off") and b"\0" in head:
+        hint = " (it is a binary STL: name it .stl)" if is_binary_stl(p.read_bytes()) else ""
+        raise MeshError(f"{p.name}: not a text {suffix[1:].upper()} file: it holds binary "
+                        f"data{hint}")
     try:
         loaded = trimesh.load_mesh(str(p), file_type=suffix[1:], process=False)
     except Exception as exc:  # noqa: BLE001 - trimesh's readers raise anything on bad input
