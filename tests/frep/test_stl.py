@@ -62,5 +62,5 @@ def test_a_facet_with_four_vertices_is_refused(tmp_path):
     bad = tmp_path / "quad.stl"
     bad.write_text("solid q\nfacet normal 0 0 1\nouter loop\n" + "vertex 0 0 0\n" * 4
                    + "endloop\nendfacet\nendsolid q\n")
-    with pytest.raises(StlError, match="quad.stl:8: a facet has 4 vertices, not 3"):
+    with pytest.raises(StlError, match="quad.stl:9: a facet has 4 vertices, not 3"):
         read_stl(bad)
