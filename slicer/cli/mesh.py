@@ -12,6 +12,7 @@ import numpy as np
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
+from slicer.cli.options import add_hyperfun_options
 from slicer.errors import SlicingError
 from slicer.files import write_atomic
 
@@ -19,6 +20,15 @@ __all__ = ["MeshReport", "add_commands", "export_mesh", "mesh_of"]
 
 #: Samples kept outside the bounding box on each side, so the surface closes.
 MARGIN = 2
+
+#: How far (a fraction) the mesh's volume may stray from the solid's before it is a defect.
+VOLUME_TOLERANCE = 0.1
+
+#: Random points (seeded) that estimate the solid's volume from its function.
+VOLUME_SAMPLES = 400_000
+
+#: Mesh formats written, by the output's suffix.
+WRITES = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off"}
 
 #: Largest grid, in samples, before the resolution is refused as too fine.
 MAX_SAMPLES = 400_000_000
@@ -45,6 +55,10 @@ class MeshReport:
     components: int
     volume: float
     bounds: tuple[tuple[float, float, float], tuple[float, float, float]]
+    #: The solid's own volume (mm^3), estimated from the function, and that estimate's
+    #: standard error; NaN when not estimated.
+    solid_volume: float = float("nan")
+    solid_volume_error: float = float("nan")
 
     def problems(self) -> list[str]:
         """Human-readable defects; empty when the mesh is a clean closed solid."""
@@ -57,6 +71,12 @@ class MeshReport:
             out.append("inconsistent face winding")
         if self.degenerate:
             out.append(f"{self.degenerate} degenerate faces")
+        if self.watertight and self.solid_volume > 0:
+            kept = self.volume / self.solid_volume
+            if abs(kept - 1) > max(VOLUME_TOLERANCE, 4 * self.solid_volume_error
+                                   / self.solid_volume):
+                out.append(f"holds {100 * kept:.0f}% of the solid's volume (features thinner "
+                           "than the resolution are lost or merged): use a finer --resolution")
         return out
 
     def summary(self) -> str:
@@ -135,11 +155,16 @@ def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -
         Triangle count, watertightness, winding, degenerate faces, components
         and volume of what was written.
     """
-    mesh = mesh_of(shape, resolution)
     out = Path(path)
+    kind = WRITES.get(out.suffix.lower())
+    if kind is None:
+        raise SlicingError(f"{out}: unknown mesh format {out.suffix!r} (write "
+                           f"{', '.join(WRITES)})")
     if not out.parent.exists():
         raise SlicingError(f"{out}: the output folder does not exist")
-    write_atomic(out, mesh.export(file_type="stl"))
+    mesh = mesh_of(shape, resolution)
+    write_atomic(out, mesh.export(file_type=kind))
+    solid, error = solid_volume(shape)
     degenerate = int(np.count_nonzero(~mesh.nondegenerate_faces())) if len(mesh.faces) else 0
     components = int(len(mesh.split(only_watertight=False))) if len(mesh.faces) else 0
     b = mesh.bounds
@@ -147,16 +172,37 @@ def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -
         path=str(out), resolution=float(resolution), triangles=int(len(mesh.faces)),
         vertices=int(len(mesh.vertices)), watertight=bool(mesh.is_watertight),
         winding_consistent=bool(mesh.is_winding_consistent), degenerate=degenerate,
-        dropped=int(mesh.metadata.get("degenerate_dropped", 0)), components=components, volume=float(abs(mesh.volume)) if len(mesh.faces) else 0.0,
+        dropped=int(mesh.metadata.get("degenerate_dropped", 0)), components=components,
+        volume=float(abs(mesh.volume)) if len(mesh.faces) else 0.0,
         bounds=(tuple(map(float, b[0])), tuple(map(float, b[1]))),  # type: ignore[arg-type]
+        solid_volume=solid, solid_volume_error=error,
     )
+
+
+def solid_volume(shape: Shape, samples: int = VOLUME_SAMPLES) -> tuple[float, float]:
+    """The solid's volume (mm^3) and its standard error, from the function at random points.
+
+    Seeded, so the same model gives the same figure; independent of any grid,
+    so a mesh that lost thin features is measured against the solid itself.
+    """
+    box = shape.bbox
+    if box is None:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(0)
+    lo, hi = np.asarray(box.lo), np.asarray(box.hi)
+    pts = lo + rng.random((samples, 3)) * (hi - lo)
+    with np.errstate(all="ignore"):
+        vals = evaluate_xyz(shape.tape, pts[:, 0], pts[:, 1], pts[:, 2])
+    inside = float(np.count_nonzero(vals >= 0)) / samples
+    whole = float(np.prod(hi - lo))
+    return inside * whole, whole * float(np.sqrt(inside * (1 - inside) / samples))
 
 
 def cmd_mesh(args: argparse.Namespace) -> int:
     """``frepslice mesh MODEL -o model.stl [--resolution R]``."""
-    from slicer.cli.models import load_model
+    from slicer.cli.models import hyperfun_options, load_model
 
-    shape, _ = load_model(args.model)
+    shape, _ = load_model(args.model, hyperfun_options(args))
     report = export_mesh(shape, args.output, args.resolution)
     print(report.summary())  # noqa: T201 - command output
     return 0 if not report.problems() else 1
@@ -164,12 +210,16 @@ def cmd_mesh(args: argparse.Namespace) -> int:
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``mesh`` subcommand to the ``frepslice`` parser."""
-    p = subparsers.add_parser("mesh", help="export a model as an STL mesh",
-                              description="Mesh MODEL by marching cubes and write an STL; "
-                                          "reports whether the mesh is watertight. Exit "
+    p = subparsers.add_parser("mesh", help="export a model as a triangle mesh (STL, ...)",
+                              description="Mesh MODEL by marching cubes and write it in the "
+                                          "format the output's suffix names (.stl, .obj, .ply, "
+                                          ".off); reports whether the mesh is watertight and "
+                                          "how much of the solid's volume it holds. Exit "
                                           "status 1 when the mesh has defects.")
     p.add_argument("model", help="gallery:NAME, model.py or model.hf")
-    p.add_argument("-o", "--output", required=True, help="STL file to write")
+    p.add_argument("-o", "--output", required=True, help="mesh file to write (.stl, .obj, "
+                                                         ".ply or .off)")
     p.add_argument("--resolution", type=float, default=0.5,
                    help="grid step in mm (default 0.5)")
+    add_hyperfun_options(p)
     p.set_defaults(func=cmd_mesh)
