@@ -15,7 +15,8 @@ from frep import jit
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import evaluate_interval, interval_sign
 from frep.expr import X, Y, Z, BinOp, Expr, RFunc, RKind, Select, UnOp, binary, unary
-from frep.tape import Extern, compile_expr
+from frep.tape import compile_expr
+from tests.helpers.nodes import NODES, random_boxes
 
 
 @pytest.fixture(autouse=True, scope="module", params=[
@@ -27,70 +28,14 @@ def backend(request: pytest.FixtureRequest) -> Iterator[str]:
         yield request.param
 
 
-class _Extern(Extern):
-    """Truthy, as ``frep.tape`` tests ``instr.fn`` for truth (see HFExtern)."""
-
-    __slots__ = ()
-
-    def __bool__(self) -> bool:
-        return True
-
-
 U = UnOp
 B = BinOp
-
-# One expression per node kind; arguments chosen to reach every branch of its rule
-# (zero-crossing intervals, poles, branch cuts, domains).
-NODES: dict[str, Expr] = {
-    **{f"un_{op.value}": unary(op, X * 3.0 - Y) for op in UnOp},
-    **{f"bin_{op.value}": binary(op, X * 2.0 + Z, Y - 0.5) for op in BinOp},
-    "pow_int2": binary(B.POW, X - Y, 2.0),
-    "pow_int3": binary(B.POW, X - Y, 3.0),
-    "pow_int_neg": binary(B.POW, X + 0.5, -2.0),
-    "pow_int_neg_odd": binary(B.POW, X - Y, -3.0),
-    "pow_real": binary(B.POW, X, 0.5),
-    "pow_real_neg": binary(B.POW, X * X + 0.1, -1.5),
-    "pow_zero": binary(B.POW, X, 0.0),
-    "mod_const": binary(B.MOD, X * 7.0, 1.5),
-    "mod_neg_const": binary(B.MOD, X * 7.0, -2.0),
-    "div_const": (X + Y) / 3.0,
-    "sin_big": unary(U.SIN, X * 40.0),
-    "cos_big": unary(U.COS, X * 40.0 + Y),
-    "tan_small": unary(U.TAN, X * 0.5),
-    "sqrt_near_zero": unary(U.SQRT, X * X + Y * Y - 0.01),
-    "atan2_xy": binary(B.ATAN2, Y, X),
-    "atan2_shifted": binary(B.ATAN2, Y - 0.3, X + 2.0),
-    "select": Select(binary(B.GT, X, Y), X * X, Y - 3.0),
-    "select_nan_cond": Select(unary(U.SQRT, X), X, Y),
-    "r0_union": RFunc(RKind.UNION, 1.0 - X * X - Y * Y, 0.5 - Z * Z),
-    "r0_inter": RFunc(RKind.INTERSECTION, 1.0 - X * X - Y * Y, X - Z),
-    "ralpha_union": RFunc(RKind.UNION, 1.0 - X * X, Y, 0.5),
-    "ralpha_inter": RFunc(RKind.INTERSECTION, 1.0 - X * X, Y, -0.5),
-    "max_union": RFunc(RKind.UNION, X, Y, 1.0),
-    "min_inter": RFunc(RKind.INTERSECTION, X, Y, 1.0),
-    "sphere": frep.sphere(1.0).field,
-    "torus_minus": (frep.torus(1.0, 0.3) - frep.sphere(0.5)).field,
-    "extern_bounded": _Extern(lambda x, y, z: np.sinh(x), "sinh",
-                             bounds=lambda xb, yb, zb: (np.sinh(xb[0]), np.sinh(xb[1]))),
-    "extern_scalar_bounds": _Extern(lambda x, y, z: x * x, "sq",
-                                   bounds=lambda xb, yb, zb: (
-                                       0.0 if xb[0] <= 0 <= xb[1] else min(xb[0] * xb[0], xb[1] * xb[1]),
-                                       max(xb[0] * xb[0], xb[1] * xb[1]))),
-    "extern_opaque": _Extern(lambda x, y, z: x + y, "plus"),
-}
-
-
-def _boxes(draw_seed: int, n: int, scale: float) -> tuple[np.ndarray, ...]:
-    rng = np.random.default_rng(draw_seed)
-    c = rng.uniform(-2.0, 2.0, size=(3, n))
-    w = rng.uniform(0.0, scale, size=(3, n)) * rng.choice([0.0, 0.01, 1.0], size=(3, n))
-    return c[0], c[0] + w[0], c[1], c[1] + w[1], c[2], c[2] + w[2]
 
 
 def _check_contains(expr: Expr, seed: int, scale: float) -> None:
     tape = compile_expr(expr)
     n, m = 24, 40
-    xl, xh, yl, yh, zl, zh = _boxes(seed, n, scale)
+    xl, xh, yl, yh, zl, zh = random_boxes(seed, n, scale)
     lo, hi = evaluate_interval(tape, xl, xh, yl, yh, zl, zh)
     assert lo.shape == hi.shape == (n,)
     rng = np.random.default_rng(seed + 1)

@@ -15,7 +15,7 @@ from frep.eval_array import evaluate_xyz
 from frep.eval_interval import evaluate_interval, prepare
 from frep.expr import X, Y, Z, binary, BinOp
 from frep.tape import compile_expr
-from tests.frep.test_eval_interval import NODES, _boxes
+from tests.helpers.nodes import NODES, random_boxes
 
 needs_numba = pytest.mark.skipif(not jit.AVAILABLE, reason="numba is not installed")
 # numpy's vectorised libm (SVML) and the C library round transcendental functions
@@ -54,7 +54,7 @@ def test_dense_equals_numpy(name: str, seed: int) -> None:
 @pytest.mark.parametrize("scale", [0.05, 0.7, 30.0])
 def test_interval_equals_numpy(name: str, scale: float) -> None:
     prog = prepare(compile_expr(NODES[name]))
-    boxes = _boxes(7, 700, scale)
+    boxes = random_boxes(7, 700, scale)
     with jit.use(True):
         lo, hi = evaluate_interval(prog, *boxes)
     with jit.use(False):

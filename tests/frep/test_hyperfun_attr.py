@@ -10,7 +10,6 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,8 +20,8 @@ from frep.hyperfun import HyperFunError, load, loads
 from frep.hyperfun.catalog import ATTRIBUTES, LIBRARY, QUIRK_NOTES
 from frep.hyperfun.library_noise import GRAD3, PERM, glibc_rand, noise3, turbulence
 from frep.hyperfun.parser import parse
+from tests.helpers.shared import require_shared
 
-MODELS = Path("/work/shared/models/hyperfun")
 RNG = np.random.default_rng(11)
 PTS = RNG.uniform(-2.5, 2.5, (400, 3))
 
@@ -453,9 +452,7 @@ def test_has_colour_needs_three_items_of_s_and_a_write():
 
 
 def test_public_colour_sphere_attributes():
-    path = MODELS / "hf_objects_colorsphere.hf"
-    if not path.is_file():
-        pytest.skip("public models not present")
+    path = require_shared("models", "hyperfun", "hf_objects_colorsphere.hf")
     shape = load(path, a=[0, 0, 0, 5])
     pts = np.array([[-2.0, 0, 0], [2.0, 0, 0], [2.0, 0, 6.0]])
     s = shape.evaluate_attributes(pts)

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from frep.hyperfun import load, runtime_errors
+from tests.helpers.shared import require_shared, shared_path
 
-SHARED = Path(__file__).parents[3] / "shared" / "models" / "hyperfun"
+SHARED = shared_path("models", "hyperfun")
 MODELS = sorted(p.stem for p in SHARED.glob("*.hf")) if SHARED.is_dir() else []
 
 
@@ -51,6 +52,5 @@ def test_model_matches_reference(name: str, strategy: str) -> None:
 
 
 def test_models_present_or_skipped() -> None:
-    if not MODELS:
-        pytest.skip(f"shared models not found at {SHARED}")
+    require_shared("models", "hyperfun")
     assert len(MODELS) >= 4

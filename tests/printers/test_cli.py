@@ -14,7 +14,7 @@ import pytest
 
 from printers.host.job import PrintJob
 from slicer.cli.printer import add_commands
-from tests.printers.conftest import commands, job_log, make_gcode
+from tests.helpers.printing import commands, job_log, make_gcode
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}

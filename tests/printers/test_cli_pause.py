@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from printers import SimulatedPrinter
-from tests.printers.conftest import commands, make_gcode, sim_settings
+from tests.helpers.printing import commands, make_gcode, sim_settings
 
 
 class Terminal:

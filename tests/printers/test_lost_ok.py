@@ -17,7 +17,7 @@ from printers.host.flow import Sent, Tag, Window
 from printers.protocol import format_line
 from printers.sim.faults import FaultInjector, FaultSpec
 from printers.sim.firmware import Firmware, FirmwareSettings
-from tests.printers.conftest import commands, job_log, make_gcode
+from tests.helpers.printing import commands, job_log, make_gcode
 
 Start = Callable[..., SimulatedPrinter]
 

@@ -24,7 +24,7 @@ from printers import (
     stream,
 )  # fmt: skip
 from printers.host.transport import open_serial
-from tests.printers.conftest import FAST, commands, job_log
+from tests.helpers.printing import FAST, commands, job_log
 
 Start = Callable[..., SimulatedPrinter]
 

@@ -12,7 +12,7 @@ from shapely.geometry import LineString, Point
 
 import frep
 from slicer.gcode.arcs import Arc, arc_points, fit_arcs
-from tests.slicer.test_walls import assert_flow, slice_with
+from tests.helpers.slicing import assert_flow, slice_with
 
 
 def _index(pts: np.ndarray, point) -> int:

@@ -9,7 +9,7 @@ import pytest
 
 import frep
 from slicer.gcode.estimate import MotionLog, block_times, corner_speeds
-from tests.slicer.test_walls import slice_with
+from tests.helpers.slicing import slice_with
 
 
 @pytest.mark.parametrize(("length", "v", "a"), [(100.0, 50.0, 1000.0), (1.0, 50.0, 1000.0),

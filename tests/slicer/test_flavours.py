@@ -6,7 +6,7 @@ import pytest
 
 import frep
 from slicer.settings.base import builtin_profiles
-from tests.slicer.test_walls import assert_flow, read_moves, slice_with
+from tests.helpers.slicing import assert_flow, read_moves, slice_with
 
 TWO = frep.sphere(3).translate(-5, 0, 0) | frep.sphere(3).translate(5, 0, 0)
 

@@ -11,7 +11,7 @@ from shapely.geometry import Point, box
 import frep
 from slicer.plan.infill import fill_pattern
 from slicer.plan.toolpaths import Feature
-from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
+from tests.helpers.slicing import assert_flow, assert_inside, slice_with
 
 PATTERNS = ["rectilinear", "grid", "triangles", "honeycomb", "concentric", "gyroid"]
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from printers import SimulatedPrinter
 from printers.protocol import strip_comment
 from slicer.cli.print_job import open_model
-from tests.printers.conftest import job_log, sim_settings
+from tests.helpers.printing import job_log, sim_settings
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}

@@ -8,7 +8,7 @@ from printers import JobStatus, PrinterDisconnected, SimulatedPrinter, stream
 from printers.protocol import strip_comment
 from slicer.cli.print_job import open_model
 from slicer.errors import SlicingError
-from tests.printers.conftest import FAST, job_log, sim_settings
+from tests.helpers.printing import FAST, job_log, sim_settings
 
 
 def _commands(lines: list[str]) -> list[str]:

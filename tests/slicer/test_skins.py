@@ -10,7 +10,7 @@ import pytest
 import frep
 from slicer.plan.toolpaths import Feature
 from tests.gcode_reader import extrusions_with_fan
-from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
+from tests.helpers.slicing import assert_flow, assert_inside, slice_with
 
 
 def _kinds(moves, layer):

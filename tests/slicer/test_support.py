@@ -9,7 +9,7 @@ from shapely.geometry import Point
 from shapely.ops import unary_union
 
 import frep
-from tests.slicer.test_walls import assert_flow, assert_inside, slice_with
+from tests.helpers.slicing import assert_flow, assert_inside, slice_with
 
 
 def _support(moves):

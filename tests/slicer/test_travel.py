@@ -6,7 +6,7 @@ import pytest
 from shapely.geometry import LineString
 
 import frep
-from tests.slicer.test_walls import read_moves, slice_with
+from tests.helpers.slicing import read_moves, slice_with
 
 
 def _retractions(moves):
