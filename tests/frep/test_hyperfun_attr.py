@@ -20,7 +20,7 @@ from frep.hyperfun import HyperFunError, load, loads
 from frep.hyperfun.catalog import ATTRIBUTES, LIBRARY, QUIRK_NOTES
 from frep.hyperfun.library_noise import GRAD3, PERM, glibc_rand, noise3, turbulence
 from frep.hyperfun.parser import parse
-from tests.helpers.shared import require_shared
+from tests.helpers.paths import require_shared
 
 RNG = np.random.default_rng(11)
 PTS = RNG.uniform(-2.5, 2.5, (400, 3))

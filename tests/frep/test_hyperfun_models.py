@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from frep.hyperfun import load, runtime_errors
-from tests.helpers.shared import require_shared, shared_path
+from tests.helpers.paths import require_shared, shared_path
 
 SHARED = shared_path("models", "hyperfun")
 MODELS = sorted(p.stem for p in SHARED.glob("*.hf")) if SHARED.is_dir() else []

@@ -5,15 +5,14 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 from printers import SimulatedPrinter
 from printers.protocol import strip_comment
 from slicer.cli.print_job import open_model
+from tests.helpers.paths import REPOSITORY
 from tests.helpers.printing import job_log, sim_settings
 
-ROOT = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+ENV = {**os.environ, "PYTHONPATH": str(REPOSITORY)}
 SETS = ["layer_height=0.4", "first_layer_height=0.4", "perimeters=1", "infill_density=0.1",
         "thumbnails=''", "skirt_loops=0", "top_layers=1", "bottom_layers=1"]
 

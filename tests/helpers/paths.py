@@ -1,7 +1,7 @@
-"""Models shared between projects, in ``shared/`` beside the repository.
+"""Where things are: the repository's root, and the models shared beside it.
 
-The folder is not part of the repository: tests that read it skip, saying where
-they looked, when it is absent.
+The shared folder, ``shared/`` next to the repository, is not part of it: tests
+that read it skip, saying where they looked, when it is absent.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-#: The repository's root (this file is ``tests/helpers/shared.py``).
+#: The repository's root (this file is ``tests/helpers/paths.py``).
 REPOSITORY = Path(__file__).resolve().parents[2]
 
 #: The shared folder: ``shared/`` next to the repository.

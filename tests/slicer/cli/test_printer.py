@@ -14,10 +14,10 @@ import pytest
 
 from printers.host.job import PrintJob
 from slicer.cli.printer import add_commands
+from tests.helpers.paths import REPOSITORY
 from tests.helpers.printing import commands, job_log, make_gcode
 
-ROOT = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+ENV = {**os.environ, "PYTHONPATH": str(REPOSITORY)}
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
