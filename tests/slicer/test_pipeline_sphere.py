@@ -11,9 +11,9 @@ from shapely.geometry import Point, Polygon
 
 import frep
 from slicer.gcode import extrusion_per_mm
+from slicer.gcode.read import read_moves
 from slicer.pipeline import slice_model
 from slicer.settings.fdm import apply_overrides, load_profile
-from tests.gcode_reader import read_gcode
 
 R = 10.0
 
@@ -25,7 +25,7 @@ def sliced(request):
     profile = apply_overrides(load_profile(request.param),
                               ["overhangs=false", "narrow_skins=pattern"])
     result = slice_model(frep.sphere(R), profile, name="sphere")
-    return profile, result, read_gcode(result.gcode.text())
+    return profile, result, read_moves(result.gcode.text())
 
 
 def _centre(profile):
@@ -33,12 +33,12 @@ def _centre(profile):
 
 
 def test_external_perimeter_lies_at_radius_minus_half_width(sliced):
-    profile, _, prog = sliced
+    profile, _, moves = sliced
     cx, cy = _centre(profile)
     w, h = profile.print.extrusion_width, profile.print.layer_height
     layers_checked = 0
     by_layer = defaultdict(list)
-    for m in prog.moves:
+    for m in moves:
         if m.feature == "External perimeter" and m.de > 0:
             by_layer[m.layer].append(math.hypot(m.x - cx, m.y - cy))
     for layer, radii in by_layer.items():
@@ -54,12 +54,13 @@ def test_external_perimeter_lies_at_radius_minus_half_width(sliced):
 
 
 def test_layer_count_is_height_over_layer_height(sliced):
-    profile, result, prog = sliced
+    profile, result, _ = sliced
     expected = round(2 * R / profile.print.layer_height)
     assert len(result.layers.layers) == expected
-    layer_marks = [c for c in prog.comments if c.startswith("LAYER:")]
-    assert [int(c[6:]) for c in layer_marks] == list(range(expected))
-    zs = [float(c[2:]) for c in prog.comments if c.startswith("Z:")]
+    lines = result.gcode.text().splitlines()
+    layer_marks = [line for line in lines if line.startswith(";LAYER:")]
+    assert [int(c[7:]) for c in layer_marks] == list(range(expected))
+    zs = [float(line[3:]) for line in lines if line.startswith(";Z:")]
     assert zs == pytest.approx([(i + 1) * profile.print.layer_height for i in range(expected)])
 
 
@@ -76,11 +77,11 @@ def test_perimeter_count(sliced):
 
 
 def test_infill_inside_innermost_perimeter(sliced):
-    profile, _, prog = sliced
+    profile, _, moves = sliced
     cx, cy = _centre(profile)
     w, h = profile.print.extrusion_width, profile.print.layer_height
     n = profile.print.perimeters
-    for m in prog.moves:
+    for m in moves:
         if m.feature and "infill" in m.feature and m.de > 0:
             z_mid = (m.layer + 0.5) * h - R
             innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * w
@@ -91,18 +92,18 @@ def test_infill_inside_innermost_perimeter(sliced):
 
 
 def test_every_move_inside_the_bed(sliced):
-    profile, _, prog = sliced
-    for m in prog.moves:
+    profile, _, moves = sliced
+    for m in moves:
         if m.layer >= 0 and (m.x, m.y) != (m.x0, m.y0):
             assert 0 <= m.x <= profile.machine.bed_x and 0 <= m.y <= profile.machine.bed_y
             assert 0 <= m.z <= profile.machine.max_z
 
 
 def test_extrusion_follows_the_flow_model(sliced):
-    profile, _, prog = sliced
+    profile, _, moves = sliced
     k = extrusion_per_mm(profile.print.extrusion_width, profile.print.layer_height,
                          profile.filament.diameter)
-    for m in prog.moves:
+    for m in moves:
         length = math.hypot(m.x - m.x0, m.y - m.y0)
         if m.de > 0 and length > 0.05 and m.layer >= 0:
             assert m.de / length == pytest.approx(k, rel=0.02)
@@ -112,16 +113,18 @@ def test_extrusion_follows_the_flow_model(sliced):
 def test_e_monotone_when_absolute(retract):
     profile = apply_overrides(load_profile("ender3-v2"), [f"retraction.length={retract}"])
     text = slice_model(frep.sphere(R), profile).gcode.text()
-    prog = read_gcode(text.split("M73 P100")[0])  # the layers, without the end block
-    assert prog.absolute_e
-    es = [m.e for m in prog.moves if m.layer >= 0]
+    layers = text.split("M73 P100")[0]  # the layers, without the end block
+    commands = [line.split(";")[0].strip() for line in layers.splitlines()]
+    assert "M82" in commands and "M83" not in commands
+    moves = read_moves(layers)
+    es = [m.e for m in moves if m.layer >= 0]
     drops = 0
     for a, b in zip(es, es[1:]):
         if b < a - 1e-9:
             assert a - b == pytest.approx(retract, abs=1e-4)  # only retractions go back
             drops += 1
     # Net of retractions, E never decreases.
-    unretracted = [m.e for m in prog.moves if m.layer >= 0 and m.de > 0]
+    unretracted = [m.e for m in moves if m.layer >= 0 and m.de > 0]
     assert all(b >= a - 1e-9 for a, b in zip(unretracted, unretracted[1:]))
     assert (drops > 0) == (retract > 0)
 
@@ -130,11 +133,11 @@ def test_retracts_only_when_leaving_the_island():
     profile = load_profile("prusa-mk3s")
     two = frep.sphere(5).translate(-10, 0, 0) | frep.sphere(5).translate(10, 0, 0)
     result = slice_model(two, profile)
-    prog = read_gcode(result.gcode.text())
+    moves = read_moves(result.gcode.text())
     regions = {plan.index: [isl.outline for isl in plan.islands]
                for plan in result.toolpaths.layers}
     retracted = False
-    for m in prog.moves:
+    for m in moves:
         if m.de < 0 and m.x == m.x0 and m.y == m.y0:
             retracted = True
         elif m.de == 0 and (m.x, m.y) != (m.x0, m.y0) and m.layer >= 1:
@@ -149,7 +152,7 @@ def test_retracts_only_when_leaving_the_island():
 
 
 def test_annotations_and_summary(sliced):
-    _, result, prog = sliced
+    _, result, moves = sliced
     text = result.gcode.text()
     for mark in (";LAYER_CHANGE", ";Z:", ";HEIGHT:", ";TYPE:External perimeter",
                  ";TYPE:Perimeter", ";TYPE:Internal infill", ";TYPE:Solid infill",
@@ -157,18 +160,18 @@ def test_annotations_and_summary(sliced):
                  "; filament used [mm] =", "; filament used [g] =",
                  "; estimated printing time (normal mode) ="):
         assert mark in text
-    m73 = [c for c in prog.commands if c.startswith("M73")]
+    m73 = [line.split(";")[0].strip() for line in text.splitlines() if line.startswith("M73")]
     pct = [int(c.split()[1][1:]) for c in m73]
     assert pct == sorted(pct) and pct[-1] == 100
     used = float(text.split("; filament used [mm] = ")[1].split()[0])
-    extruded = sum(m.de for m in prog.moves
+    extruded = sum(m.de for m in moves
                    if m.de > 0 and m.layer >= 0 and (m.x, m.y) != (m.x0, m.y0))
     assert used == pytest.approx(extruded, rel=1e-3)
 
 
 def test_skirt_surrounds_the_first_layer(sliced):
-    profile, result, prog = sliced
+    profile, result, moves = sliced
     first = Polygon(result.layers.layers[0].regions[0].exterior)
-    for m in prog.moves:
+    for m in moves:
         if m.feature == "Skirt/Brim" and m.de > 0:
             assert first.exterior.distance(Point(m.x, m.y)) >= profile.print.skirt_distance

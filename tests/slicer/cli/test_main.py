@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.gcode_reader import read_gcode
+from slicer.gcode.read import read_moves
 
 
 def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -21,8 +21,8 @@ def test_slice_gallery_model_writes_gcode(tmp_path):
     r = run("slice", "gallery:sphere", "-o", str(out), "--set", "perimeters=3", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "100 layers" in r.stdout and "estimated print time" in r.stdout
-    prog = read_gcode(out.read_text())
-    assert any(m.feature == "External perimeter" for m in prog.moves)
+    moves = read_moves(out.read_text())
+    assert any(m.feature == "External perimeter" for m in moves)
     assert "; perimeters = 3" in out.read_text()
     assert [p.name for p in tmp_path.iterdir()] == ["sphere.gcode"]
 
@@ -40,7 +40,7 @@ def test_python_model_and_keep_position(tmp_path):
     out = tmp_path / "m.gcode"
     r = run("slice", str(model), "-o", str(out), "--keep-position", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    xs = [m.x for m in read_gcode(out.read_text()).moves
+    xs = [m.x for m in read_moves(out.read_text())
           if m.feature == "External perimeter" and m.de > 0]
     assert min(xs) == pytest.approx(25.225, abs=0.01) and max(xs) == pytest.approx(34.775,
                                                                                     abs=0.01)

@@ -15,9 +15,9 @@ import trimesh
 from frep.errors import FrepError
 from frep.mesh import MeshError, MeshShape, load_mesh
 from slicer.cli.models import ModelError, load_model
+from slicer.gcode.read import read_moves
 from slicer.sample.layers import slice_layers
 from slicer.sample.notes import affected_layers
-from tests.gcode_reader import read_gcode
 
 BED = (250.0, 210.0, 210.0)
 
@@ -157,8 +157,8 @@ def test_cli_slices_an_stl(tmp_path):
                        cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "100 layers" in r.stdout
-    prog = read_gcode((tmp_path / "part.gcode").read_text())
-    outer = [m for m in prog.moves if m.feature == "External perimeter" and m.layer == 50 and m.de > 0]
+    moves = read_moves((tmp_path / "part.gcode").read_text())
+    outer = [m for m in moves if m.feature == "External perimeter" and m.layer == 50 and m.de > 0]
     xs = np.array([m.x for m in outer])
     ys = np.array([m.y for m in outer])
     # The external perimeter runs half an extrusion width inside the 20 mm cube.

@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 import frep
+from slicer.gcode.read import read_moves
 from slicer.settings.base import builtin_profiles
-from tests.helpers.slicing import assert_flow, read_moves, slice_with
+from tests.helpers.slicing import assert_flow, slice_with
 
 TWO = frep.sphere(3).translate(-5, 0, 0) | frep.sphere(3).translate(5, 0, 0)
 

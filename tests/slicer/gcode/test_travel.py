@@ -6,7 +6,8 @@ import pytest
 from shapely.geometry import LineString
 
 import frep
-from tests.helpers.slicing import read_moves, slice_with
+from slicer.gcode.read import read_moves
+from tests.helpers.slicing import slice_with
 
 
 def _retractions(moves):

@@ -10,11 +10,11 @@ import shapely
 from shapely.geometry import Polygon, box
 
 import frep
+from slicer.gcode.read import read_moves
 from slicer.pipeline import slice_model
 from slicer.plan.overhangs import MIN_RUN, split_overhangs
 from slicer.plan.toolpaths import Feature, Path
 from slicer.settings.fdm import apply_overrides, load_profile
-from tests.gcode_reader import extrusions_with_fan, read_gcode
 
 W = 0.45
 
@@ -80,14 +80,14 @@ def sphere_program():
 def test_the_spheres_bottom_cap_is_overhang_exactly_where_the_slope_says(sphere_program):
     """A layer's outer wall hangs when its radius grows by more than half a line."""
     profile, text = sphere_program
-    prog = read_gcode(text)
+    moves = read_moves(text)
     h, w, r = profile.print.layer_height, profile.print.extrusion_width, 10.0
 
     def radius(i: int) -> float:
         zc = (i + 0.5) * h - r
         return math.sqrt(max(r * r - zc * zc, 0.0))
 
-    hanging = {m.layer for m in prog.moves if m.feature == "Overhang perimeter" and m.de > 0}
+    hanging = {m.layer for m in moves if m.feature == "Overhang perimeter" and m.de > 0}
     for i in range(1, 100):
         grow = radius(i) - radius(i - 1)
         if abs(grow - w / 2) < 0.02:
@@ -98,16 +98,12 @@ def test_the_spheres_bottom_cap_is_overhang_exactly_where_the_slope_says(sphere_
 
 def test_overhang_walls_print_at_bridge_speed_with_the_bridge_fan(sphere_program):
     profile, text = sphere_program
-    speeds = []
-    seen = 0
-    for _, feature, fan, line in extrusions_with_fan(text):
-        if feature == "Overhang perimeter":
-            seen += 1
-            assert fan == 255
-            if " F" in line:
-                speeds.append(float(line.split(" F")[1].split()[0]) / 60)
-    assert seen
-    assert speeds and all(v == pytest.approx(profile.speed.bridge) for v in speeds)
+    hanging = [m for m in read_moves(text)
+               if m.feature == "Overhang perimeter" and m.de > 0 and m.length > 0]
+    assert hanging
+    for m in hanging:
+        assert m.fan == 1.0
+        assert m.f == pytest.approx(profile.speed.bridge * 60)
 
 
 def test_a_vertical_cylinder_has_no_overhangs():

@@ -9,7 +9,6 @@ import pytest
 
 import frep
 from slicer.plan.toolpaths import Feature
-from tests.gcode_reader import extrusions_with_fan
 from tests.helpers.slicing import assert_flow, assert_inside, slice_with
 
 
@@ -76,10 +75,10 @@ def test_bridges_span_the_gap_with_bridge_flow_speed_and_fan():
         assert m.f == pytest.approx(prof.speed.bridge * 60)
         assert m.width == pytest.approx(prof.machine.nozzle_diameter, abs=1e-3)
     assert_flow(moves, prof)
-    for layer, feature, fan, _ in extrusions_with_fan(result.gcode.text()):
-        if layer >= 1:
-            over_air = feature in ("Bridge infill", "Overhang perimeter")
-            assert fan == (255 if over_air else 128), (layer, feature)
+    for m in moves:
+        if m.de > 0 and m.length > 0 and m.layer >= 1:
+            over_air = m.feature in ("Bridge infill", "Overhang perimeter")
+            assert m.fan == (1.0 if over_air else pytest.approx(128 / 255)), m
     # The deck's walls across the gap hang over air too, on its first layer only.
     assert {m.layer for m in moves if m.feature == "Overhang perimeter"} == {25}
 

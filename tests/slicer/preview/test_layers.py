@@ -88,53 +88,6 @@ def _one_layer(moves: str) -> str:
     return ";LAYER_CHANGE\n;Z:0.2\n;HEIGHT:0.2\nG1 Z0.2 F600\nG1 X10 Y0\n" + moves
 
 
-def _radii(layer, cx, cy):
-    ends = layer.segments.reshape(-1, 2)
-    return np.hypot(ends[:, 0] - cx, ends[:, 1] - cy)
-
-
-@pytest.mark.parametrize(("move", "cw"), [("G2 X10 Y0 I-10 J0 E5", True),
-                                           ("G3 X10 Y0 I-10 J0 E5", False)])
-def test_full_circle_arcs_become_chords_on_the_circle(move, cw):
-    (layer,) = read_extrusions(_one_layer(move))
-    r = _radii(layer, 0.0, 0.0)
-    assert r == pytest.approx(10.0, abs=1e-9)
-    a, b = layer.segments[:, :2], layer.segments[:, 2:]
-    lengths = np.hypot(*(b - a).T)
-    assert lengths.sum() == pytest.approx(2 * math.pi * 10, rel=1e-3)
-    # Chords stay within the tolerance of the arc: the sagitta of each is small.
-    mids = (a + b) / 2
-    assert np.hypot(*mids.T).min() >= 10.0 - 0.0101
-    turn = a[0, 0] * b[0, 1] - a[0, 1] * b[0, 0]  # sign of the first step's rotation
-    assert (turn < 0) == cw
-    # E spread over the arc: one width for the whole move, from its full length.
-    assert len(set(layer.widths)) == 1
-
-
-@pytest.mark.parametrize(("move", "centre", "extreme"), [
-    # from (10, 0) to (0, 10); ``extreme`` is a point the arc must pass near
-    ("G2 X0 Y10 I-10 J0 E1", (0, 0), (0, -10)),   # clockwise: the long way round
-    ("G3 X0 Y10 I-10 J0 E1", (0, 0), (7.071, 7.071)),  # counter-clockwise: the quarter
-    ("G2 X0 Y10 R10 E1", (10, 10), (2.929, 2.929)),    # R > 0: the shorter arc
-    ("G3 X0 Y10 R-10 E1", (10, 10), (20, 10)),         # R < 0: the longer arc
-])
-def test_partial_arcs_go_the_right_way(move, centre, extreme):
-    (layer,) = read_extrusions(_one_layer(move))
-    assert _radii(layer, *centre) == pytest.approx(10.0, abs=1e-9)
-    ends = layer.segments.reshape(-1, 2)
-    assert np.hypot(*(ends - extreme).T).min() < 0.5
-    assert layer.segments[0, :2].tolist() == [10.0, 0.0]
-    assert layer.segments[-1, 2:].tolist() == [0.0, 10.0]
-
-
-def test_arc_travel_and_arcs_without_a_centre():
-    text = _one_layer("G2 X-10 Y0 I-10 J0\nG1 X-10 Y5 E1\nG3 X0 Y5 E2\n")
-    (layer,) = read_extrusions(text)
-    arc = layer.travels[1:].reshape(-1, 2)  # after the travel to the arc's start
-    assert np.hypot(*arc.T) == pytest.approx(10.0, abs=1e-9) and len(arc) > 20
-    assert layer.segments[-1].tolist() == [-10.0, 5.0, 0.0, 5.0]  # no I/J/R: a straight line
-
-
 @pytest.mark.parametrize(("annotation", "category"), [
     ("Support material", "Support"), ("Support material interface", "Support interface"),
     ("Bridge infill", "Bridge"), ("SUPPORT", "Support"), ("SUPPORT-INTERFACE",

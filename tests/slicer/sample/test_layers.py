@@ -87,17 +87,16 @@ def test_first_layer_height():
 
 def test_first_layer_height_reaches_the_gcode():
     from slicer.gcode import extrusion_per_mm
+    from slicer.gcode.read import read_moves
     from slicer.pipeline import slice_model
     from slicer.settings.fdm import apply_overrides, load_profile
-    from tests.gcode_reader import read_gcode
 
     profile = apply_overrides(load_profile("prusa-mk3s"), ["first_layer_height=0.3",
                                                            "thumbnails=''"])
     text = slice_model(frep.box((20, 20, 5)), profile).gcode.text()
-    prog = read_gcode(text)
-    assert [c for c in prog.comments if c.startswith("HEIGHT:")][:2] == ["HEIGHT:0.300",
-                                                                        "HEIGHT:0.200"]
-    first = [m for m in prog.moves if m.layer == 0 and m.de > 0
+    heights = [line for line in text.splitlines() if line.startswith(";HEIGHT:")]
+    assert heights[:2] == [";HEIGHT:0.300", ";HEIGHT:0.200"]
+    first = [m for m in read_moves(text) if m.layer == 0 and m.de > 0
              and m.feature == "External perimeter" and math.hypot(m.x - m.x0, m.y - m.y0) > 1]
     assert first and all(m.z == pytest.approx(0.3) for m in first)
     layer0 = text.split(";LAYER:0\n")[1].split(";LAYER:1\n")[0]

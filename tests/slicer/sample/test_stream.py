@@ -9,13 +9,13 @@ import pytest
 import frep
 from slicer.errors import SlicingError
 from slicer.gcode import emit_gcode, stream_gcode
+from slicer.gcode.read import read_moves
 from slicer.pipeline import stream_program
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.sample.extent import footprint
 from slicer.sample.layers import slice_layers
 from slicer.sample.stream import stream_layers
 from slicer.settings.fdm import apply_overrides, load_profile
-from tests.gcode_reader import read_gcode
 
 PITCH = 0.1
 BED = (250.0, 210.0, 210.0)
@@ -113,11 +113,11 @@ def test_stream_program_prints_the_model_it_was_given():
     """Parsed back, the streamed sphere's outer wall lies at r - w/2 on every layer."""
     profile = apply_overrides(load_profile("prusa-mk3s"), ["overhangs=false"])
     r = 10.0
-    prog = read_gcode("".join(stream_program(frep.sphere(r), profile)))
+    moves = read_moves("".join(stream_program(frep.sphere(r), profile)))
     cx, cy = profile.machine.bed_x / 2, profile.machine.bed_y / 2
     w, h = profile.print.extrusion_width, profile.print.layer_height
     radii: dict[int, list[float]] = {}
-    for m in prog.moves:
+    for m in moves:
         if m.feature == "External perimeter" and m.de > 0:
             radii.setdefault(m.layer, []).append(math.hypot(m.x - cx, m.y - cy))
     assert len(radii) >= 90
