@@ -1,49 +1,74 @@
-"""Slicing a model for a test, and checks of the G-code it gives."""
+"""Slicing a model for a test, and the toolpaths it gives: paths by layer and feature."""
 
 from __future__ import annotations
 
-import pytest
-from shapely.geometry import Point
+from collections.abc import Iterator
 
-from slicer.gcode import extrusion_per_mm
-from slicer.gcode.read import Move, read_moves
-from slicer.pipeline import slice_model
-from slicer.settings.fdm import apply_overrides, load_profile
+import numpy as np
+import shapely
 
+from frep.shape import Shape
+from slicer.pipeline import SliceResult, slice_model
+from slicer.plan.toolpaths import Feature, LayerPlan, Path
+from slicer.settings.fdm import Profile, apply_overrides, load_profile
 
-def expected_flow(m: Move, profile) -> float:
-    """Filament per mm for move ``m`` by the flow model (bridges: a round bead)."""
-    d = profile.filament.diameter
-    if m.feature == "Bridge infill":
-        noz = profile.machine.nozzle_diameter
-        return profile.print.bridge_flow * noz * noz / (d * d)
-    return extrusion_per_mm(m.width, m.height, d)
+#: Paths allowed outside the layer's regions: the skirt and brim, and support.
+OUTSIDE = (Feature.SKIRT, Feature.SUPPORT, Feature.SUPPORT_INTERFACE)
 
 
-def assert_flow(moves: list[Move], profile) -> set[str]:
-    """Every extrusion within 2% of the flow model; returns the features seen."""
-    seen = set()
-    for m in moves:
-        if m.de > 0 and m.length > 0.05 and m.layer >= 0:
-            assert m.de / m.length == pytest.approx(expected_flow(m, profile), rel=0.02), m
-            seen.add(m.feature)
-    return seen
+def slice_with(shape: Shape, *sets: str, profile: str = "prusa-mk3s",
+               ) -> tuple[Profile, SliceResult]:
+    """``profile`` with ``sets`` applied, and ``shape`` sliced with it.
+
+    No skirt (it would be in every first layer) and no thumbnails (no test here
+    reads them; they take a render per slice).
+    """
+    prof = apply_overrides(load_profile(profile), ["skirt_loops=0", "thumbnails=''", *sets])
+    return prof, slice_model(shape, prof)
 
 
-def assert_inside(result, moves: list[Move], tol: float = 0.02,
-                  exempt: tuple[str, ...] = ("Skirt/Brim", "Support material",
-                                             "Support material interface")) -> None:
-    """Nothing extruded outside the layer's regions (except skirt, brim and support)."""
-    regions = {p.index: p.islands for p in result.toolpaths.layers}
-    areas = {i: result.layers.layers[i].regions for i in regions}
-    from shapely.ops import unary_union
-    merged = {i: unary_union(a).buffer(tol) for i, a in areas.items()}
-    for m in moves:
-        if m.de > 0 and m.layer >= 0 and m.feature not in exempt:
-            assert merged[m.layer].covers(Point(m.x, m.y)), m
+def bed_centre(profile: Profile) -> tuple[float, float]:
+    """Where the model's footprint is centred, mm."""
+    return profile.machine.bed_x / 2, profile.machine.bed_y / 2
 
 
-def slice_with(shape, *sets: str, profile: str = "prusa-mk3s"):
-    prof = apply_overrides(load_profile(profile), ["skirt_loops=0", *sets])
-    result = slice_model(shape, prof)
-    return prof, result, read_moves(result.gcode.text())
+def layer_paths(plan: LayerPlan) -> list[Path]:
+    """A layer's paths in print order: skirt and brim, support, then the islands."""
+    return [*plan.skirt, *(p for isl in (*plan.support, *plan.islands) for p in isl.paths)]
+
+
+def paths(result: SliceResult, *features: Feature) -> Iterator[tuple[int, Path]]:
+    """(layer index, path) for the paths of ``features`` (all paths when none), bottom up."""
+    for plan in result.toolpaths.layers:
+        for p in layer_paths(plan):
+            if not features or p.feature in features:
+                yield plan.index, p
+
+
+def points(found: list[tuple[int, Path]]) -> np.ndarray:
+    """The points of the paths ``found`` by :func:`paths`, (n, 2)."""
+    return np.vstack([p.points for _, p in found]).reshape(-1, 2)
+
+
+def segments(path: Path) -> np.ndarray:
+    """The nozzle's moves along ``path`` as (n, 2, 2) start and end points.
+
+    A closed path ends where it began; moves shorter than 10 nm are left out,
+    as the G-code writer leaves them out.
+    """
+    pts = np.vstack((path.points, path.points[:1])) if path.closed else path.points
+    seg = np.stack((pts[:-1], pts[1:]), axis=1)
+    return seg[np.hypot(*(seg[:, 1] - seg[:, 0]).T) >= 1e-5]
+
+
+def assert_inside(result: SliceResult, tol: float = 0.02,
+                  exempt: tuple[Feature, ...] = OUTSIDE) -> None:
+    """Every point of every path lies on its layer's regions grown by ``tol`` (mm),
+    but for the features in ``exempt``."""
+    for plan in result.toolpaths.layers:
+        area = shapely.union_all(list(result.layers.layers[plan.index].regions)).buffer(tol)
+        shapely.prepare(area)
+        for p in layer_paths(plan):
+            if p.feature not in exempt:
+                out = ~shapely.covers(area, shapely.points(p.points))
+                assert not out.any(), (plan.index, p.feature, p.points[out][:3])

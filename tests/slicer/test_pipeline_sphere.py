@@ -1,4 +1,5 @@
-"""End-to-end checks of the sliced sphere against analytic geometry, read back from G-code."""
+"""End-to-end checks of the sliced sphere against analytic geometry: its toolpaths, and the
+G-code read back."""
 
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ import frep
 from slicer.gcode import extrusion_per_mm
 from slicer.gcode.read import read_moves
 from slicer.pipeline import slice_model
+from slicer.plan.toolpaths import Feature
 from slicer.settings.fdm import apply_overrides, load_profile
+from tests.helpers.slicing import paths
 
 R = 10.0
 
@@ -33,14 +36,13 @@ def _centre(profile):
 
 
 def test_external_perimeter_lies_at_radius_minus_half_width(sliced):
-    profile, _, moves = sliced
+    profile, result, _ = sliced
     cx, cy = _centre(profile)
     w, h = profile.print.extrusion_width, profile.print.layer_height
     layers_checked = 0
     by_layer = defaultdict(list)
-    for m in moves:
-        if m.feature == "External perimeter" and m.de > 0:
-            by_layer[m.layer].append(math.hypot(m.x - cx, m.y - cy))
+    for i, p in paths(result, Feature.EXTERNAL_PERIMETER):
+        by_layer[i].extend(np.hypot(p.points[:, 0] - cx, p.points[:, 1] - cy))
     for layer, radii in by_layer.items():
         z_mid = (layer + 0.5) * h - R
         expected = math.sqrt(R * R - z_mid * z_mid) - w / 2
@@ -77,18 +79,21 @@ def test_perimeter_count(sliced):
 
 
 def test_infill_inside_innermost_perimeter(sliced):
-    profile, _, moves = sliced
+    profile, result, _ = sliced
     cx, cy = _centre(profile)
     w, h = profile.print.extrusion_width, profile.print.layer_height
     n = profile.print.perimeters
-    for m in moves:
-        if m.feature and "infill" in m.feature and m.de > 0:
-            z_mid = (m.layer + 0.5) * h - R
-            innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * w
-            # Infill reaches into the innermost loop's bead by infill_overlap widths.
-            reach = innermost - w / 2 + profile.print.infill_overlap * w
-            for px, py in ((m.x0, m.y0), (m.x, m.y)):
-                assert math.hypot(px - cx, py - cy) <= reach + 0.02
+    infill = (Feature.INTERNAL_INFILL, Feature.SOLID_INFILL, Feature.TOP_SOLID_INFILL,
+              Feature.BRIDGE_INFILL)
+    found = 0
+    for i, p in paths(result, *infill):
+        z_mid = (i + 0.5) * h - R
+        innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * w
+        # Infill reaches into the innermost loop's bead by infill_overlap widths.
+        reach = innermost - w / 2 + profile.print.infill_overlap * w
+        assert np.hypot(p.points[:, 0] - cx, p.points[:, 1] - cy).max() <= reach + 0.02, i
+        found += 1
+    assert found
 
 
 def test_every_move_inside_the_bed(sliced):
@@ -170,8 +175,10 @@ def test_annotations_and_summary(sliced):
 
 
 def test_skirt_surrounds_the_first_layer(sliced):
-    profile, result, moves = sliced
+    profile, result, _ = sliced
     first = Polygon(result.layers.layers[0].regions[0].exterior)
-    for m in moves:
-        if m.feature == "Skirt/Brim" and m.de > 0:
-            assert first.exterior.distance(Point(m.x, m.y)) >= profile.print.skirt_distance
+    skirt = list(paths(result, Feature.SKIRT))
+    assert skirt and {i for i, _ in skirt} == {0}
+    for _, p in skirt:
+        for x, y in p.points:
+            assert first.exterior.distance(Point(x, y)) >= profile.print.skirt_distance

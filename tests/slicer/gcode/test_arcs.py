@@ -12,7 +12,9 @@ from shapely.geometry import LineString, Point
 
 import frep
 from slicer.gcode.arcs import Arc, arc_points, fit_arcs
-from tests.helpers.slicing import assert_flow, slice_with
+from slicer.gcode.read import read_moves
+from tests.helpers.gcode import assert_flow
+from tests.helpers.slicing import slice_with
 
 
 def _index(pts: np.ndarray, point) -> int:
@@ -69,21 +71,20 @@ def test_straight_and_zigzag_lines_stay_lines():
 
 
 def test_arc_fitting_shrinks_the_sphere_program():
-    base = slice_with(frep.cylinder(10, 2))
-    arcs = slice_with(frep.cylinder(10, 2), "arc_fitting=true", "arc_tolerance=0.02")
-    text = arcs[1].gcode.text()
+    _, base = slice_with(frep.cylinder(10, 2))
+    prof, arcs = slice_with(frep.cylinder(10, 2), "arc_fitting=true", "arc_tolerance=0.02")
+    text = arcs.gcode.text()
     assert "G2 " in text or "G3 " in text
-    assert "G2 " not in base[1].gcode.text() and "G3 " not in base[1].gcode.text()
-    assert arcs[1].gcode.stats.lines < 0.7 * base[1].gcode.stats.lines
-    assert len(text) < 0.8 * len(base[1].gcode.text())
+    assert "G2 " not in base.gcode.text() and "G3 " not in base.gcode.text()
+    assert arcs.gcode.stats.lines < 0.7 * base.gcode.stats.lines
+    assert len(text) < 0.8 * len(base.gcode.text())
     # Same filament (E follows the arc length) and every arc within the flow model.
-    assert arcs[1].gcode.stats.filament_mm == pytest.approx(base[1].gcode.stats.filament_mm,
-                                                            rel=0.01)
-    assert_flow(arcs[2], arcs[0])
+    assert arcs.gcode.stats.filament_mm == pytest.approx(base.gcode.stats.filament_mm, rel=0.01)
+    moves = read_moves(text)
+    assert_flow(moves, prof)
     # Arc end points stay on the cylinder's perimeter circles.
-    prof = arcs[0]
     cx, cy = prof.machine.bed_x / 2, prof.machine.bed_y / 2
-    ext = [m for m in arcs[2] if m.code in ("G2", "G3") and m.feature == "External perimeter"]
+    ext = [m for m in moves if m.code in ("G2", "G3") and m.feature == "External perimeter"]
     assert ext
     for m in ext:
         assert math.hypot(m.x - cx, m.y - cy) == pytest.approx(10 - 0.225, abs=0.02)

@@ -9,6 +9,7 @@ import pytest
 
 import frep
 from slicer.gcode.estimate import MotionLog, block_times, corner_speeds
+from slicer.gcode.read import read_moves
 from tests.helpers.slicing import slice_with
 
 
@@ -42,7 +43,8 @@ def test_collinear_chain_is_one_long_move():
 
 
 def test_stats_split_by_feature_and_filament():
-    prof, result, moves = slice_with(frep.cylinder(8, 3))
+    prof, result = slice_with(frep.cylinder(8, 3))
+    moves = read_moves(result.gcode.text())
     st = result.gcode.stats
     assert sum(st.time_by_feature.values()) == pytest.approx(st.time_s)
     assert {"External perimeter", "Perimeter", "Internal infill", "Travel"} <= \

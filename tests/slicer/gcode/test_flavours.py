@@ -7,7 +7,8 @@ import pytest
 import frep
 from slicer.gcode.read import read_moves
 from slicer.settings.base import builtin_profiles
-from tests.helpers.slicing import assert_flow, slice_with
+from tests.helpers.gcode import assert_flow
+from tests.helpers.slicing import slice_with
 
 TWO = frep.sphere(3).translate(-5, 0, 0) | frep.sphere(3).translate(5, 0, 0)
 
@@ -23,10 +24,11 @@ EXPECT = {
 
 @pytest.mark.parametrize("flavor", sorted(EXPECT))
 def test_flavour_commands(flavor):
-    prof, result, moves = slice_with(frep.sphere(4), f"flavor={flavor}", "nozzle=200",
-                                     "nozzle_first_layer=210", "bed=60", "bed_first_layer=65",
-                                     "min_layer_time=0")
+    prof, result = slice_with(frep.sphere(4), f"flavor={flavor}", "nozzle=200",
+                              "nozzle_first_layer=210", "bed=60", "bed_first_layer=65",
+                              "min_layer_time=0")
     text = result.gcode.text()
+    moves = read_moves(text)
     for cmd in EXPECT[flavor]:
         assert cmd in text, cmd
     m73 = [ln for ln in text.splitlines() if ln.startswith("M73 ")]
@@ -38,7 +40,7 @@ def test_flavour_commands(flavor):
 
 @pytest.mark.parametrize("flavor", ["marlin2", "klipper", "reprapfirmware"])
 def test_firmware_retraction(flavor):
-    prof, result, moves = slice_with(TWO, f"flavor={flavor}", "retraction.firmware=true")
+    _, result = slice_with(TWO, f"flavor={flavor}", "retraction.firmware=true")
     layers = result.gcode.text().split("M73 P100")[0]
     cmds = [ln.split(";")[0].strip() for ln in layers.splitlines()]
     assert cmds.count("G10") == cmds.count("G11") >= result.gcode.stats.retractions - 1 > 10
@@ -48,7 +50,7 @@ def test_firmware_retraction(flavor):
 @pytest.mark.parametrize("name", ["voron24-klipper", "rrf-cartesian"])
 def test_builtin_flavour_profiles_start_macros(name):
     assert name in builtin_profiles()
-    prof, result, _ = slice_with(frep.sphere(3), profile=name)
+    _, result = slice_with(frep.sphere(3), profile=name)
     start = result.gcode.start
     if name == "voron24-klipper":
         assert "PRINT_START BED=60 EXTRUDER=220" in start
@@ -58,9 +60,9 @@ def test_builtin_flavour_profiles_start_macros(name):
 
 
 def test_first_layer_width_speed_and_temperatures():
-    prof, result, moves = slice_with(frep.cylinder(6, 2), "first_layer_width=0.6",
-                                     "speed.first_layer=15", "nozzle_first_layer=220",
-                                     "nozzle=205")
+    prof, result = slice_with(frep.cylinder(6, 2), "first_layer_width=0.6",
+                              "speed.first_layer=15", "nozzle_first_layer=220", "nozzle=205")
+    moves = read_moves(result.gcode.text())
     first = [m for m in moves if m.layer == 0 and m.de > 0 and m.length > 0]
     assert all(m.width == pytest.approx(0.6) for m in first)
     assert all(m.f <= 15 * 60 + 1e-6 for m in first)
@@ -72,8 +74,9 @@ def test_first_layer_width_speed_and_temperatures():
 
 
 def test_fan_per_layer_and_short_layers_slowed_down():
-    prof, result, moves = slice_with(frep.cylinder(2, 3), "disable_fan_first_layers=2",
-                                     "fan_speed=0.6", "min_layer_time=20", "min_print_speed=5")
+    prof, result = slice_with(frep.cylinder(2, 3), "disable_fan_first_layers=2",
+                              "fan_speed=0.6", "min_layer_time=20", "min_print_speed=5")
+    moves = read_moves(result.gcode.text())
     text = result.gcode.text()
     assert "M107" in text.split(";LAYER:1\n")[1].split(";LAYER:2\n")[0] or \
         "M107" in text.split(";LAYER:1\n")[0]

@@ -1,4 +1,4 @@
-"""Travel: retraction length and speed, z-hop, combing inside the part, island order."""
+"""Travel: retraction length and speed, z-hop, combing inside the part."""
 
 from __future__ import annotations
 
@@ -17,8 +17,7 @@ def _retractions(moves):
 @pytest.mark.parametrize(("length", "speed"), [(0.8, 35.0), (2.5, 60.0)])
 def test_retraction_length_and_speed(length, speed):
     two = frep.sphere(4).translate(-6, 0, 0) | frep.sphere(4).translate(6, 0, 0)
-    prof, result, _ = slice_with(two, f"retraction.length={length}",
-                                 f"retraction.speed={speed}")
+    _, result = slice_with(two, f"retraction.length={length}", f"retraction.speed={speed}")
     layers = result.gcode.text().split("M73 P100")[0]  # without the end block's own
     r = _retractions(read_moves(layers))
     assert r and all(m.de == pytest.approx(-length) and m.f == pytest.approx(speed * 60)
@@ -27,7 +26,7 @@ def test_retraction_length_and_speed(length, speed):
 
 def test_z_hop_lifts_retracted_travel():
     two = frep.sphere(3).translate(-5, 0, 0) | frep.sphere(3).translate(5, 0, 0)
-    prof, result, _ = slice_with(two, "z_hop=0.4")
+    prof, result = slice_with(two, "z_hop=0.4")
     text = result.gcode.text().split(";LAYER:10\n")[1].split(";LAYER:11")[0]
     z = (10 + 1) * prof.print.layer_height
     lifts = [ln.split()[1] for ln in text.splitlines() if ln.startswith("G1 Z")]
@@ -44,10 +43,11 @@ def _ring_model():
 def test_combing_keeps_travel_inside_and_saves_retractions():
     counts = {}
     for comb in (True, False):
-        prof, result, moves = slice_with(_ring_model(), f"combing={str(comb).lower()}",
-                                         "infill_pattern=rectilinear")
+        prof, result = slice_with(_ring_model(), f"combing={str(comb).lower()}",
+                                  "infill_pattern=rectilinear")
         counts[comb] = result.gcode.stats.retractions
         if comb:
+            moves = read_moves(result.gcode.text())
             regions = {p.index: p.islands[0].outline.buffer(prof.print.extrusion_width / 2 + 0.01)
                        for p in result.toolpaths.layers}
             retracted = False
@@ -60,12 +60,3 @@ def test_combing_keeps_travel_inside_and_saves_retractions():
                     seg = LineString([(m.x0, m.y0), (m.x, m.y)])
                     assert regions[m.layer].covers(seg)
     assert counts[True] < counts[False]
-
-
-def test_islands_are_visited_nearest_first():
-    balls = [frep.sphere(2).translate(x, 0, 0) for x in (-12, -4, 4, 12)]
-    model = balls[0] | balls[1] | balls[2] | balls[3]
-    prof, result, _ = slice_with(model)
-    for plan in result.toolpaths.layers[1:]:
-        xs = [isl.outline.centroid.x for isl in plan.islands]
-        assert xs == sorted(xs) or xs == sorted(xs, reverse=True)

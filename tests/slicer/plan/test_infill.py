@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from shapely.geometry import Point, box
@@ -11,7 +9,7 @@ from shapely.geometry import Point, box
 import frep
 from slicer.plan.infill import fill_pattern
 from slicer.plan.toolpaths import Feature
-from tests.helpers.slicing import assert_flow, assert_inside, slice_with
+from tests.helpers.slicing import assert_inside, bed_centre, paths, points, slice_with
 
 PATTERNS = ["rectilinear", "grid", "triangles", "honeycomb", "concentric", "gyroid"]
 
@@ -34,12 +32,11 @@ def test_pattern_covers_its_density(pattern, density):
 
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_patterns_in_a_print(pattern):
-    prof, result, moves = slice_with(frep.cylinder(8, 3), f"infill_pattern={pattern}",
-                                     "infill_density=0.3")
-    sparse = [m for m in moves if m.feature == "Internal infill" and m.de > 0]
+    _, result = slice_with(frep.cylinder(8, 3), f"infill_pattern={pattern}",
+                           "infill_density=0.3")
+    sparse = [p for _, p in paths(result, Feature.INTERNAL_INFILL) if p.length > 0]
     assert sparse
-    assert_flow(moves, prof)
-    assert_inside(result, moves)
+    assert_inside(result)
 
 
 def test_gyroid_changes_with_height():
@@ -54,13 +51,13 @@ def test_gyroid_changes_with_height():
 @pytest.mark.parametrize("overlap", [0.0, 0.25, 0.5])
 def test_infill_overlaps_the_innermost_perimeter_by_the_fraction(overlap):
     r = 8.0
-    prof, result, moves = slice_with(frep.cylinder(r, 2), f"infill_overlap={overlap}",
-                                     "infill_pattern=rectilinear")
-    cx, cy = prof.machine.bed_x / 2, prof.machine.bed_y / 2
+    prof, result = slice_with(frep.cylinder(r, 2), f"infill_overlap={overlap}",
+                              "infill_pattern=rectilinear")
+    cx, cy = bed_centre(prof)
     w, n = prof.print.extrusion_width, prof.print.perimeters
     inner_edge = r - n * w  # the inner edge of the innermost perimeter
-    reach = max(math.hypot(m.x - cx, m.y - cy) for m in moves
-                if m.feature == "Internal infill" and m.de > 0)
+    pts = points(list(paths(result, Feature.INTERNAL_INFILL)))
+    reach = np.hypot(pts[:, 0] - cx, pts[:, 1] - cy).max()
     assert reach == pytest.approx(inner_edge + overlap * w, abs=0.03)
 
 

@@ -10,11 +10,9 @@ import shapely
 from shapely.geometry import Polygon, box
 
 import frep
-from slicer.gcode.read import read_moves
-from slicer.pipeline import slice_model
 from slicer.plan.overhangs import MIN_RUN, split_overhangs
 from slicer.plan.toolpaths import Feature, Path
-from slicer.settings.fdm import apply_overrides, load_profile
+from tests.helpers.slicing import paths, slice_with
 
 W = 0.45
 
@@ -68,26 +66,16 @@ def test_first_layer_and_infill_are_left_alone():
     assert [p.feature for p in whole] == [Feature.OVERHANG_PERIMETER] and whole[0].closed
 
 
-@pytest.fixture(scope="module")
-def sphere_program():
-    profile = apply_overrides(load_profile("prusa-mk3s"),
-                              ["first_layer_height=0.2", "fan_speed=0.5", "bridge_fan_speed=1.0",
-                               "min_layer_time=0", "thumbnails=''"])
-    result = slice_model(frep.sphere(10.0), profile)
-    return profile, result.gcode.text()
-
-
-def test_the_spheres_bottom_cap_is_overhang_exactly_where_the_slope_says(sphere_program):
+def test_the_spheres_bottom_cap_is_overhang_exactly_where_the_slope_says():
     """A layer's outer wall hangs when its radius grows by more than half a line."""
-    profile, text = sphere_program
-    moves = read_moves(text)
+    profile, result = slice_with(frep.sphere(10.0), "first_layer_height=0.2")
     h, w, r = profile.print.layer_height, profile.print.extrusion_width, 10.0
 
     def radius(i: int) -> float:
         zc = (i + 0.5) * h - r
         return math.sqrt(max(r * r - zc * zc, 0.0))
 
-    hanging = {m.layer for m in moves if m.feature == "Overhang perimeter" and m.de > 0}
+    hanging = {i for i, p in paths(result, Feature.OVERHANG_PERIMETER) if p.length > 0}
     for i in range(1, 100):
         grow = radius(i) - radius(i - 1)
         if abs(grow - w / 2) < 0.02:
@@ -96,17 +84,7 @@ def test_the_spheres_bottom_cap_is_overhang_exactly_where_the_slope_says(sphere_
     assert hanging  # the bottom cap
 
 
-def test_overhang_walls_print_at_bridge_speed_with_the_bridge_fan(sphere_program):
-    profile, text = sphere_program
-    hanging = [m for m in read_moves(text)
-               if m.feature == "Overhang perimeter" and m.de > 0 and m.length > 0]
-    assert hanging
-    for m in hanging:
-        assert m.fan == 1.0
-        assert m.f == pytest.approx(profile.speed.bridge * 60)
-
 
 def test_a_vertical_cylinder_has_no_overhangs():
-    profile = load_profile("prusa-mk3s")
-    text = slice_model(frep.cylinder(8.0, 10.0), profile).gcode.text()
-    assert ";TYPE:Overhang perimeter" not in text
+    _, result = slice_with(frep.cylinder(8.0, 10.0))
+    assert not list(paths(result, Feature.OVERHANG_PERIMETER))

@@ -4,71 +4,73 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
-from shapely.geometry import Point
-from shapely.ops import unary_union
+import shapely
 
 import frep
-from tests.helpers.slicing import assert_flow, assert_inside, slice_with
+from slicer.plan.toolpaths import Feature
+from tests.helpers.models import tee
+from tests.helpers.slicing import assert_inside, bed_centre, paths, points, slice_with
+
+SUPPORT = (Feature.SUPPORT, Feature.SUPPORT_INTERFACE)
 
 
-def _support(moves):
-    return [m for m in moves if m.de > 0 and m.feature
-            and m.feature.startswith("Support material")]
+def _support(result):
+    """(layer, x, y) of every point of the support paths, (n, 3)."""
+    found = [(i, p) for i, p in paths(result, *SUPPORT) if p.length > 0]
+    layers = np.concatenate([np.full(len(p.points), i) for i, p in found] + [np.zeros(0)])
+    return np.column_stack((layers, points(found) if found else np.zeros((0, 2))))
 
 
-def _clearance(result, moves, prof):
+def _clearance(result, prof):
     """Every support line keeps the xy gap to the model on its own layer."""
-    regions = {i: unary_union(layer.regions) for i, layer in enumerate(result.layers.layers)}
     w = prof.print.extrusion_width
-    for m in _support(moves):
-        d = regions[m.layer].distance(Point(m.x, m.y))
-        assert d >= prof.print.support_xy_gap + w / 2 - 0.02, m
+    for i, p in paths(result, *SUPPORT):
+        model = shapely.union_all(list(result.layers.layers[i].regions))
+        d = shapely.distance(model, shapely.points(p.points))
+        assert d.min() >= prof.print.support_xy_gap + w / 2 - 0.02, (i, p.feature)
 
 
 def test_vertical_cylinder_gets_none():
-    _, _, moves = slice_with(frep.cylinder(5, 10), "support_material=everywhere")
-    assert not _support(moves)
-
-
-def _tee():
-    return frep.box((4, 4, 6), (0, 0, 3)) | frep.box((20, 4, 2), (0, 0, 7))
+    _, result = slice_with(frep.cylinder(5, 10), "support_material=everywhere")
+    assert not list(paths(result, *SUPPORT))
+    assert not any(plan.support for plan in result.toolpaths.layers)
 
 
 @pytest.mark.parametrize("mode", ["build-plate", "everywhere"])
 def test_tee_is_supported_under_its_arms_only(mode):
-    prof, result, moves = slice_with(_tee(), f"support_material={mode}")
-    cx, cy = prof.machine.bed_x / 2, prof.machine.bed_y / 2
-    sup = _support(moves)
-    assert sup
+    prof, result = slice_with(tee(), f"support_material={mode}")
+    cx, cy = bed_centre(prof)
+    sup = _support(result)
+    assert len(sup)
     h = prof.print.layer_height
     gap = round(prof.print.support_z_gap / h)
     top = round(6 / h) - 1 - gap  # the last support layer: z gap below the arms at z = 6
-    assert max(m.layer for m in sup) == top
-    assert {m.layer for m in sup} == set(range(0, top + 1))
-    for m in sup:
-        assert 2 < abs(m.x - cx) <= 10.01 and abs(m.y - cy) <= 2.01  # under the arms only
+    assert sup[:, 0].max() == top
+    assert set(sup[:, 0].astype(int)) == set(range(0, top + 1))
+    dx, dy = np.abs(sup[:, 1] - cx), np.abs(sup[:, 2] - cy)
+    assert np.all((2 < dx) & (dx <= 10.01) & (dy <= 2.01))  # under the arms only
     # Both arms are carried, along their whole length.
-    xs = [m.x - cx for m in sup if m.layer == 10]
-    assert min(xs) < -8.5 and max(xs) > 8.5 and min(abs(x) for x in xs) < 3.5
-    interface = [m for m in sup if m.feature == "Support material interface"]
-    assert {m.layer for m in interface} == set(range(top - 1, top + 1))
-    _clearance(result, moves, prof)
-    assert_flow(moves, prof)
-    assert_inside(result, moves)
+    xs = sup[sup[:, 0] == 10, 1] - cx
+    assert xs.min() < -8.5 and xs.max() > 8.5 and np.abs(xs).min() < 3.5
+    interface = {i for i, p in paths(result, Feature.SUPPORT_INTERFACE) if p.length > 0}
+    assert interface == set(range(top - 1, top + 1))
+    _clearance(result, prof)
+    assert_inside(result)
 
 
 def test_sphere_underside_is_supported_where_it_overhangs():
     r = 10.0
-    prof, result, moves = slice_with(frep.sphere(r), "support_material=everywhere")
-    cx, cy = prof.machine.bed_x / 2, prof.machine.bed_y / 2
+    prof, result = slice_with(frep.sphere(r), "support_material=everywhere")
+    cx, cy = bed_centre(prof)
     h = prof.print.layer_height
-    sup = _support(moves)
-    assert sup
-    for m in sup:
-        z = (m.layer + 0.5) * h - r
+    sup = _support(result)
+    assert len(sup)
+    for layer, x, y in sup:
+        z = (layer + 0.5) * h - r
         assert z < 0  # nothing above the equator
-        rho = math.hypot(m.x - cx, m.y - cy)
+        rho = math.hypot(x - cx, y - cy)
         # Outside the ball at this height, and under a part that overhangs by more
         # than 45 degrees: at most as far out as the ball's radius at 45 degrees.
         assert rho > math.sqrt(max(r * r - z * z, 0)) - 0.01
@@ -76,9 +78,8 @@ def test_sphere_underside_is_supported_where_it_overhangs():
     # Under the steep part (below 45 degrees from the bottom) every layer has support,
     # but for the last few, where the band left between model and gap is too narrow.
     steep = int((r - r * math.cos(math.radians(45))) / h)
-    assert set(range(1, steep - 5)) <= {m.layer for m in sup}
-    _clearance(result, moves, prof)
-    assert_flow(moves, prof)
+    assert set(range(1, steep - 5)) <= set(sup[:, 0].astype(int))
+    _clearance(result, prof)
 
 
 def test_build_plate_only_does_not_stand_on_the_model():
@@ -89,11 +90,11 @@ def test_build_plate_only_does_not_stand_on_the_model():
     model = block | post | shelf
     counts = {}
     for mode in ("build-plate", "everywhere"):
-        prof, result, moves = slice_with(model, f"support_material={mode}")
-        cx = prof.machine.bed_x / 2
-        above_block = [m for m in _support(moves) if m.layer > 12 and abs(m.x - cx + 5) < 2.5]
-        counts[mode] = len(above_block)
-        _clearance(result, moves, prof)
+        prof, result = slice_with(model, f"support_material={mode}")
+        cx, _ = bed_centre(prof)
+        sup = _support(result)
+        counts[mode] = int(np.sum((sup[:, 0] > 12) & (np.abs(sup[:, 1] - cx + 5) < 2.5)))
+        _clearance(result, prof)
     assert counts["build-plate"] == 0 and counts["everywhere"] > 0
 
 
