@@ -141,7 +141,8 @@ class _Machine:
             self.layer += 1
         elif low.startswith("layer:"):
             self.mark += 1
-            self.layer = int(_number(comment[6:], self.layer + 1))
+            number = _number(comment[6:], None)
+            self.layer = self.layer + 1 if number is None else int(number)
         elif low.startswith("type:"):
             self.feature = comment[5:].strip()
         elif low.startswith("width:"):
