@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from slicer.settings.fdm import DEFAULT_PROFILE
 
@@ -46,7 +45,7 @@ def add_hyperfun_options(p: argparse.ArgumentParser) -> None:
 
 
 def echo_overrides(lines: list[str]) -> None:
-    """Say what each ``--set`` set, ``set [section] key = value (unit)``, on stderr: a bare
-    key resolves to one section's setting, which may not be the one the user meant."""
+    """Say what each ``--set`` set, ``set [section] key = value (unit)``, with the command's
+    output: a bare key resolves to one section's setting, which may not be the one meant."""
     for line in lines:
-        print(f"set {line}", file=sys.stderr)
+        print(f"set {line}", flush=True)
