@@ -10,7 +10,9 @@ from PIL import Image, ImageDraw
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
+from slicer.errors import SlicingError
 from slicer.preview.raymarch import first_hits, ray_box, tight_box
+from slicer.sample.extent import find_z_range, footprint
 
 __all__ = ["VIEWS", "Camera", "Render", "camera_for", "parse_size", "placed", "render_shape"]
 
@@ -89,17 +91,36 @@ def camera_for(box: Box, view: str, width: int, height: int, margin: float = 0.0
     return Camera(tuple(d), tuple(right), tuple(up), tuple(c), float(pixel), width, height)  # type: ignore[arg-type]
 
 
-def placed(shape: Shape, bed: tuple[float, float]) -> tuple[Shape, Box]:
+def solid_extent(shape: Shape) -> tuple[Box, float]:
+    """The solid's own extent, found as the slicer finds it (occupied planes bisected to
+    1 µm), and the sampling pitch (mm) used; SlicingError if the model is empty.
+
+    The interval box (:func:`~slicer.preview.raymarch.tight_box`) bounds the
+    solid but may exceed it by a cell; this is what a caption should measure.
+    """
+    try:
+        rough = tight_box(shape)
+    except ValueError as exc:  # unbounded, or proven empty: what slicing it says too
+        raise SlicingError(str(exc)) from None
+    pitch = max(float(max(rough.size)) / 512, 0.02)
+    z0, z1 = find_z_range(shape, rough, pitch, step=4 * pitch)
+    x0, y0, x1, y1 = footprint(shape.bounded(rough), pitch, 4 * pitch)
+    return Box.of((x0, y0, z0), (x1, y1, z1)), pitch
+
+
+def placed(shape: Shape, bed: tuple[float, float]) -> tuple[Shape, Box, Box]:
     """The shape centred on the bed and standing on z = 0, as the slicer places it.
 
-    Returns the moved shape and a tight box round it.
+    Returns the moved shape, a box round it for the rays (the extent padded by
+    a sampling pitch, so sub-pitch features are not clipped) and its extent.
     """
-    box = tight_box(shape)
-    dx = bed[0] / 2 - (box.lo[0] + box.hi[0]) / 2
-    dy = bed[1] / 2 - (box.lo[1] + box.hi[1]) / 2
-    dz = -box.lo[2]
+    extent, pitch = solid_extent(shape)
+    dx = bed[0] / 2 - (extent.lo[0] + extent.hi[0]) / 2
+    dy = bed[1] / 2 - (extent.lo[1] + extent.hi[1]) / 2
+    dz = -extent.lo[2]
     moved = shape.translate(dx, dy, dz)
-    return moved, Box.of(np.add(box.lo, (dx, dy, dz)), np.add(box.hi, (dx, dy, dz)))
+    lo, hi = np.add(extent.lo, (dx, dy, dz)), np.add(extent.hi, (dx, dy, dz))
+    return moved, Box.of(lo - pitch, hi + pitch), Box.of(lo, hi)
 
 
 @dataclass(frozen=True)
@@ -151,9 +172,14 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     height = width if height is None else height
     s = max(1, int(supersample))
     if bed is not None and not keep_position:
-        model, box = placed(shape, bed)
-    else:
+        model, box, extent = placed(shape, bed)
+    elif bed is not None:
+        model = shape
+        extent, pitch = solid_extent(shape)
+        box = Box.of(np.subtract(extent.lo, pitch), np.add(extent.hi, pitch))
+    else:  # thumbnails: no caption, the interval box frames it
         model, box = shape, tight_box(shape)
+        extent = box
     cam = camera_for(box, view, width, height, margin)
     d = np.asarray(cam.direction)
     origins = cam.rays(s).reshape(-1, 3)
@@ -189,7 +215,7 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
         cover = cover.reshape(height, s, width, s).mean(axis=(1, 3))
     img = Image.fromarray(np.clip(rgba * 255 + 0.5, 0, 255).astype(np.uint8), "RGBA")
     if plate and bed is not None and min(width, height) >= 120:
-        _label(img, box, cam)
+        _label(img, extent, cam)
     return Render(img, cam, cover, coloured)
 
 

@@ -170,3 +170,22 @@ def test_render_cli_says_when_it_uses_the_models_colours(tmp_path, capsys):
     assert _main(["render", str(model), "-o", str(out), "--size", "48", "--supersample", "1",
                   "--bbox=-11,-11,-11,11,11,11", "--no-colour"]) == 0
     assert "colours" not in capsys.readouterr().out
+
+
+def test_the_caption_measures_the_solid_not_its_box():
+    from frep import sphere
+    from slicer.preview.render import solid_extent
+
+    ball = sphere(8.0).bounded(((-9.4, -9.4, -9.4), (9.4, 9.4, 9.4)))  # a loose box
+    extent, _ = solid_extent(ball)
+    assert extent.size == pytest.approx((16.0, 16.0, 16.0), abs=0.01)
+
+
+def test_rendering_an_empty_model_is_the_same_error_as_slicing_it():
+    from frep import sphere
+    from slicer.errors import SlicingError
+    from slicer.preview.render import render_shape
+
+    nothing = sphere(1.0, (100, 100, 100)).bounded(((-5, -5, -5), (5, 5, 5)))
+    with pytest.raises(SlicingError, match="the model is empty"):
+        render_shape(nothing, 64)
