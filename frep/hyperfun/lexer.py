@@ -1,8 +1,14 @@
-"""HyperFun tokens: case-insensitive names, unsigned numbers, ``--`` comments."""
+"""HyperFun tokens: case-insensitive names, unsigned numbers, ``--`` comments.
+
+As in the reference scanner (C's ``isalpha``/``isdigit`` in the "C" locale), letters
+and digits are ASCII only: ``x[1]²`` or an Arabic-Indic digit is an unknown lexem,
+not a number.
+"""
 
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 from frep.hyperfun.errors import HyperFunSyntaxError
@@ -38,6 +44,9 @@ class Token:
 
 
 _OPS2 = ("<=", ">=", "/=")
+_LETTERS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ")
+_DIGITS = frozenset("0123456789")
+_NAME_CHARS = _LETTERS | _DIGITS | {"_"}
 _OPS1 = set("^+-~/*&|\\@,;=()[]{}<>")
 
 
@@ -60,9 +69,9 @@ def tokenize(src: str, path: str, warnings: list[str]) -> list[Token]:
         elif src.startswith("--", i):
             j = src.find("\n", i)
             i = n if j < 0 else j
-        elif c.isalpha():
+        elif c in _LETTERS:
             j = i + 1
-            while j < n and (src[j].isalnum() or src[j] == "_") and src[j].isascii():
+            while j < n and src[j] in _NAME_CHARS:
                 j += 1
             text = src[i:j].lower()
             if len(text) > MAX_NAME:
@@ -70,7 +79,7 @@ def tokenize(src: str, path: str, warnings: list[str]) -> list[Token]:
             kind = Tok.WORD if text in RESERVED else Tok.NAME
             toks.append(Token(kind, text, line, col))
             i = j
-        elif c.isdigit() or (c == "." and i + 1 < n and src[i + 1].isdigit()):
+        elif c in _DIGITS or (c == "." and i + 1 < n and src[i + 1] in _DIGITS):
             j, value = _number(src, i, path, line, col, warnings)
             toks.append(Token(Tok.NUMBER, src[i:j], line, col, value))
             i = j
@@ -94,7 +103,7 @@ def tokenize(src: str, path: str, warnings: list[str]) -> list[Token]:
 
 
 def _digits(src: str, j: int) -> int:
-    while j < len(src) and src[j].isdigit():
+    while j < len(src) and src[j] in _DIGITS:
         j += 1
     return j
 
@@ -118,6 +127,9 @@ def _number(src: str, i: int, path: str, line: int, col: int,
             warnings.append(f"{path}:{line}:{col}: exponent with a leading zero "
                             f"(the reference interpreter rejects it)")
         j = m
-    if j < len(src) and (src[j].isalpha() or src[j] == "_"):
+    if j < len(src) and src[j] in _NAME_CHARS:
         raise HyperFunSyntaxError("Wrong format of number", path, line, col)
-    return j, float(src[i:j])
+    value = float(src[i:j])
+    if math.isinf(value):
+        warnings.append(f"{path}:{line}:{col}: {src[i:j][:40]} overflows to infinity")
+    return j, value

@@ -9,6 +9,7 @@ sum of squares, rotation angles in radians).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -468,8 +469,10 @@ def hf_sawtooth(d: Any, t: V, n: V, a: V, f: V) -> V:
     nc = d.const_of(n)
     if nc is None:
         raise Degenerate("hfSawtooth needs a constant number of terms")
+    if not math.isfinite(nc):
+        raise Degenerate(f"hfSawtooth needs a finite number of terms (got {nc})")
     acc = o.c(0.0)
-    for i in range(1, int(nc)):
+    for i in range(1, int(nc)):  # each term is charged to the budget, which ends a huge n
         acc = o.add(acc, o.div(o.un(UnOp.SIN, o.mul(o.c(2.0 * 3.141592653589793 * i), f, t)),
                                o.c(float(i))))
     return o.mul(o.div(o.c(2.0), o.mul(a, o.c(3.141592653589793))), o.sub(o.c(0.5), acc))

@@ -108,6 +108,8 @@ def hf_conv_mesh(d: Any, x: list[V], vect: list[V], tri: list[V], s: list[V], t:
             index = d.const_of(tri[3 * n + k])
             if index is None:
                 raise Degenerate("hfConvMesh needs constant vertex indices")
+            if not math.isfinite(index):
+                raise Degenerate(f"hfConvMesh needs vertex indices in range (got {index})")
             i = int(index) - 1
             if i < 0 or 3 * i + 3 > len(vect):
                 raise Degenerate(f"hfConvMesh vertex index {i + 1} is out of range")
@@ -351,8 +353,9 @@ def hf_bezier_volume(d: Any, x: list[V], l: V, m: V, n: V, bbox: list[V], w: lis
     o = Ops(d)
     x3 = coords3(x)
     sizes = [d.const_of(v) for v in (l, m, n)]
-    if any(s is None or s < 1 for s in sizes) or len(bbox) < 6:
-        raise Degenerate("hfBezierVolume needs constant degrees and a 6-item box")
+    if any(s is None or not 1 <= s <= len(w) for s in sizes) or len(bbox) < 6:
+        raise Degenerate("hfBezierVolume needs constant degrees (1 to the number of "
+                         "weights) and a 6-item box")
     nl, nm, nn = (int(s) for s in sizes)  # type: ignore[arg-type]
     if len(w) < nl * nm * nn:
         raise Degenerate(f"hfBezierVolume needs {nl * nm * nn} weights, got {len(w)}")

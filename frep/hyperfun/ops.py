@@ -70,6 +70,11 @@ def power(d: Any, b: V, e: V) -> V:
     """``b ^ e`` with the reference's zero-base, integer-exponent and negative-base rules."""
     small = d.bin(_B.LT, _abs(d, b), d.const(EPS))
     ec = d.const_of(e)
+    if ec is not None and not math.isfinite(ec):
+        # The reference multiplies round(|e|) times: an infinite exponent never ends
+        # there. Here it is IEEE pow (inf, 0 or 1), a NaN exponent an error everywhere.
+        d.fail(d.const(1.0) if math.isnan(ec) else small if ec < 0 else d.const(0.0))
+        return d.bin(_B.POW, b, e)
     if ec is not None:
         if ec <= EPS:
             d.fail(small)

@@ -7,6 +7,8 @@ values), ``+ - | & \\ @`` (one level), ``* /``, ``^`` (left-associative), unary
 
 from __future__ import annotations
 
+import math
+
 from frep.hyperfun import ast
 from frep.hyperfun.catalog import QUIRK_NOTES, signature
 from frep.hyperfun.errors import HyperFunLimitError, HyperFunSyntaxError
@@ -103,13 +105,14 @@ class _Parser:
         if t.kind is not Tok.NUMBER:
             raise self.error("Real number expected")
         self.take()
-        n = int(_hf_round(t.value))
-        if n < 1:
-            raise self.error("Array size must be greater zero", t)
-        if n > MAX_ARRAY_SIZE:
+        rounded = _hf_round(t.value)  # a float: 1e999 rounds to inf, never to an int
+        if rounded > MAX_ARRAY_SIZE:
             raise HyperFunLimitError(
-                f"array size {n} exceeds the limit {MAX_ARRAY_SIZE}", self.path, t.line, t.col)
-        return n
+                f"array size {t.text[:40]} exceeds the limit {MAX_ARRAY_SIZE}",
+                self.path, t.line, t.col)
+        if not rounded >= 1:
+            raise self.error("Array size must be greater zero", t)
+        return int(rounded)
 
     def dim(self, letter: str) -> int:
         self.expect(letter, f'"{letter.upper()}" expected')
@@ -427,6 +430,8 @@ class _Parser:
 
 
 def _hf_round(v: float) -> float:
-    import math
-    c = math.ceil(v)
+    """``HF_round`` on a float, kept a float so infinities pass through."""
+    if not math.isfinite(v):
+        return v
+    c = float(math.ceil(v))
     return c - 1 if c - v > 0.5 else c
