@@ -15,3 +15,7 @@ class ModelFileError(FrepError):
     def __init__(self, message: str, path: str = "<string>", line: int = 0, col: int = 0) -> None:
         self.path, self.line, self.col, self.message = path, line, col, message
         super().__init__(f"{path}:{line}:{col}: {message}")
+
+    def __reduce__(self) -> tuple[type, tuple[str, str, int, int]]:
+        # Pickled whole, so an error raised in a forked worker reads the same in the parent.
+        return type(self), (self.message, self.path, self.line, self.col)

@@ -14,6 +14,7 @@ from frep.hyperfun.api import (
     runtime_error_count,
     runtime_errors,
 )
+from frep.hyperfun.budget import Limits
 from frep.hyperfun.errors import HyperFunError, HyperFunLimitError, HyperFunSyntaxError
 
 __all__ = [
@@ -22,6 +23,7 @@ __all__ = [
     "HyperFunLimitError",
     "HyperFunShape",
     "HyperFunSyntaxError",
+    "Limits",
     "load",
     "loads",
     "runtime_error_count",

@@ -5,13 +5,19 @@ a point (division by ``|d| < 1e-6``, real power of a negative base, square root
 or logarithm out of domain, unassigned variable, index out of range, a loop over
 the iteration cap, ...), the point is **outside**: the field is
 :data:`ERROR_VALUE` there. :func:`runtime_errors` / :func:`runtime_error_count`
-report such points; a NaN result (e.g. ``inf - inf``) counts as an error too.
+report such points. A result that is not a finite number (NaN from ``inf - inf``,
+or an infinity) counts as an error too: outside, as every frep consumer reads a
+non-finite field value (:func:`frep.inside`).
+
+Work is metered: see :mod:`frep.hyperfun.budget` for the one budget of operations
+(loops, calls and points alike) and the time limit of a load.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -24,6 +30,7 @@ from frep.box import Box
 from frep.eval_array import evaluate_tape
 from frep.expr import Const, Expr, Remap, Select, Var
 from frep.hyperfun import ast
+from frep.hyperfun.budget import Budget, Limits
 from frep.hyperfun.domain import ArrDomain, HFExtern, NotLowerable, SymDomain
 from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
 from frep.hyperfun.execute import Executor
@@ -41,6 +48,8 @@ ERROR_VALUE = -1e30
 """Field value at points where the reference interpreter reports a runtime error."""
 
 MAX_LOWERED_NODES = 200_000
+#: Warnings logged per load; the rest are counted.
+MAX_WARNINGS = 20
 DEFAULT_BOX = Box.of((-10.0, -10.0, -10.0), (10.0, 10.0, 10.0))
 
 
@@ -112,15 +121,17 @@ class HyperFunShape(Shape):
             error=None if self.error is None else remap(self.error))
 
     def evaluate(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
-        """Field values at ``points`` (n, 3); error points (and NaN) give ERROR_VALUE."""
+        """Field values at ``points`` (n, 3); error points (and non-finite values) give
+        ERROR_VALUE."""
         out = super().evaluate(points)
-        return np.where(np.isnan(out), ERROR_VALUE, out)
+        return np.where(np.isfinite(out), out, ERROR_VALUE)
 
     def runtime_errors(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
-        """(n,) bool: True where the reference interpreter reports a runtime error."""
+        """(n,) bool: True where the reference interpreter reports a runtime error, or
+        where the value is not a finite number."""
         pts = np.asarray(points, dtype=np.float64)
         raw = super().evaluate(pts)
-        bad = np.isnan(raw)
+        bad = ~np.isfinite(raw)
         if self.error is not None:
             bad |= evaluate_tape(_error_tape(self), pts) != 0
         return bad
@@ -157,15 +168,17 @@ def _as_box(box: Any) -> Box:
 
 
 def load(path: str | Path, object: str | None = None, a: Sequence[float] | None = None,
-         *, bbox: Any = None, strategy: str = "auto") -> HyperFunShape:
+         *, bbox: Any = None, strategy: str = "auto",
+         limits: Limits | None = None) -> HyperFunShape:
     """Read a ``.hf`` file; see :func:`loads`."""
     p = Path(path)
     return loads(p.read_text(encoding="utf-8", errors="replace"), object=object, a=a,
-                 path=str(p), bbox=bbox, strategy=strategy)
+                 path=str(p), bbox=bbox, strategy=strategy, limits=limits)
 
 
 def loads(text: str, object: str | None = None, a: Sequence[float] | None = None,
-          path: str = "<string>", *, bbox: Any = None, strategy: str = "auto") -> HyperFunShape:
+          path: str = "<string>", *, bbox: Any = None, strategy: str = "auto",
+          limits: Limits | None = None) -> HyperFunShape:
     """Parse HyperFun source and return the chosen object as a shape.
 
     Parameters
@@ -185,34 +198,58 @@ def loads(text: str, object: str | None = None, a: Sequence[float] | None = None
         "lower" requires an expression (raising when the program has a
         point-dependent loop or is too large); "interpret" always uses the masked
         array interpreter; "auto" lowers when possible.
+    limits : Limits, optional
+        The evaluation budget (:mod:`frep.hyperfun.budget`); default
+        :meth:`Limits.from_env`.
 
     Raises
     ------
     HyperFunSyntaxError, HyperFunLimitError, HyperFunError
     """
+    if strategy not in ("auto", "lower", "interpret"):
+        raise ValueError(f"unknown strategy {strategy!r}")
+    budget = Budget(limits or Limits.from_env(), path)
+    budget.start_load()
     warnings: list[str] = []
     program = parse(text, path, warnings)
     obj = _pick(program, object, path)
-    avals = [float(v) for v in (a or [])]
-    if len(avals) > obj.adim:
-        warnings.append(f"{path}: {len(avals)} parameters given, {obj.name} uses {obj.adim}")
-    avals = (avals + [0.0] * obj.adim)[:obj.adim]
-    for w in warnings:
-        log.warning("%s", w)
+    budget.where = obj
+    avals = _parameters(a, obj, path, warnings)
+    _log_warnings(warnings)
     box = DEFAULT_BOX if bbox is None else _as_box(bbox)
     common = dict(bbox=box, object_name=obj.name, warnings=tuple(warnings),
                   sets_s=_writes_s(obj))
-    if strategy not in ("auto", "lower", "interpret"):
-        raise ValueError(f"unknown strategy {strategy!r}")
     if strategy != "interpret":
         try:
-            return _lower(program, obj, avals, path, common)
+            return _lower(program, obj, avals, path, common, budget)
         except NotLowerable as exc:
             if strategy == "lower":
                 raise HyperFunLimitError(f"cannot lower to an expression: {exc}",
                                          path, obj.line, obj.col) from None
             log.info("%s: interpreting %s (%s)", path, obj.name, exc)
-    return _interpreted(program, obj, avals, path, common)
+    shape = _interpreted(program, obj, avals, path, common, budget)
+    budget.end_load()
+    return shape
+
+
+def _parameters(a: Sequence[float] | None, obj: ast.Object, path: str,
+                warnings: list[str]) -> list[float]:
+    """The ``a`` array: given values (finite numbers), then zeros up to the object's size."""
+    avals = [float(v) for v in (a or [])]
+    for i, v in enumerate(avals):
+        if not math.isfinite(v):
+            raise HyperFunError(f"parameter a[{i + 1}] is {v} (parameters must be finite "
+                                f"numbers)", path, obj.line, obj.col)
+    if len(avals) > obj.adim:
+        warnings.append(f"{path}: {len(avals)} parameters given, {obj.name} uses {obj.adim}")
+    return (avals + [0.0] * obj.adim)[:obj.adim]
+
+
+def _log_warnings(warnings: list[str]) -> None:
+    for w in warnings[:MAX_WARNINGS]:
+        log.warning("%s", w)
+    if len(warnings) > MAX_WARNINGS:
+        log.warning("... and %d more warnings", len(warnings) - MAX_WARNINGS)
 
 
 def _pick(program: ast.Program, name: str | None, path: str) -> ast.Object:
@@ -233,22 +270,31 @@ def _args(d: Any, obj: ast.Object, x: list[Any], avals: list[float]) -> tuple[li
 
 
 def _lower(program: ast.Program, obj: ast.Object, avals: list[float], path: str,
-           common: dict) -> HyperFunShape:
-    d = SymDomain(MAX_LOWERED_NODES)
+           common: dict, budget: Budget) -> HyperFunShape:
+    d = SymDomain(MAX_LOWERED_NODES, budget)
     xs, aslots, s = _args(d, obj, [Var(0), Var(1), Var(2)], avals)
     try:
         value = Executor(d, program, path).run_object(obj, xs, aslots, s)
     except Degenerate as exc:
         raise HyperFunError(str(exc), path, obj.line, obj.col) from None
     err = d.err
+    if isinstance(value, Const) and not math.isfinite(value.value):
+        # Not a finite number anywhere (``1e999``, ``1e999 - 1e999``): an error at every
+        # point, so every consumer, intervals included, sees it outside at once.
+        value, err = Const(ERROR_VALUE), Const(1.0)
     field = value if err is None else Select(err, Const(ERROR_VALUE), value)
     attrs = tuple(v if v is not None else Const(0.0) for v, _ in s)
     return HyperFunShape(field, error=err, lowered=True, attributes=attrs, **common)
 
 
 def _writes_s(obj: ast.Object) -> bool:
-    """Whether the object assigns ``s`` or passes it to a function (which may write it)."""
-    def walk(node: object) -> bool:
+    """Whether the object assigns ``s`` or passes it to a function (which may write it).
+
+    The walk keeps its own stack: a chain of thousands of operators is a deep tree.
+    """
+    todo: list[object] = [obj.body, obj.result]
+    while todo:
+        node = todo.pop()
         if isinstance(node, ast.AssignIndex | ast.AssignList) and node.array == "s":
             return True
         if isinstance(node, ast.Call) and any(isinstance(a, ast.ArrayArg) and a.name == "s"
@@ -258,15 +304,14 @@ def _writes_s(obj: ast.Object) -> bool:
                 and node.arrays[2].name == "s":
             return True
         if isinstance(node, tuple):
-            return any(walk(n) for n in node)
-        if isinstance(node, ast.Node):
-            return any(walk(getattr(node, f.name)) for f in dataclasses.fields(node))
-        return False
-    return walk(obj.body) or walk(obj.result)
+            todo.extend(node)
+        elif isinstance(node, ast.Node):
+            todo.extend(getattr(node, f.name) for f in dataclasses.fields(node))
+    return False
 
 
 def _interpreted(program: ast.Program, obj: ast.Object, avals: list[float], path: str,
-                 common: dict) -> HyperFunShape:
+                 common: dict, budget: Budget) -> HyperFunShape:
     last: list[Any] = [None]  # one run remembered: the field, errors and attributes share it
 
     def run(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray,
@@ -275,7 +320,8 @@ def _interpreted(program: ast.Program, obj: ast.Object, avals: list[float], path
         if seen is not None and all(a.shape == b.shape and np.array_equal(a, b)
                                     for a, b in zip(seen[0], (x, y, z), strict=True)):
             return seen[1]
-        d = ArrDomain(x.shape[0])
+        budget.grant(x.shape[0])
+        d = ArrDomain(x.shape[0], budget)
         xs, aslots, s = _args(d, obj, [x, y, z], avals)
         value = Executor(d, program, path).run_object(obj, xs, aslots, s)
         value = np.broadcast_to(np.asarray(value, dtype=np.float64), x.shape)

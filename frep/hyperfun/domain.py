@@ -6,7 +6,8 @@ both: :class:`SymDomain` builds :mod:`frep.expr` nodes (the lowering), and
 interpreter used when a program cannot be lowered). Every operation that the
 reference interpreter may reject at a point (division by ``|d| < 1e-6``, real
 power of a negative base, ...) records the condition with :meth:`fail`; the
-point is then a runtime-error point.
+point is then a runtime-error point. Every operation is charged to the model's
+:class:`~frep.hyperfun.budget.Budget` (one step; over ``n`` points for arrays).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 from frep.expr import BinOp, Const, RFunc, RKind, Select, UnOp, binary, unary
 from frep.expr import Expr as E
+from frep.hyperfun.budget import Budget
 from frep.tape import Extern
 
 __all__ = ["EPS", "ArrDomain", "HFExtern", "NotLowerable", "SymDomain"]
@@ -72,10 +74,11 @@ class SymDomain:
 
     symbolic = True
 
-    def __init__(self, max_nodes: int) -> None:
+    def __init__(self, max_nodes: int, budget: Budget) -> None:
         self.err: E | None = None
         self.nodes = 0
         self.max_nodes = max_nodes
+        self.budget = budget
         self.x_axes: dict[int, E] = {}
 
     # -- bookkeeping ------------------------------------------------------------------
@@ -101,14 +104,17 @@ class SymDomain:
             return Const(float(fn(*(np.float64(v) for v in vals))))
 
     def un(self, op: UnOp, a: E) -> E:
+        self.budget.spend(1)
         r = self._fold(ARR_UN[op], a)
         return r if r is not None else self.count(unary(op, a))
 
     def bin(self, op: BinOp, a: E, b: E) -> E:
+        self.budget.spend(1)
         r = self._fold(ARR_BIN[op], a, b)
         return r if r is not None else self.count(binary(op, a, b))
 
     def select(self, c: E, a: E, b: E) -> E:
+        self.budget.spend(1)
         cv = self.const_of(c)
         if cv is not None:
             return a if cv != 0 else b
@@ -117,11 +123,13 @@ class SymDomain:
         return self.count(Select(c, a, b))
 
     def rfunc(self, kind: RKind, a: E, b: E) -> E:
+        self.budget.spend(1)
         fn = ArrDomain.r_union if kind is RKind.UNION else ArrDomain.r_inter
         r = self._fold(fn, a, b)
         return r if r is not None else self.count(RFunc(kind, a, b, 0.0))
 
     def ext(self, name: str, a: E) -> E:
+        self.budget.spend(1)
         r = self._fold(_NP1[name], a)
         if r is not None:
             return r
@@ -129,10 +137,29 @@ class SymDomain:
         return self.count(HFExtern(lambda x, y, z: fn(x), name=name, bounds=_BOUNDS[name], x=a))
 
     def fail(self, cond: E) -> None:
+        self.budget.spend(1)
         cv = self.const_of(cond)
         if cv is not None and cv == 0:
             return
         self.err = cond if self.err is None else self.bin(BinOp.MAX, self.err, cond)
+
+    def table(self, values: np.ndarray, idx: E) -> E:
+        """``values[idx - 1]`` for a point-dependent item number ``idx`` (0 out of range).
+
+        One node however long the table: a look-up, not a chain of selects.
+        """
+        self.budget.spend(values.size)
+        table = np.asarray(values, dtype=np.float64)
+        size = table.size
+
+        def look(i: np.ndarray, *_: np.ndarray) -> np.ndarray:
+            k = np.asarray(i, dtype=np.float64)
+            ok = (k >= 1) & (k <= size)
+            return np.where(ok, table[np.where(ok, k, 1).astype(np.int64) - 1], 0.0)
+
+        lo, hi = float(min(table.min(), 0.0)), float(max(table.max(), 0.0))
+        return self.count(HFExtern(look, name=f"table[{size}]",
+                                   bounds=lambda *_: (lo, hi), x=idx))
 
     def zero_flag(self) -> E | None:
         return None
@@ -143,8 +170,9 @@ class ArrDomain:
 
     symbolic = False
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, budget: Budget) -> None:
         self.n = n
+        self.budget = budget
         self.err = np.zeros(n, dtype=bool)
 
     @staticmethod
@@ -155,14 +183,17 @@ class ArrDomain:
         return float(v)
 
     def un(self, op: UnOp, a: Any) -> Any:
+        self.budget.spend(self.n)
         with np.errstate(all="ignore"):
             return ARR_UN[op](a)
 
     def bin(self, op: BinOp, a: Any, b: Any) -> Any:
+        self.budget.spend(self.n)
         with np.errstate(all="ignore"):
             return ARR_BIN[op](a, b)
 
     def select(self, c: Any, a: Any, b: Any) -> Any:
+        self.budget.spend(self.n)
         if not isinstance(c, np.ndarray):
             return a if c != 0 else b
         return np.where(c != 0, a, b)
@@ -176,14 +207,17 @@ class ArrDomain:
         return a + b - np.sqrt(a * a + b * b)
 
     def rfunc(self, kind: RKind, a: Any, b: Any) -> Any:
+        self.budget.spend(self.n)
         with np.errstate(all="ignore"):
             return self.r_union(a, b) if kind is RKind.UNION else self.r_inter(a, b)
 
     def ext(self, name: str, a: Any) -> Any:
+        self.budget.spend(self.n)
         with np.errstate(all="ignore"):
             return _NP1[name](a)
 
     def fail(self, cond: Any) -> None:
+        self.budget.spend(self.n)
         if isinstance(cond, np.ndarray):
             self.err |= cond != 0
         elif cond != 0:

@@ -4,6 +4,10 @@ Variables and array items are slots ``(value, defined)``: ``value`` is None unti
 first assignment on some path, ``defined`` is None when assigned on every path
 and otherwise a 0/1 domain value. Reading a slot that may be unassigned records a
 runtime error ("Not initialized variable") where it is.
+
+Loops run until their condition fails: the model's
+:class:`~frep.hyperfun.budget.Budget`, charged by every operation, is what stops
+one that never ends, naming the innermost loop or call it was in.
 """
 
 from __future__ import annotations
@@ -16,14 +20,20 @@ import numpy as np
 from frep.hyperfun import ast, library_attr, library_conv, library_numeric  # noqa: F401  (register)
 from frep.hyperfun.catalog import BUILTINS
 from frep.hyperfun.domain import ArrDomain, NotLowerable
-from frep.hyperfun.errors import HyperFunError, HyperFunLimitError
+from frep.hyperfun.errors import HyperFunError
 from frep.hyperfun.library import LIBRARY_IMPL, Degenerate
 from frep.hyperfun.ops import binop, builtin, hf_round, truth, unop
 
-__all__ = ["MAX_LOOP_ITERATIONS", "Env", "Executor"]
+__all__ = ["LOOP_STEPS", "Env", "Executor"]
 
-MAX_LOOP_ITERATIONS = 100_000
-"""Iterations one ``while`` statement may run (per point when interpreted)."""
+TABLE_MIN = 8
+"""Arrays longer than this, holding constants, are read by a point-dependent index as
+one table look-up when lowered (instead of a select per item)."""
+
+LOOP_STEPS = 2
+"""Budget steps one iteration of an interpreted loop costs besides its own operations
+(its bookkeeping; copying the variables for the points still looping, when some have
+left, is charged per slot)."""
 
 Slot = tuple[Any, Any]
 _UNSET: Slot = (None, None)
@@ -39,19 +49,37 @@ class Env:
     def copy(self) -> Env:
         return Env(dict(self.scalars), {k: list(v) for k, v in self.arrays.items()})
 
+    def size(self) -> int:
+        """Slots held: what copying the environment in and out of a loop costs."""
+        return len(self.scalars) + sum(len(v) for v in self.arrays.values())
+
     def take(self, idx: np.ndarray) -> Env:
-        sub = lambda v: v[idx] if isinstance(v, np.ndarray) else v  # noqa: E731
-        slot = lambda s: (sub(s[0]), sub(s[1]))  # noqa: E731
-        return Env({k: slot(s) for k, s in self.scalars.items()},
-                   {k: [slot(s) for s in v] for k, v in self.arrays.items()})
+        """The slots at points ``idx``; a slot with no per-point value is shared, not copied."""
+        return Env({k: _take_slot(s, idx) for k, s in self.scalars.items()},
+                   {k: _take_items(v, idx) for k, v in self.arrays.items()})
 
     def put(self, idx: np.ndarray, sub: Env, n: int) -> None:
         for k, s in sub.scalars.items():
             self.scalars[k] = _put_slot(self.scalars.get(k, _UNSET), idx, s, n)
         for k, items in sub.arrays.items():
             full = self.arrays[k]
-            for i, s in enumerate(items):
-                full[i] = _put_slot(full[i], idx, s, n)
+            changed = [i for i, (a, b) in enumerate(zip(full, items, strict=True)) if a is not b]
+            for i in changed:  # untouched items need no writing back
+                full[i] = _put_slot(full[i], idx, items[i], n)
+
+
+def _take_slot(s: Slot, idx: np.ndarray) -> Slot:
+    v, d = s
+    if isinstance(v, np.ndarray) or isinstance(d, np.ndarray):
+        return (v[idx] if isinstance(v, np.ndarray) else v,
+                d[idx] if isinstance(d, np.ndarray) else d)
+    return s
+
+
+def _take_items(items: list[Slot], idx: np.ndarray) -> list[Slot]:
+    if not any(isinstance(v, np.ndarray) or isinstance(d, np.ndarray) for v, d in items):
+        return list(items)
+    return [_take_slot(s, idx) for s in items]
 
 
 def _put_value(old: Any, idx: np.ndarray, new: Any, n: int) -> Any:
@@ -83,6 +111,7 @@ class Executor:
         self.d = d
         self.program = program
         self.path = path
+        self.sites = d.budget.sites  # the loops and calls being run, for budget errors
 
     # -- objects ----------------------------------------------------------------------
     def run_object(self, obj: ast.Object, x: list[Any], a: list[Any], s: list[Any]) -> Any:
@@ -107,7 +136,7 @@ class Executor:
             items = env.arrays[st.array]
             idx = hf_round(d, self.expr(st.index, env))
             value = self.expr(st.value, env)
-            self.store(items, idx, value)
+            self.store(items, idx, value, st)
         elif isinstance(st, ast.AssignList):
             items = env.arrays[st.array]
             for i, v in enumerate(st.values):
@@ -119,23 +148,36 @@ class Executor:
         else:  # pragma: no cover - the parser makes no other statements
             raise TypeError(type(st).__name__)
 
-    def store(self, items: list[Slot], idx: Any, value: Any) -> None:
+    def store(self, items: list[Slot], idx: Any, value: Any, node: ast.Node) -> None:
         d = self.d
         k = d.const_of(idx)
         if k is not None:
-            if 1 <= k <= len(items):
+            if 1 <= k <= len(items):  # False for NaN and infinities
                 items[int(k) - 1] = (value, None)
             else:
                 d.fail(d.const(1.0))
             return
-        d.fail(self.out_of_range(idx, len(items)))
-        for i, old in enumerate(items):
-            hit = d.bin(_EQ, idx, d.const(i + 1.0))
-            items[i] = _merge(d, hit, (value, None), old)
+        self.sites.append(node)
+        try:
+            d.fail(self.out_of_range(idx, len(items)))
+            if d.symbolic:
+                for i, old in enumerate(items):
+                    hit = d.bin(_EQ, idx, d.const(i + 1.0))
+                    items[i] = _merge(d, hit, (value, None), old)
+                return
+            # Per point: only the items some point writes change.
+            k_all, ok = _item_numbers(idx, len(items), d.n)
+            for i in np.unique(k_all[ok]).tolist():
+                hit = (k_all == i).astype(np.float64)
+                items[i] = _merge(d, hit, (value, None), items[i])
+        finally:
+            self.sites.pop()
 
     def out_of_range(self, idx: Any, n: int) -> Any:
+        """1 where ``idx`` is not an item number of an ``n``-item array (NaN included)."""
         d = self.d
-        return d.bin(_MAX, d.bin(_LT, idx, d.const(1.0)), d.bin(_GT, idx, d.const(float(n))))
+        within = d.bin(_MUL, d.bin(_GE, idx, d.const(1.0)), d.bin(_LE, idx, d.const(float(n))))
+        return d.bin(_SUB, d.const(1.0), within)
 
     def if_stmt(self, st: ast.If, env: Env) -> None:
         d = self.d
@@ -168,7 +210,7 @@ class Executor:
     def run_subset(self, body: tuple[ast.Stmt, ...], env: Env, idx: np.ndarray) -> None:
         outer = self.d
         sub_env = env.take(idx)
-        self.d = ArrDomain(idx.size)
+        self.d = ArrDomain(idx.size, outer.budget)
         try:
             self.block(body, sub_env)
             outer.err[idx] |= self.d.err
@@ -177,43 +219,59 @@ class Executor:
         env.put(idx, sub_env, outer.n)
 
     def while_stmt(self, st: ast.While, env: Env) -> None:
+        self.sites.append(st)
+        try:
+            if self.d.symbolic:
+                self.while_symbolic(st, env)
+            else:
+                self.while_masked(st, env)
+        finally:
+            self.sites.pop()
+
+    def while_symbolic(self, st: ast.While, env: Env) -> None:
         d = self.d
-        if d.symbolic:
-            for _ in range(MAX_LOOP_ITERATIONS):
-                c = truth(d, self.expr(st.cond, env))
-                cv = d.const_of(c)
-                if cv is None:
-                    raise NotLowerable(f"{self.path}:{st.line}:{st.col}: loop condition "
-                                       f"depends on the point")
-                if not cv:
-                    return
-                self.block(st.body, env)
-            raise HyperFunLimitError(
-                f"loop runs more than {MAX_LOOP_ITERATIONS} iterations", self.path, st.line, st.col)
-        active = np.nonzero(~d.err)[0]
-        for _ in range(MAX_LOOP_ITERATIONS):
-            if active.size == 0:
+        while True:
+            c = truth(d, self.expr(st.cond, env))
+            cv = d.const_of(c)
+            if cv is None:
+                raise NotLowerable(f"{self.path}:{st.line}:{st.col}: loop condition "
+                                   f"depends on the point")
+            if not cv:
                 return
+            self.block(st.body, env)
+
+    def while_masked(self, st: ast.While, env: Env) -> None:
+        d = self.d
+        active = np.nonzero(~d.err)[0]
+        while active.size:
+            # Points still looping run on copies of the variables, unless all still loop.
+            whole = active.size == d.n
+            for _ in range(LOOP_STEPS):
+                d.budget.spend(active.size)
             outer = d
-            sub_env = env.take(active)
-            self.d = ArrDomain(active.size)
+            if not whole:
+                d.budget.spend(env.size())
+            sub_env = env if whole else env.take(active)
+            self.d = ArrDomain(active.size, d.budget)
             try:
                 c = np.broadcast_to(truth(self.d, self.expr(st.cond, sub_env)), (active.size,))
                 go = (c != 0) & ~self.d.err
                 outer.err[active] |= self.d.err
                 sel = np.nonzero(go)[0]
                 if sel.size:
-                    inner = sub_env.take(sel)
-                    self.d = ArrDomain(sel.size)
+                    every = sel.size == active.size
+                    inner = sub_env if every else sub_env.take(sel)
+                    self.d = ArrDomain(sel.size, d.budget)
                     self.block(st.body, inner)
                     outer.err[active[sel]] |= self.d.err
-                    sub_env.put(sel, inner, active.size)
+                    if not every:
+                        sub_env.put(sel, inner, active.size)
                     go &= np.isin(np.arange(active.size), sel[~self.d.err])
             finally:
                 self.d = outer
-            env.put(active, sub_env, d.n)
+            if not whole:
+                env.put(active, sub_env, d.n)
             active = active[go]
-        d.err[active] = True  # the iteration cap: these points never finish
 
     # -- expressions ------------------------------------------------------------------
     def read(self, slot: Slot) -> Any:
@@ -233,26 +291,79 @@ class Executor:
         if isinstance(e, ast.VarRef):
             return self.read(env.scalars.get(e.name, _UNSET))
         if isinstance(e, ast.Index):
-            return self.index(env.arrays[e.array], hf_round(d, self.expr(e.index, env)))
+            return self.index(env.arrays[e.array], hf_round(d, self.expr(e.index, env)), e)
         if isinstance(e, ast.Unary):
             return unop(d, e.op, self.expr(e.operand, env))
         if isinstance(e, ast.BinOp):
-            return binop(d, e.op, self.expr(e.left, env), self.expr(e.right, env))
+            # Binary operators associate to the left: ``a + b + c + ...`` is a tree as deep
+            # as the chain is long, so the chain is walked in a loop, not by recursion
+            # (the right operands nest only through brackets, which the parser caps).
+            spine = []
+            while isinstance(e, ast.BinOp):
+                spine.append(e)
+                e = e.left
+            acc = self.expr(e, env)
+            for node in reversed(spine):
+                acc = binop(self.d, node.op, acc, self.expr(node.right, env))
+            return acc
         if isinstance(e, ast.Call):
             return self.call(e, env)
         if isinstance(e, ast.BodyCall):
             return self.body_call(e, env)
         raise TypeError(type(e).__name__)  # pragma: no cover
 
-    def index(self, items: list[Slot], idx: Any) -> Any:
+    def index(self, items: list[Slot], idx: Any, node: ast.Node) -> Any:
         d = self.d
         k = d.const_of(idx)
         if k is not None:
-            if 1 <= k <= len(items):
+            if 1 <= k <= len(items):  # False for NaN and infinities
                 return self.read(items[int(k) - 1])
             d.fail(d.const(1.0))
             return d.const(0.0)
-        d.fail(self.out_of_range(idx, len(items)))
+        self.sites.append(node)
+        try:
+            d.fail(self.out_of_range(idx, len(items)))
+            if d.symbolic:
+                table = _constant_table(items) if len(items) > TABLE_MIN else None
+                if table is not None:
+                    values, missing = table
+                    if missing.any():
+                        d.fail(d.table(missing.astype(np.float64), idx))
+                    return d.table(values, idx)
+                if 3 * len(items) > d.max_nodes - d.nodes:
+                    raise NotLowerable(f"{self.path}:{node.line}:{node.col}: an array of "
+                                       f"{len(items)} items indexed by a point-dependent value")
+                return self.select_item(items, idx)
+            return self.gather(items, idx)
+        finally:
+            self.sites.pop()
+
+    def gather(self, items: list[Slot], idx: np.ndarray) -> np.ndarray:
+        """``items[idx]`` per point, grouping the points by item (a table look-up)."""
+        d = self.d
+        k_all, ok = _item_numbers(idx, len(items), d.n)
+        d.budget.spend(d.n)
+        value = np.zeros(d.n)
+        pts = np.flatnonzero(ok)
+        k = k_all[pts]
+        order = np.argsort(k, kind="stable")
+        pts, k = pts[order], k[order]
+        cuts = np.flatnonzero(np.diff(k)) + 1
+        d.budget.spend(cuts.size)
+        for group in np.split(pts, cuts) if pts.size else []:
+            v, defined = items[int(k_all[group[0]])]
+            if v is None:
+                d.err[group] = True
+                continue
+            value[group] = v[group] if isinstance(v, np.ndarray) else v
+            if defined is not None:
+                undef = (defined[group] if isinstance(defined, np.ndarray) else defined) == 0
+                d.err[group] |= undef
+        return value
+
+    def select_item(self, items: list[Slot], idx: Any) -> Any:
+        """``items[idx]`` as a chain of selects (the lowering)."""
+        d = self.d
         value: Any = d.const(0.0)
         for i in range(len(items) - 1, -1, -1):
             hit = d.bin(_EQ, idx, d.const(i + 1.0))
@@ -288,11 +399,14 @@ class Executor:
         if impl is None:
             raise HyperFunError(f"library function {e.name} is not implemented in frepslice",
                                 self.path, e.line, e.col)
+        self.sites.append(e)
         try:
             result = impl(d, *args)
         except (IndexError, Degenerate) as exc:
             detail = str(exc) if isinstance(exc, Degenerate) else "an array argument is too short"
             raise HyperFunError(f"{e.name}: {detail}", self.path, e.line, e.col) from None
+        finally:
+            self.sites.pop()
         for items, values in arrays:  # arrays are passed by reference
             for i, v in enumerate(values):
                 if v is not items[i][0]:
@@ -309,7 +423,11 @@ class Executor:
             s = [(v, None) for v in self.array_values(src[2])]
         else:
             s = [(self.d.const(0.0), None)] * callee.sdim
-        value = self.run_object(callee, x, a, s)
+        self.sites.append(e)
+        try:
+            value = self.run_object(callee, x, a, s)
+        finally:
+            self.sites.pop()
         if len(src) == 3:  # value-result: s comes back, x and a do not
             src[2][:] = s
         return value
@@ -340,6 +458,28 @@ def _merge_env(d: Any, c: Any, et: Env, ee: Env, out: Env) -> None:
 
 
 from frep.expr import BinOp as _BinOp  # noqa: E402
+from frep.expr import Const  # noqa: E402
 
-_EQ, _LT, _GT, _MAX, _SUB, _MUL = (_BinOp.EQ, _BinOp.LT, _BinOp.GT, _BinOp.MAX, _BinOp.SUB,
-                                   _BinOp.MUL)
+_EQ, _GE, _LE, _SUB, _MUL = (_BinOp.EQ, _BinOp.GE, _BinOp.LE, _BinOp.SUB, _BinOp.MUL)
+
+
+def _constant_table(items: list[Slot]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The items' values and which are unassigned, if every item is a constant or unset."""
+    values = np.zeros(len(items))
+    missing = np.zeros(len(items), dtype=bool)
+    for i, (v, defined) in enumerate(items):
+        if v is None:
+            missing[i] = True
+        elif isinstance(v, Const) and defined is None:
+            values[i] = v.value
+        else:
+            return None
+    return values, missing
+
+
+def _item_numbers(idx: Any, size: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """0-based item numbers of rounded indices ``idx`` over ``n`` points (-1 where out of
+    range, NaN included), and the in-range mask."""
+    idx = np.broadcast_to(np.asarray(idx, dtype=np.float64), (n,))
+    ok = (idx >= 1) & (idx <= size)
+    return np.where(ok, idx, 0).astype(np.int64) - 1, ok

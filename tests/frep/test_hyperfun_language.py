@@ -152,7 +152,7 @@ def test_lowered_models_have_no_extern() -> None:
 
 
 def test_caps() -> None:
-    with pytest.raises(HyperFunLimitError, match="loop runs more than"):
+    with pytest.raises(HyperFunLimitError, match=r"2:8: evaluation budget exhausted in this loop"):
         loads(body("i = 0; while 1 loop i = i + 1; endloop; m = i;"))
     with pytest.raises(HyperFunLimitError, match="nesting"):
         loads(body("m = " + "(" * 500 + "1" + ")" * 500 + ";"))
@@ -162,13 +162,13 @@ def test_caps() -> None:
         loads(body("t = x[1]; while t > 1 loop t = t / 2; endloop; m = t;"), strategy="lower")
 
 
-def test_interpreter_iteration_cap_is_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("frep.hyperfun.execute.MAX_LOOP_ITERATIONS", 50)
+def test_a_loop_endless_at_some_points_exhausts_the_budget() -> None:
     src = body("t = 1; while x[1] > 0 loop t = t + 1; endloop; m = t;")
     shape = loads(src, strategy="interpret")
-    pts = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
-    assert runtime_error_count(shape, pts) == 1
-    assert shape.evaluate(pts)[1] == 1.0
+    assert shape.evaluate(np.array([[-1.0, 0, 0]]))[0] == 1.0
+    with pytest.raises(HyperFunLimitError, match=r"2:8: evaluation budget exhausted in this "
+                                                 r"loop: 20,000 operations per point"):
+        shape.evaluate(np.array([[1.0, 0, 0], [-1.0, 0, 0]]))
 
 
 PROGRAM = body("""
