@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from frep.interval_ops import (  # the kernels, one per op
     is_unbounded,
 )
 from frep.tape import Tape
+from frep.values import OUTSIDE
 
 __all__ = ["Interval", "IntervalProgram", "evaluate_interval", "interval_sign", "prepare"]
 
@@ -99,12 +101,20 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr
     Returns
     -------
     lo, hi : (n,) float64
-        Every finite value the dense evaluator can produce at a point of box ``k``
-        lies in ``[lo[k], hi[k]]``. Where a point may give NaN or an infinity
-        (which the slicer reads as outside), ``lo`` is lowered to at most -1.
+        Bounds of the field as consumers read it (:mod:`frep.values`: NaN and
+        infinities are outside, read as -1): every finite value the dense
+        evaluator can produce at a point of box ``k`` lies in ``[lo[k], hi[k]]``;
+        where a point may give NaN or an infinity, ``lo`` is at most -1; where no
+        point can give a finite value (the bounds are both infinite on one side,
+        or the field is a constant that is not finite), ``lo = hi = -1``: the box is
+        proven outside.
     """
     cols = [np.asarray(v, dtype=np.float64) for v in (xlo, xhi, ylo, yhi, zlo, zhi)]
     n = np.broadcast(*cols).shape
+    const = _constant(tape.tape if isinstance(tape, IntervalProgram) else tape)
+    if const is not None:  # the same at every point: exact
+        c = const if math.isfinite(const) else OUTSIDE
+        return np.full(n, c), np.full(n, c)
     if jit.enabled():
         box = np.empty((6, math.prod(n)))
         for k, c in enumerate(cols):
@@ -115,12 +125,27 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr
     lo, hi, nan = _run(tape, *cols)
     lo = np.broadcast_to(lo, n).astype(np.float64)
     hi = np.broadcast_to(hi, n).astype(np.float64)
+    none = (lo == INF) | (hi == -INF)  # every point +inf, or every point -inf
     bad = ~np.isfinite(lo) | ~np.isfinite(hi)
     if nan is not None:
         bad = bad | np.broadcast_to(nan, n)
-    lo = np.where(bad, np.minimum(np.where(np.isnan(lo), -INF, lo), -1.0), lo)
+    lo = np.where(bad, np.minimum(np.where(np.isnan(lo), -INF, lo), OUTSIDE), lo)
     hi = np.where(np.isnan(hi), INF, hi)
-    return lo, hi
+    return np.where(none, OUTSIDE, lo), np.where(none, OUTSIDE, hi)
+
+
+@lru_cache(maxsize=64)
+def _constant(tape: Tape) -> float | None:
+    """The field's value if it depends on no coordinate (no var or extern reaches the output)."""
+    dep = [False] * len(tape.instrs)
+    for i, ins in enumerate(tape.instrs):
+        dep[i] = ins.op in ("var", "extern") or any(dep[a] for a in ins.args)
+    if dep[tape.output]:
+        return None
+    from frep.eval_array import evaluate_xyz
+
+    zero = np.zeros(1)
+    return float(evaluate_xyz(tape, zero, zero, zero)[0])
 
 
 def interval_sign(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr,

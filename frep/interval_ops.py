@@ -268,7 +268,9 @@ def interval_r_func(union: bool, alpha: float, al: Arr, ah: Arr, bl: Arr,
     lo, hi = r(al, bl), r(ah, bh)
     slack_lo = _REL * (np.abs(al) + np.abs(bl))
     slack_hi = _REL * (np.abs(ah) + np.abs(bh))
-    return lo - slack_lo, hi + slack_hi
+    # Rounding slack on finite bounds only: an overflowed bound stays infinite, not NaN.
+    return (np.where(np.isfinite(lo), lo - slack_lo, lo),
+            np.where(np.isfinite(hi), hi + slack_hi, hi))
 
 
 # Ops whose result stays finite on finite arguments (float overflow aside), and

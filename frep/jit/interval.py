@@ -285,8 +285,10 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                         else:
                             dl[i], dh[i] = fmin(x0, y0), fmin(x1, y1)
                     else:
-                        dl[i] = _r(x0, y0, v, s) - _REL * (abs(x0) + abs(y0))
-                        dh[i] = _r(x1, y1, v, s) + _REL * (abs(x1) + abs(y1))
+                        r0, r1 = _r(x0, y0, v, s), _r(x1, y1, v, s)
+                        # Rounding slack on finite bounds only (inf - inf would be NaN).
+                        dl[i] = r0 - _REL * (abs(x0) + abs(y0)) if math.isfinite(r0) else r0
+                        dh[i] = r1 + _REL * (abs(x1) + abs(y1)) if math.isfinite(r1) else r1
                     dn[i] = an[i] or bn[i] or _unb(x0, x1) or _unb(y0, y1)
             elif op == MIN or op == MAX:
                 for i in range(m):
@@ -379,7 +381,9 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
         ol, oh, on = L[out_reg], H[out_reg], N[out_reg]
         for i in range(m):
             lo, hi = ol[i], oh[i]
-            if on[i] or not math.isfinite(lo) or not math.isfinite(hi):
+            if lo == _INF or hi == -_INF:  # no point gives a finite value: outside
+                lo, hi = -1.0, -1.0
+            elif on[i] or not math.isfinite(lo) or not math.isfinite(hi):
                 lo = min(-_INF if math.isnan(lo) else lo, -1.0)
                 if math.isnan(hi):
                     hi = _INF

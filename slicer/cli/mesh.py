@@ -12,6 +12,7 @@ import numpy as np
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
+from frep.values import finite_field
 from slicer.errors import SlicingError
 from slicer.files import write_atomic
 
@@ -80,7 +81,7 @@ def _sample(shape: Shape, bbox: Box, step: float) -> tuple[np.ndarray, np.ndarra
     for k, z in enumerate(axes[2]):  # plane by plane keeps memory at one grid
         vals = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z))
         vol[:, :, k] = vals.reshape(gx.shape)
-    vol[~np.isfinite(vol)] = -1.0  # undefined points count as outside
+    vol = finite_field(vol)  # NaN and infinities count as outside
     # Samples exactly on the surface (f == 0, common on symmetric models) make
     # marching cubes emit coincident vertices, zero-area and non-manifold faces.
     # f >= 0 is inside: nudging them inside moves the surface by a negligible

@@ -1,4 +1,8 @@
-"""Ray marching by interval arithmetic: safe on any field, distance or not."""
+"""Ray marching by interval arithmetic: safe on any field, distance or not.
+
+Samples are read as everywhere in frep (:mod:`frep.values`): inside where the field
+is a finite number >= 0; NaN and infinities are outside.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +15,7 @@ from frep.eval_array import evaluate_xyz
 from frep.eval_interval import IntervalProgram, interval_sign, prepare
 from frep.shape import Shape
 from frep.tape import Tape
+from frep.values import inside
 
 __all__ = ["first_hits", "ray_box", "tight_box"]
 
@@ -134,7 +139,7 @@ def _sample_leaves(tape: Tape, o: list[_Arr], d: _Arr, a: _Arr,
     """
     ts = np.stack([a, (a + b) / 2, b], axis=1)  # (k, 3)
     f = evaluate_xyz(tape, *((o[k][:, None] + ts * d[k]).ravel() for k in range(3)))
-    ins = f.reshape(-1, 3) >= 0
+    ins = inside(f.reshape(-1, 3))
     first = np.argmax(ins, axis=1)
     rows = np.arange(len(a))
     return ins.any(axis=1), ts[rows, np.maximum(first - 1, 0)], ts[rows, first]
@@ -195,7 +200,7 @@ def _bisect(tape: Tape, o: _Arr, d: _Arr, found: _Arr, ta: _Arr, tb: _Arr) -> _A
     for _ in range(_BISECT):
         mid = (lo + hi) / 2
         p = oo + mid[:, None] * d
-        ins = evaluate_xyz(tape, p[:, 0], p[:, 1], p[:, 2]) >= 0
+        ins = inside(evaluate_xyz(tape, p[:, 0], p[:, 1], p[:, 2]))
         hi = np.where(ins, mid, hi)
         lo = np.where(ins, lo, mid)
     t[idx] = hi
@@ -208,7 +213,10 @@ def tight_box(shape: Shape, depth: int = 7) -> Box:
 
     Cells proven outside are dropped level by level, so the box exceeds the
     solid by at most one finest cell (``1 / 2**depth`` of ``shape.bbox``) a side.
-    ValueError if the solid is unbounded or proven empty.
+    When intervals prove no cell inside (a field they cannot bound, such as one
+    that overflows), the undecided cells are sampled at their centres, and a
+    solid none of those samples is inside counts as empty, as the slicer finds
+    it. ValueError if the solid is unbounded or empty.
     """
     if shape.bbox is None:
         raise ValueError("the model is unbounded: give it a bounding box (Shape.bounded)")
@@ -232,6 +240,15 @@ def tight_box(shape: Shape, depth: int = 7) -> Box:
         size = size / 2
         lo = (lo[:, None, :] + corners[None, :, :] * size).reshape(-1, 3)
     all_lo, all_hi = np.concatenate(kept_lo), np.concatenate(kept_hi)
+    proven = sum(len(k) for k in kept_lo[:-1])
+    if len(all_lo) and not proven and not _any_sample_inside(shape, all_lo, all_hi):
+        all_lo = all_lo[:0]
     if not len(all_lo):
         raise ValueError("the model is empty: no point of its bounding box is inside")
     return Box.of(all_lo.min(axis=0), all_hi.max(axis=0))
+
+
+def _any_sample_inside(shape: Shape, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the centre of any cell ``[lo, hi]`` (k, 3) is inside."""
+    mid = (lo + hi) / 2
+    return bool(inside(evaluate_xyz(shape.tape, mid[:, 0], mid[:, 1], mid[:, 2])).any())

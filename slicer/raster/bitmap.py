@@ -12,6 +12,7 @@ from frep.eval_interval import IntervalProgram, interval_sign, prepare
 from frep.gradient import gradient
 from frep.shape import Shape
 from frep.tape import Tape, compile_expr
+from frep.values import finite_field
 
 __all__ = ["Grid", "Rasterizer", "RasterStats", "coverage"]
 
@@ -195,7 +196,7 @@ class Rasterizer:
     def _values(self, x: np.ndarray, y: np.ndarray, z: float, pitch: float) -> np.ndarray:
         zz = np.full(x.shape, z)
         f = evaluate_xyz(self.shape.tape, x, y, zz)
-        f = np.where(np.isfinite(f), f, -1.0)  # undefined points count as outside
+        f = finite_field(f)  # NaN and infinities count as outside
         if not self.antialias:
             return np.where(f >= 0, 255, 0).astype(np.uint8)
         gx, gy = self._gradient(x, y, zz, pitch)

@@ -12,6 +12,7 @@ from skimage import measure
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import IntervalProgram, interval_sign, prepare
 from frep.tape import Tape
+from frep.values import finite_field
 
 __all__ = ["LEAF", "ROOT", "GridSpec", "PlaneSample", "link_rings", "plane_occupied",
            "refine_crossings", "sample_adaptive"]
@@ -27,6 +28,8 @@ REFINE_ITER = 40
 #: Sub-pitch search: boxes are split down to pitch / SUB before point tests, and
 #: features found are contoured on a lattice SUB times finer than the pitch.
 SUB = 4
+#: Most sub-pitch boxes searched per leaf sample (see :func:`_subpitch_leaves`).
+SUBPITCH_BUDGET = 2
 
 
 @dataclass(frozen=True)
@@ -152,7 +155,7 @@ def refine_crossings(tape: Tape, grid: GridSpec, edge: np.ndarray, v0: np.ndarra
         tn = np.where(np.isfinite(tn) & (tn > ta) & (tn < tb), tn, 0.5 * (ta + tb))
         fn = evaluate_xyz(tape, x0[act] + tn * (x1[act] - x0[act]),
                           y0[act] + tn * (y1[act] - y0[act]), np.full(act.size, grid.z))
-        fn = np.where(np.isfinite(fn), fn, -1.0)
+        fn = finite_field(fn)
         t[act] = tn
         same_a = (fn >= 0) == side
         # Illinois: halve the stale end's value when the same end moves twice.
@@ -278,8 +281,7 @@ def _leaf_samples(tape: Tape, grid: GridSpec, ti: np.ndarray,
     sj = np.broadcast_to(tj[:, None, None] + off[None, :, None], (n, side, side))
     vals = evaluate_xyz(tape, grid.x(si).ravel(), grid.y(sj).ravel(),
                         np.full(si.size, grid.z)).reshape(n, side, side)
-    vals[~np.isfinite(vals)] = -1.0
-    return vals, si, sj
+    return finite_field(vals), si, sj
 
 
 def plane_occupied(tape: Tape, grid: GridSpec) -> bool:
@@ -312,6 +314,10 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     on_border = real & ((si == 0) | (sj == 0) | (si == grid.nx - 1) | (sj == grid.ny - 1))
     border_inside |= bool(np.any(inside & on_border))
     any_inside |= bool(inside.any())
+    if border_inside:
+        # The solid runs off the lattice, so its contours do not close: the caller
+        # refuses the plane (the bounding box is too small), there is nothing to link.
+        return PlaneSample([], int(vals.size), border_inside, any_inside)
     # Cells: corner a at [.., :-1, :-1]; only cells inside the lattice count.
     a, b = inside[:, :-1, :-1], inside[:, :-1, 1:]
     c, d = inside[:, 1:, 1:], inside[:, 1:, :-1]
@@ -366,7 +372,10 @@ def _subpitch_leaves(prog: IntervalProgram, grid: GridSpec, ti: np.ndarray, tj: 
     """Which leaves, all of whose samples have ``sign``, hide the other sign between samples.
 
     Boxes that intervals cannot prove to have ``sign`` are split down to
-    pitch / SUB; their centres are then evaluated.
+    pitch / SUB; their centres are then evaluated. Where intervals prove nothing
+    (a field they cannot bound), splitting stops once the boxes outnumber
+    SUBPITCH_BUDGET times the leaves' own samples: the search then costs a few
+    lattices, not SUB squared of them.
 
     Returns
     -------
@@ -381,10 +390,11 @@ def _subpitch_leaves(prog: IntervalProgram, grid: GridSpec, ti: np.ndarray, tj: 
     x0, y0 = grid.x(ti), grid.y(tj)
     x1, y1 = grid.x(np.minimum(ti + LEAF, ncx)), grid.y(np.minimum(tj + LEAF, ncy))
     size = LEAF * p
+    most = SUBPITCH_BUDGET * ti.size * (LEAF + 1) ** 2
     while True:
         sg = interval_sign(prog, x0, x1, y0, y1, grid.z, grid.z)
         hit = sg == -sign
-        if size <= p / SUB or not np.any(sg != sign):
+        if size <= p / SUB or not np.any(sg != sign) or 4 * np.count_nonzero(sg != sign) > most:
             break
         keep = sg != sign
         owner, x0, y0, x1, y1 = (a[keep] for a in (owner, x0, y0, x1, y1))
@@ -396,8 +406,7 @@ def _subpitch_leaves(prog: IntervalProgram, grid: GridSpec, ti: np.ndarray, tj: 
     undecided = sg == 0
     cx, cy = 0.5 * (x0 + x1)[undecided], 0.5 * (y0 + y1)[undecided]
     v = evaluate_xyz(prog.tape, cx, cy, np.full(cx.size, grid.z))
-    v = np.where(np.isfinite(v), v, -1.0)
-    other = (v >= 0) != (sign > 0)
+    other = (finite_field(v) >= 0) != (sign > 0)
     found = np.union1d(owner[hit], owner[undecided][other])
     return found.astype(np.int64), int(cx.size)
 
@@ -414,7 +423,7 @@ def _fine_pieces(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,
         ys = grid.y(j) + k * step
         gx, gy = np.meshgrid(xs, ys)
         v = evaluate_xyz(tape, gx.ravel(), gy.ravel(), np.full(gx.size, grid.z)).reshape(n, n)
-        v = np.where(np.isfinite(v), v, -1.0)
+        v = finite_field(v)
         v = -v if negate else v
         # A frame outside the leaf closes every ring; neighbouring leaves' pieces overlap.
         pad = np.pad(np.where(v == 0, np.finfo(np.float64).tiny, v), 1, constant_values=-1.0)

@@ -9,6 +9,7 @@ from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.expr import Remap, Var
 from frep.shape import Shape
+from frep.values import inside as is_inside
 from slicer.errors import SlicingError
 from slicer.sample.adaptive import plane_occupied
 from slicer.sample.plane import MARGIN, Sampler, SelfSectioning, lattice, sample_plane
@@ -88,8 +89,7 @@ def check_size(shape: Shape, bbox: Box, bed: tuple[float, float, float]) -> None
         return
     axes = [np.linspace(lo, hi, COARSE) for lo, hi in zip(bbox.lo, bbox.hi, strict=True)]
     g = np.meshgrid(*axes, indexing="ij")
-    vals = evaluate_xyz(shape.tape, g[0].ravel(), g[1].ravel(), g[2].ravel())
-    inside = vals >= 0
+    inside = is_inside(evaluate_xyz(shape.tape, g[0].ravel(), g[1].ravel(), g[2].ravel()))
     if not inside.any():
         return  # too coarse to see: the full-resolution checks decide
     cell = np.array(bbox.size) / (COARSE - 1)

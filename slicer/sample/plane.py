@@ -10,6 +10,7 @@ import numpy as np
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
+from frep.values import finite_field
 from slicer.sample.adaptive import GridSpec
 
 __all__ = ["MARGIN", "Sampler", "SelfSectioning", "lattice", "sample_plane"]
@@ -79,5 +80,4 @@ def sample_plane(shape: Shape, bbox: Box, z: float, pitch: float) -> tuple[np.nd
         gx, gy = np.meshgrid(xs, ys[j:j + rows])
         out = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z))
         vals[j:j + rows] = out.reshape(gx.shape)
-    vals[~np.isfinite(vals)] = -1.0  # undefined points count as outside
-    return vals, float(xs[0]), float(ys[0])
+    return finite_field(vals), float(xs[0]), float(ys[0])  # NaN and inf: outside
