@@ -7,12 +7,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Box"]
+__all__ = ["MAX_COORDINATE", "Box"]
+
+MAX_COORDINATE = 1e9
+"""Largest coordinate (mm, 1000 km) of a box: beyond it a float holds no useful
+fraction of a millimetre, and sample counts overflow integers."""
 
 
 @dataclass(frozen=True, slots=True)
 class Box:
-    """An axis-aligned box ``[lo, hi]``; each a 3-tuple of millimetres."""
+    """An axis-aligned box ``[lo, hi]``; each a 3-tuple of millimetres.
+
+    Corners must be finite and within :data:`MAX_COORDINATE`; ValueError otherwise.
+    """
 
     lo: tuple[float, float, float]
     hi: tuple[float, float, float]
@@ -20,6 +27,9 @@ class Box:
     def __post_init__(self) -> None:
         if len(self.lo) != 3 or len(self.hi) != 3:
             raise ValueError("a box needs three coordinates for each corner")
+        if not all(abs(v) <= MAX_COORDINATE for v in (*self.lo, *self.hi)):  # NaN fails too
+            raise ValueError(f"box corners must be finite numbers within "
+                             f"±{MAX_COORDINATE:g} mm, got {self.lo} .. {self.hi}")
         if any(not (a <= b) for a, b in zip(self.lo, self.hi, strict=True)):
             raise ValueError(f"box corners out of order: {self.lo} > {self.hi}")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -17,13 +18,21 @@ _ORIGIN = (0.0, 0.0, 0.0)
 
 
 def _positive(name: str, value: float) -> float:
-    if not value > 0:
-        raise ValueError(f"{name} must be positive, got {value}")
-    return float(value)
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a finite positive number, got {value}")
+    return v
+
+
+def _finite(name: str, values: Vec3) -> tuple[float, float, float]:
+    vs = tuple(float(v) for v in values)
+    if len(vs) != 3 or not all(math.isfinite(v) for v in vs):
+        raise ValueError(f"{name} must be three finite numbers, got {tuple(values)}")
+    return vs  # type: ignore[return-value]
 
 
 def _local(center: Vec3) -> tuple[Expr, Expr, Expr]:
-    cx, cy, cz = (float(c) for c in center)
+    cx, cy, cz = _finite("center", center)
     return X - cx, Y - cy, Z - cz
 
 
@@ -105,10 +114,10 @@ def torus(major: float, minor: float, center: Vec3 = _ORIGIN) -> Shape:
 
 def half_space(normal: Vec3, offset: float = 0.0) -> Shape:
     """Points with ``normal . p <= offset`` (unbounded): ``offset - n . p``, n normalised."""
-    n = np.asarray(normal, dtype=float)
+    n = np.asarray(_finite("normal", normal), dtype=float)
     length = float(np.linalg.norm(n))
-    if length == 0:
-        raise ValueError("half_space needs a non-zero normal")
+    if not (length > 0 and math.isfinite(length) and math.isfinite(float(offset))):
+        raise ValueError("half_space needs a finite non-zero normal and a finite offset")
     n = n / length
     f: Expr = binary(BinOp.SUB, float(offset), float(n[0]) * X + float(n[1]) * Y + float(n[2]) * Z)
     return Shape(f, None)

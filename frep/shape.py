@@ -109,7 +109,11 @@ class Shape:
         """
         m = np.asarray(matrix, dtype=float).reshape(3, 3)
         t = np.asarray(offset, dtype=float).reshape(3)
-        inv = np.linalg.inv(m)
+        if not (np.all(np.isfinite(m)) and np.all(np.isfinite(t))):
+            raise ValueError("a transform needs finite numbers")
+        inv = np.linalg.inv(m)  # LinAlgError (a ValueError) if singular
+        if not np.all(np.isfinite(inv)):
+            raise ValueError("the transform cannot be inverted in floating point")
         q = (X - float(t[0]), Y - float(t[1]), Z - float(t[2]))
         coords = [_dot(inv[i], q) for i in range(3)]
         field = Remap(self.field, coords[0], coords[1], coords[2])
@@ -131,6 +135,8 @@ def _dot(row: np.ndarray, q: tuple[Expr, Expr, Expr]) -> Expr:
 
 
 def _rotation(axis: int, degrees: float) -> np.ndarray:
+    if not math.isfinite(degrees):
+        raise ValueError(f"a rotation needs a finite angle, got {degrees}")
     a = math.radians(degrees)
     c, s = math.cos(a), math.sin(a)
     # Snap exact quarter turns so rotated boxes stay exact.

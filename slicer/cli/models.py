@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import runpy
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -86,13 +87,17 @@ def _load_python(path: Path) -> Shape:
 def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
     from frep import hyperfun
 
-    bbox = None
-    if opts.bbox is not None:
-        bbox = Box.of(opts.bbox[:3], opts.bbox[3:])
+    try:
+        bbox = None if opts.bbox is None else Box.of(opts.bbox[:3], opts.bbox[3:])
+    except ValueError as exc:
+        raise ModelError(f"--bbox: {exc}") from None
     shape = hyperfun.load(str(path), object=opts.object,
                           a=list(opts.params) if opts.params is not None else None, bbox=bbox)
     if opts.units != 1.0:
-        shape = shape.scale(opts.units)
+        try:
+            shape = shape.scale(opts.units)
+        except ValueError as exc:
+            raise ModelError(f"--units {opts.units:g}: {exc}") from None
     return shape
 
 
@@ -102,6 +107,8 @@ def parse_floats(text: str, count: int | None, what: str) -> Sequence[float]:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise ModelError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise ModelError(f"{what}: expected finite numbers, got {text!r}")
     if count is not None and len(values) != count:
         raise ModelError(f"{what}: expected {count} numbers, got {len(values)}")
     return values
@@ -111,7 +118,7 @@ def hyperfun_options(args: argparse.Namespace) -> HyperFunOptions:
     """The ``--object``, ``--param``, ``--bbox`` and ``--units`` options of a command."""
     params = tuple(parse_floats(args.param, None, "--param")) if args.param else None
     bbox = tuple(parse_floats(args.bbox, 6, "--bbox")) if args.bbox else None
-    if args.units <= 0:
-        raise ModelError(f"--units: must be positive (got {args.units:g})")
+    if not (math.isfinite(args.units) and args.units > 0):
+        raise ModelError(f"--units: must be a finite positive number (got {args.units:g})")
     return HyperFunOptions(object=args.object, params=params, bbox=bbox,  # type: ignore[arg-type]
                            units=args.units)

@@ -147,3 +147,27 @@ def test_custom_expression_shape():
 def test_bad_parameters_raise(bad):
     with pytest.raises(ValueError):
         bad()
+
+
+INF, NAN = float("inf"), float("nan")
+
+
+@pytest.mark.parametrize("bad, message", [
+    (lambda: frep.sphere(INF), "radius must be a finite positive number, got inf"),
+    (lambda: frep.sphere(NAN), "radius must be a finite positive number, got nan"),
+    (lambda: frep.sphere(1, center=(INF, 0, 0)), "center must be three finite numbers"),
+    (lambda: frep.box((1, NAN, 1)), "size must be a finite positive number"),
+    (lambda: frep.cylinder(1, INF), "height must be a finite positive number"),
+    (lambda: frep.torus(INF, 1), "major radius must be a finite positive number"),
+    (lambda: frep.ellipsoid((1, 1, INF)), "radii must be a finite positive number"),
+    (lambda: frep.half_space((NAN, 0, 1)), "normal must be three finite numbers"),
+    (lambda: frep.half_space((0, 0, 1), INF), "finite offset"),
+    (lambda: frep.sphere(1).translate(INF), "a transform needs finite numbers"),
+    (lambda: frep.sphere(1).rotate_z(NAN), "a rotation needs a finite angle"),
+    (lambda: frep.sphere(1e300), r"box corners must be finite numbers within"),
+    (lambda: frep.sphere(1).translate(1e308), r"box corners must be finite numbers within"),
+    (lambda: frep.Box.of((NAN, 0, 0), (1, 1, 1)), r"box corners must be finite numbers"),
+])
+def test_parameters_that_are_not_finite_raise_a_value_error(bad, message):
+    with pytest.raises(ValueError, match=message):
+        bad()
