@@ -6,9 +6,22 @@ from typing import Any
 
 import numpy as np
 
-from frep.mesh.shape import MeshRepair
+from frep.mesh.shape import MAX_OPEN_EDGES, MeshError, MeshRepair
 
-__all__ = ["boundary_loops", "repair_mesh"]
+__all__ = ["boundary_loops", "open_edge_count", "repair_mesh"]
+
+
+def open_edge_count(faces: np.ndarray) -> int:
+    """How many edges of ``faces`` (F, 3) belong to one face only."""
+    return len(_lone_edges(faces))
+
+
+def _lone_edges(faces: np.ndarray) -> np.ndarray:
+    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    nv = int(faces.max()) + 1 if len(faces) else 0
+    und = np.minimum(edges[:, 0], edges[:, 1]) * nv + np.maximum(edges[:, 0], edges[:, 1])
+    _, inv, counts = np.unique(und, return_inverse=True, return_counts=True)
+    return edges[counts[inv.reshape(-1)] == 1]
 
 
 def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
@@ -23,34 +36,37 @@ def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
     list of (k,) int64
         Each loop's vertices; the edge ``loop[i] -> loop[i + 1]`` runs as in its face.
     """
-    edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    nv = int(faces.max()) + 1 if len(faces) else 0
-    und = np.minimum(edges[:, 0], edges[:, 1]) * nv + np.maximum(edges[:, 0], edges[:, 1])
-    _, inv, counts = np.unique(und, return_inverse=True, return_counts=True)
-    lone = edges[counts[inv.reshape(-1)] == 1]
+    lone = _lone_edges(faces)
     if len(lone) == 0:
         return []
     nxt: dict[int, list[int]] = {}
     for a, b in lone.tolist():
         nxt.setdefault(a, []).append(b)
     loops = []
-    while nxt:
-        start = next(iter(nxt))
-        loop = [start]
-        v = start
-        while True:
-            outs = nxt.get(v)
-            if not outs:
-                break
-            w = outs.pop()
-            if not outs:
-                del nxt[v]
-            if w == start:
-                break
-            loop.append(w)
-            v = w
-        loops.append(np.array(loop, dtype=np.int64))
+    # Start vertices in a fixed list: taking the next key of a dict that is being
+    # emptied rescans its deleted slots each time (quadratic in the loop count).
+    for start in list(nxt):
+        while start in nxt:  # a vertex on two loops starts both
+            loops.append(_walk_loop(nxt, start))
     return loops
+
+
+def _walk_loop(nxt: dict[int, list[int]], start: int) -> np.ndarray:
+    """Follow lone edges from ``start`` until back at it (or stuck), using them up."""
+    loop = [start]
+    v = start
+    while True:
+        outs = nxt.get(v)
+        if not outs:
+            break
+        w = outs.pop()
+        if not outs:
+            del nxt[v]
+        if w == start:
+            break
+        loop.append(w)
+        v = w
+    return np.array(loop, dtype=np.int64)
 
 
 def _fill(mesh: Any, loops: list[np.ndarray], max_hole: float) -> tuple[int, list[np.ndarray]]:
@@ -89,6 +105,10 @@ def repair_mesh(mesh: Any, name: str, *, max_hole: float | None = None,
     n0 = len(mesh.vertices)
     mesh.merge_vertices()
     merged = n0 - len(mesh.vertices)
+    lone = open_edge_count(np.asarray(mesh.faces))
+    if lone > MAX_OPEN_EDGES:  # before walking (and trying to fill) every one of its holes
+        raise MeshError(f"{name}: {lone} edges belong to one triangle only (at most "
+                        f"{MAX_OPEN_EDGES}): not a closed surface (a triangle soup?)")
     if not enabled:
         loops = boundary_loops(np.asarray(mesh.faces))
         return _report(mesh, name, merged, 0, 0, False, 0, loops)

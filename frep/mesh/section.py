@@ -205,19 +205,28 @@ def close_gaps(chains: Chains, tol: float) -> tuple[Chains, int, int]:
             i = group[i]
         return i
 
-    pairs = sorted(np.argwhere(np.triu(np.isfinite(d))).tolist(), key=lambda ab: d[ab[0], ab[1]])
+    # Every pair of ends, nearest first (ties in row order): sorted by numpy, walked
+    # only as far as needed.
+    ia, ib = np.triu_indices(len(ends), 1)
+    order = np.argsort(d[ia, ib], kind="stable")
+    pairs = np.column_stack((ia[order], ib[order])).tolist()
+    near = int(np.searchsorted(d[ia, ib][order], tol, side="right"))
     gaps = chords = 0
-    for a, b in pairs:  # gaps first, any chains
-        if d[a, b] > tol:
-            break
+    groups = len(parts)
+    for a, b in pairs[:near]:  # gaps first, any chains
         if link[a] < 0 and link[b] < 0:
             link[a], link[b] = b, a
+            if find(a // 2) != find(b // 2):
+                groups -= 1
             group[find(a // 2)] = find(b // 2)
             gaps += 1
     for a, b in pairs:  # then across openings, joining separate groups
+        if groups == 1:
+            break
         if link[a] < 0 and link[b] < 0 and find(a // 2) != find(b // 2):
             link[a], link[b] = b, a
             group[find(a // 2)] = find(b // 2)
+            groups -= 1
             chords += 1
     free = [e for e in range(len(ends)) if link[e] < 0]
     for a, b in zip(free[::2], free[1::2], strict=True):  # one group left: close it

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import array
+import io
 import logging
 import math
 import os
@@ -18,7 +20,9 @@ from frep.errors import FrepError
 from frep.shape import Shape
 from frep.tape import Extern
 
-__all__ = ["FORMATS", "MeshError", "MeshRepair", "MeshShape", "from_trimesh", "load_mesh"]
+__all__ = ["FORMATS", "MAX_COORDINATE", "MAX_INSTANCES", "MAX_MODEL_BYTES", "MAX_OPEN_EDGES",
+           "MAX_OPEN_HOLES", "MAX_TRIANGLES", "MeshError", "MeshRepair", "MeshShape",
+           "from_trimesh", "load_mesh"]
 
 log = logging.getLogger("frep.mesh")
 log.addHandler(logging.NullHandler())  # silent unless the application configures logging
@@ -28,6 +32,18 @@ FORMATS = (".stl", ".obj", ".ply", ".off", ".3mf")
 
 #: Largest mesh file read, bytes.
 MAX_BYTES = 1 << 30
+
+#: Most triangles a mesh may have (after a 3MF build is expanded).
+MAX_TRIANGLES = 5_000_000
+
+#: Largest vertex coordinate, mm (a kilometre): beyond it a file is in the wrong units
+#: or broken, and merging vertices on a fine grid would overflow its integers.
+MAX_COORDINATE = 1e6
+
+#: Edges used by one face only, and holes left open after repair, beyond which a mesh
+#: is not a surface with holes but a triangle soup (sections could not be closed).
+MAX_OPEN_EDGES = 100_000
+MAX_OPEN_HOLES = 256
 
 
 class MeshError(FrepError):
@@ -213,17 +229,33 @@ def from_trimesh(mesh: Any, name: str = "mesh", *, repair: bool = True,
     """A shape for an in-memory ``trimesh.Trimesh`` (copied, then repaired as in load_mesh)."""
     mesh = _as_trimesh(np.asarray(mesh.vertices, dtype=np.float64),
                        np.asarray(mesh.faces, dtype=np.int64))
-    if len(mesh.faces) == 0:
-        raise MeshError(f"{name}: the mesh has no triangles")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise MeshError(f"{name}: the mesh has vertices that are not finite numbers")
+    _check_size(mesh, name)
     from frep.mesh.repair import repair_mesh
 
     report = repair_mesh(mesh, name, max_hole=max_hole, enabled=repair)
+    if len(report.open_z) > MAX_OPEN_HOLES:
+        raise MeshError(f"{name}: {len(report.open_z)} holes are left open after repair (at "
+                        f"most {MAX_OPEN_HOLES}): not a closed surface (a triangle soup?)")
     _check_volume(mesh, name)
     for line in report.notes():
         log.warning("%s", line)
     return MeshShape.of(mesh, name, report, resolution=resolution, gap=gap)
+
+
+def _check_size(mesh: Any, name: str) -> None:
+    """Refuse meshes with no triangles, too many, or vertices that are not usable numbers."""
+    n = len(mesh.faces)
+    if n == 0:
+        raise MeshError(f"{name}: the mesh has no triangles")
+    if n > MAX_TRIANGLES:
+        raise MeshError(f"{name}: {n} triangles, more than {MAX_TRIANGLES}")
+    v = np.asarray(mesh.vertices)
+    if not np.all(np.isfinite(v)):
+        raise MeshError(f"{name}: the mesh has vertices that are not finite numbers")
+    big = float(np.abs(v).max()) if v.size else 0.0
+    if big > MAX_COORDINATE:
+        raise MeshError(f"{name}: a vertex lies {big:.3g} mm from the origin, beyond "
+                        f"{MAX_COORDINATE:g} mm (a kilometre): wrong units, or a broken file")
 
 
 def _check_volume(mesh: Any, name: str) -> None:
@@ -262,63 +294,176 @@ def _read_trimesh(p: Path, suffix: str) -> tuple[np.ndarray, np.ndarray]:
 
 _NS = "{http://schemas.microsoft.com/3dmanufacturing/core/2015/02}"
 
+#: Largest 3D model part of a 3MF archive once inflated, bytes (checked as it inflates,
+#: so a zip bomb stops there).
+MAX_MODEL_BYTES = 512 << 20
+
+#: Most mesh instances a 3MF build expands to (components may share sub-objects, so
+#: a few levels of them reach millions).
+MAX_INSTANCES = 10_000
+
 
 def _read_3mf(p: Path) -> tuple[np.ndarray, np.ndarray]:
     """The triangles of a 3MF file's build items (core spec: meshes, components, transforms).
 
-    Read with the standard library (zip and XML), so no extra dependency.
+    Read with the standard library (zip and XML), streamed: the model part is
+    inflated at most :data:`MAX_MODEL_BYTES`, vertices and triangles go into
+    arrays as they are parsed, and the build expands to at most
+    :data:`MAX_INSTANCES` meshes and :data:`MAX_TRIANGLES` triangles.
     """
-    import xml.etree.ElementTree as ET
     import zipfile
 
     try:
         with zipfile.ZipFile(p) as z:
-            model = next((n for n in z.namelist() if n.lower().endswith(".model")), None)
-            if model is None:
+            info = next((i for i in z.infolist() if i.filename.lower().endswith(".model")), None)
+            if info is None:
                 raise MeshError(f"{p.name}: a 3MF file needs a 3D model part (*.model)")
-            root = ET.fromstring(z.read(model))
-    except (zipfile.BadZipFile, ET.ParseError, OSError) as exc:
+            if info.file_size > MAX_MODEL_BYTES:
+                raise MeshError(f"{p.name}: the model part inflates to {info.file_size >> 20} "
+                                f"MiB, more than {MAX_MODEL_BYTES >> 20} MiB")
+            with z.open(info) as raw:
+                model = _parse_3mf(p.name, _Bounded(raw, MAX_MODEL_BYTES, p.name))
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, RuntimeError,
+            NotImplementedError, ValueError) as exc:
+        # ValueError: zlib's "invalid stored block" and the like; RuntimeError: encrypted
         raise MeshError(f"{p.name}: not a readable 3MF file ({exc})") from None
-    objects = {o.get("id"): o for o in root.iter(f"{_NS}object")}
-    verts: list[np.ndarray] = []
-    tris: list[np.ndarray] = []
-    count = 0
+    return model.expand()
 
-    def emit(obj_id: str | None, t: np.ndarray, depth: int) -> None:
-        nonlocal count
-        obj = objects.get(obj_id)
-        if obj is None or depth > 32:
-            raise MeshError(f"{p.name}: build refers to a missing object {obj_id!r}")
-        mesh = obj.find(f"{_NS}mesh")
-        if mesh is not None:
-            v = np.array([[float(e.get(k, "nan")) for k in "xyz"]
-                          for e in mesh.iter(f"{_NS}vertex")], dtype=np.float64).reshape(-1, 3)
-            f = np.array([[int(e.get(k, "-1")) for k in ("v1", "v2", "v3")]
-                          for e in mesh.iter(f"{_NS}triangle")], dtype=np.int64).reshape(-1, 3)
-            if len(f) and (f.min() < 0 or f.max() >= len(v)):
-                raise MeshError(f"{p.name}: object {obj_id} has a triangle with a bad vertex index")
+
+class _Bounded(io.RawIOBase):
+    """A stream that fails once more than ``limit`` bytes have been read from it."""
+
+    def __init__(self, raw: Any, limit: int, name: str) -> None:
+        self.raw, self.left, self.name = raw, limit, name
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buf: Any) -> int:
+        data = self.raw.read(min(len(buf), self.left + 1))
+        self.left -= len(data)
+        if self.left < 0:
+            raise MeshError(f"{self.name}: the model part inflates to more than "
+                            f"{MAX_MODEL_BYTES >> 20} MiB")
+        buf[:len(data)] = data
+        return len(data)
+
+
+@dataclass
+class _Model3MF:
+    """A 3MF model part: each object's mesh (vertices, triangles) and components, the build."""
+
+    name: str
+    meshes: dict[str, tuple[np.ndarray, np.ndarray]]
+    components: dict[str, list[tuple[str, np.ndarray]]]
+    build: list[tuple[str, np.ndarray]]
+
+    def expand(self) -> tuple[np.ndarray, np.ndarray]:
+        """All build items' triangles, components expanded, transforms applied."""
+        todo = [(oid, t, 0) for oid, t in reversed(self.build)]
+        parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        instances = triangles = 0
+        while todo:
+            oid, t, depth = todo.pop()
+            if oid not in self.meshes and oid not in self.components:
+                raise MeshError(f"{self.name}: the build refers to a missing object {oid!r}")
+            if depth > 32:
+                raise MeshError(f"{self.name}: components nest more than 32 levels deep "
+                                "(an object that contains itself?)")
+            if oid in self.meshes:
+                instances += 1
+                triangles += len(self.meshes[oid][1])
+                if instances > MAX_INSTANCES or triangles > MAX_TRIANGLES:
+                    raise MeshError(f"{self.name}: the build expands to more than "
+                                    f"{MAX_INSTANCES} meshes or {MAX_TRIANGLES} triangles")
+                v, f = self.meshes[oid]
+                parts.append((v, f, t))
+            for cid, ct in reversed(self.components.get(oid, [])):
+                todo.append((cid, t @ ct, depth + 1))
+        if not triangles:
+            raise MeshError(f"{self.name}: no triangles in the file")
+        verts, tris, count = [], [], 0
+        for v, f, t in parts:
             verts.append(v @ t[:3, :3].T + t[:3, 3])
             tris.append(f + count)
             count += len(v)
-        for comp in obj.iter(f"{_NS}component"):
-            emit(comp.get("objectid"), t @ _transform(comp.get("transform")), depth + 1)
-
-    build = root.find(f"{_NS}build")
-    for item in (build if build is not None else []):
-        emit(item.get("objectid"), _transform(item.get("transform")), 0)
-    if not tris or count == 0:
-        raise MeshError(f"{p.name}: no triangles in the file")
-    return np.concatenate(verts), np.concatenate(tris)
+        return np.concatenate(verts), np.concatenate(tris)
 
 
-def _transform(text: str | None) -> np.ndarray:
+def _parse_3mf(name: str, stream: Any) -> _Model3MF:
+    """Stream the XML of a 3MF model part into a :class:`_Model3MF`."""
+    import xml.etree.ElementTree as ET
+
+    meshes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    components: dict[str, list[tuple[str, np.ndarray]]] = {}
+    build: list[tuple[str, np.ndarray]] = []
+    verts: array.array = array.array("d")
+    tris: array.array = array.array("q")
+    obj: str | None = None
+    open_elements: list[Any] = []
+    try:
+        for event, e in ET.iterparse(io.BufferedReader(stream, 1 << 16), ("start", "end")):
+            tag = e.tag
+            if event == "start":
+                open_elements.append(e)
+                if tag == f"{_NS}object":
+                    obj = e.get("id", "")
+                    verts, tris = array.array("d"), array.array("q")
+                continue
+            open_elements.pop()
+            if tag == f"{_NS}vertex":
+                verts.extend(_numbers(name, e, ("x", "y", "z"), float))
+            elif tag == f"{_NS}triangle":
+                tris.extend(_numbers(name, e, ("v1", "v2", "v3"), int))
+                if len(tris) > 3 * MAX_TRIANGLES:
+                    raise MeshError(f"{name}: more than {MAX_TRIANGLES} triangles")
+            elif tag == f"{_NS}mesh" and obj is not None:
+                v = np.frombuffer(verts, dtype=np.float64).reshape(-1, 3)
+                f = np.frombuffer(tris, dtype=np.int64).reshape(-1, 3)
+                if len(f) and (f.min() < 0 or f.max() >= len(v)):
+                    raise MeshError(f"{name}: object {obj} has a triangle with a bad vertex "
+                                    "index")
+                meshes[obj] = (v, f)
+            elif tag == f"{_NS}component" and obj is not None:
+                components.setdefault(obj, []).append(
+                    (e.get("objectid", ""), _transform(name, e.get("transform"))))
+            elif tag == f"{_NS}item":
+                build.append((e.get("objectid", ""), _transform(name, e.get("transform"))))
+            elif tag == f"{_NS}object":
+                obj = None
+            if tag != f"{_NS}object":
+                e.clear()  # parsed: drop it, so memory holds the arrays, not the tree
+                parent = open_elements[-1] if open_elements else None
+                if parent is not None and len(parent) and parent[-1] is e:
+                    del parent[-1]
+    except ET.ParseError as exc:
+        raise MeshError(f"{name}: not a readable 3MF file ({exc})") from None
+    return _Model3MF(name, meshes, components, build)
+
+
+def _numbers(name: str, e: Any, keys: tuple[str, ...], kind: type) -> list[Any]:
+    """The attributes ``keys`` of element ``e`` as numbers of ``kind`` (int or float)."""
+    try:
+        values = [kind(e.get(k, "")) for k in keys]
+    except ValueError:
+        got = " ".join(f'{k}="{(e.get(k) or "")[:20]}"' for k in keys)
+        what = "integers" if kind is int else "numbers"
+        raise MeshError(f"{name}: a {e.tag.rsplit('}', 1)[-1]} needs {', '.join(keys)} as "
+                        f"{what} (got {got})") from None
+    return values
+
+
+def _transform(name: str, text: str | None) -> np.ndarray:
     """A 3MF transform: 12 numbers, a 3x4 matrix stored column by column of its rows."""
     t = np.eye(4)
     if text:
-        v = [float(s) for s in text.split()]
+        try:
+            v = [float(s) for s in text.split()]
+        except ValueError:
+            v = []
         if len(v) != 12 or not all(math.isfinite(x) for x in v):
-            raise MeshError(f"bad 3MF transform {text!r}")
+            raise MeshError(f"{name}: a transform needs 12 finite numbers (got "
+                            f"{text[:60]!r})")
         t[:3, :3] = np.array(v[:9]).reshape(3, 3).T
         t[:3, 3] = v[9:]
     return t
-
