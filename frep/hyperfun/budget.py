@@ -57,7 +57,7 @@ class Limits:
     point evaluated afterwards, with up to ``reserve`` unspent operations kept.
     """
 
-    load_ops: float = 5e8
+    load_ops: float = 2e8
     ops_per_point: float = 2e4
     reserve: float = 1e8
     seconds: float = 30.0

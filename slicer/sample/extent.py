@@ -41,12 +41,14 @@ def _bisect(shape: Shape, bbox: Box, empty: float, full: float, pitch: float,
 
 
 def find_z_range(shape: Shape, bbox: Box, pitch: float, step: float,
-                 tol: float = 1e-3, *, sampler: Sampler = "adaptive") -> tuple[float, float]:
+                 tol: float = 1e-3, *, sampler: Sampler = "adaptive",
+                 axis: str = "z") -> tuple[float, float]:
     """Lowest and highest z where the solid has samples, to within ``tol`` mm.
 
     Planes are scanned ``step`` apart from each end of the box, then the first
     occupied one is bisected against its empty neighbour. With the adaptive
-    sampler an empty plane usually costs a few interval evaluations.
+    sampler an empty plane usually costs a few interval evaluations. ``axis`` names
+    the shape's axis that is z here, in messages (see :func:`footprint`).
     """
     lo, hi = bbox.lo[2], bbox.hi[2]
     if isinstance(shape, SelfSectioning):
@@ -58,7 +60,7 @@ def find_z_range(shape: Shape, bbox: Box, pitch: float, step: float,
         return _occupied(shape, bbox, z, pitch, sampler)
 
     if occ(below) or occ(above):
-        raise SlicingError("the solid reaches its bounding box in z: give the model a "
+        raise SlicingError(f"the solid reaches its bounding box in {axis}: give the model a "
                            "larger bounding box (Shape.bounded)")
     zs = np.arange(lo, hi + step, step)
     zs = np.clip(zs, lo, hi)
@@ -139,5 +141,6 @@ def footprint(shape: Shape, pitch: float, step: float,
     if isinstance(shape, SelfSectioning):
         return (bbox.lo[0], bbox.lo[1], bbox.hi[0], bbox.hi[1])
     views = [_axis_view(shape, bbox, axis) for axis in (0, 1)]
-    (x0, x1), (y0, y1) = (find_z_range(v, v.bbox, pitch, step, sampler=sampler) for v in views)
+    (x0, x1), (y0, y1) = (find_z_range(v, v.bbox, pitch, step, sampler=sampler, axis=name)
+                          for v, name in zip(views, "xy", strict=True))
     return (x0, y0, x1, y1)
