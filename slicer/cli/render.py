@@ -6,7 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-from slicer.cli.models import ModelError, hyperfun_options, load_model
+from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
 from slicer.cli.options import (
     add_hyperfun_options,
     add_keep_position,
@@ -14,6 +14,7 @@ from slicer.cli.options import (
     echo_overrides,
 )
 from slicer.cli.preview import save_png
+from slicer.errors import SlicingError
 from slicer.preview.render import VIEWS, parse_size, render_shape
 from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
@@ -43,6 +44,8 @@ def cmd_render(args: argparse.Namespace) -> int:
                               keep_position=args.keep_position, plate=not args.no_plate,
                               shadows=not args.no_shadows, supersample=args.supersample,
                               colour=not args.no_colour)
+    except SlicingError as exc:  # empty, or clipped by its box: what slicing it says
+        raise explain(shape, exc) from None
     except ValueError as exc:  # an empty or unbounded model
         raise ModelError(f"{name}: {exc}") from None
     save_png(result.image, out)

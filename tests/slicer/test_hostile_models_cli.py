@@ -117,9 +117,10 @@ def test_half_nan_field_sliced_for_a_powder_bed_is_a_clean_error(tmp_path: Path)
         proc = run(["slice", model, "-p", "sls-generic", "-o", out], tmp_path)
         check_outcome(proc, r"the solid reaches (its bounding box|the edge of its layer image)")
     proc = run(["slice", model, "-o", "out.gcode"], tmp_path)
-    check_outcome(proc, r"the solid reaches its bounding box in y")
+    check_outcome(proc, r"the solid reaches its bounding box in y: .*--bbox")
+    # Render finds the solid's extent as the slicer does, so it says the same.
     proc = run(["render", model, "-o", "out.png", "--size", "48"], tmp_path)
-    check_outcome(proc, None)
+    check_outcome(proc, r"the solid reaches its bounding box in y: .*--bbox")
 
 
 def test_regression_files_are_all_listed() -> None:
