@@ -96,8 +96,12 @@ def test_second_ctrl_c_cancels_safely(tmp_path):
         term.proc.send_signal(signal.SIGINT)
         assert term.proc.wait(timeout=60) != 0
         term.expect("cancelled")
-        # After the pause read the position, heaters and motors were turned off.
-        tail = printer.executed[printer.executed.index("M114"):]
+        # After the pause read the position (unless the second Ctrl-C came first), heaters
+        # and motors were turned off.
+        ran = printer.executed
+        start = ran.index("M114") if "M114" in ran else max(
+            i for i, c in enumerate(ran) if c in cmds) + 1
+        tail = ran[start:]
         assert "M104 S0" in tail and "M140 S0" in tail and "M84" in tail
         assert len([c for c in printer.executed if c in cmds]) < len(cmds)
     finally:
