@@ -99,32 +99,36 @@ def order_lines(lines: list[np.ndarray], start: tuple[float, float]) -> list[np.
 
 def fill_pattern(area: BaseGeometry, pattern: str, density: float, width: float,
                  angle: float, layer: int, z: float, start: tuple[float, float],
-                 feature: Feature = Feature.INTERNAL_INFILL) -> list[Path]:
+                 feature: Feature = Feature.INTERNAL_INFILL, *,
+                 spacing: float | None = None) -> list[Path]:
     """Sparse infill of ``area`` in ``pattern`` at ``density`` (0..1 of the area covered).
 
-    Line spacings are chosen so that lines of ``width`` cover ``density`` of the
-    area: ``width / density`` for one family of parallel lines, ``k`` times that
-    for ``k`` families (grid, triangles); honeycomb and gyroid by their line length
-    per unit area.
+    Lines of ``width`` each fill a band ``spacing`` mm wide (their bead spacing,
+    :func:`slicer.plan.flow.bead_spacing`; ``width`` when not given). Line
+    spacings are chosen so that the bands cover ``density`` of the area:
+    ``spacing / density`` for one family of parallel lines, ``k`` times that for
+    ``k`` families (grid, triangles); honeycomb and gyroid by their line length
+    per unit area. At density 1 the lines of one family abut.
     """
 
     area = without_slivers(area)
     if area.is_empty or density <= 0:
         return []
+    band = width if spacing is None else spacing
     if pattern == "rectilinear":
-        return hatch(area, width / density, angle + 90.0 * (layer % 2), feature, width, start)
+        return hatch(area, band / density, angle + 90.0 * (layer % 2), feature, width, start)
     if pattern in ("grid", "triangles"):
         k = 2 if pattern == "grid" else 3
         rows: list[np.ndarray] = []
         for j in range(k):
-            rows.extend(seg for _, seg in hatch_rows(area, k * width / density,
+            rows.extend(seg for _, seg in hatch_rows(area, k * band / density,
                                                      angle + j * 180.0 / k))
         return [Path(feature, a, False, width) for a in order_lines(rows, start)]
     if pattern == "concentric":
-        loops = ip.concentric(area, width / density)
+        loops = ip.concentric(area, band / density)
         return [Path(feature, p, True, width) for p in ip.order_loops(loops, start)]
     if pattern == "honeycomb":
-        lines = ip.honeycomb(area, width, density)
+        lines = ip.honeycomb(area, band, density)
     else:
-        lines = ip.gyroid(area, width, density, z)
+        lines = ip.gyroid(area, band, density, z)
     return [Path(feature, a, False, width) for a in order_lines(lines, start)]

@@ -12,6 +12,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
+from slicer.plan.flow import bead_spacing
 from slicer.plan.infill import fill_pattern, hatch, hatch_rows
 from slicer.plan.overhangs import split_overhangs
 from slicer.plan.skins import concentric_skin, split_narrow
@@ -26,7 +27,7 @@ from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
 from slicer.sample.layers import Layer, LayerStack, narrow_features
 from slicer.settings.fdm import Process
 
-__all__ = ["bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
+__all__ = ["SOLID_DENSITY", "bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
@@ -35,6 +36,11 @@ _NO_SUPPORT = SupportLayer(_EMPTY, _EMPTY)
 
 #: Bridge beads are spaced this much wider than they are (PrusaSlicer's choice).
 BRIDGE_EXTRA_SPACING = 0.05
+
+#: Sparse infill at this density or more is solid infill: one family of lines
+#: spaced ``bead spacing / density`` apart abuts at 1, and crossing families
+#: (grid, triangles) would lay much of the area twice.
+SOLID_DENSITY = 1.0
 
 
 def _union(polys: Sequence[BaseGeometry]) -> BaseGeometry:
@@ -98,22 +104,27 @@ class _LayerCtx:
     index: int
     z: float
     width: float
+    height: float
     exposed: BaseGeometry
     solid: BaseGeometry
     carried: BaseGeometry | None  # the layer below and its support top; None on the bed
     nozzle: float
 
 
-def _infill_areas(fill: BaseGeometry, ctx: _LayerCtx, w: float,
+def _infill_areas(fill: BaseGeometry, ctx: _LayerCtx, w: float, all_solid: bool,
+                  top_keep: float,
                   ) -> tuple[BaseGeometry, BaseGeometry, BaseGeometry, BaseGeometry]:
     """(bridge, solid, top, sparse) parts of the infill area ``fill``.
 
-    Solid and top areas narrower than an extrusion width (the slivers a sloped
-    surface leaves) are not worth a zigzag: they join the sparse infill, which
-    the walls of the layers above and below already cover.
+    Solid areas narrower than an extrusion width (the slivers a sloped surface
+    leaves) are not worth a zigzag: they join the sparse infill, which the walls
+    of the layers above and below already cover. Top areas keep what is at least
+    ``2 top_keep`` across (mm): nothing covers them. With ``all_solid`` (sparse
+    lines that would abut) the whole area is solid and nothing is left to
+    sparse infill.
     """
     top = fill.intersection(ctx.exposed)
-    solid = fill.intersection(ctx.solid).difference(top)
+    solid = (fill if all_solid else fill.intersection(ctx.solid)).difference(top)
     bridge: BaseGeometry = _EMPTY
     if ctx.carried is not None and not solid.is_empty:
         air = opening(solid.difference(ctx.carried), w / 2)
@@ -121,7 +132,11 @@ def _infill_areas(fill: BaseGeometry, ctx: _LayerCtx, w: float,
             # Lines run on into the supported area on both sides, to anchor.
             bridge = air.buffer(2 * w).intersection(solid.union(top))
             solid, top = solid.difference(bridge), top.difference(bridge)
-    top_ok, solid_ok = opening(top, w / 2), opening(solid, w / 2)
+    top_ok = opening(top, top_keep)
+    if all_solid:
+        # No sparse infill to take the slivers: the top's go to the solid infill.
+        return bridge, solid.union(top.difference(top_ok)), top_ok, _EMPTY
+    solid_ok = opening(solid, w / 2)
     sparse = fill.difference(_union([bridge, top_ok, solid_ok]))
     return bridge, solid_ok, top_ok, sparse
 
@@ -129,19 +144,31 @@ def _infill_areas(fill: BaseGeometry, ctx: _LayerCtx, w: float,
 def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
                   start: tuple[float, float]) -> list[Path]:
     w = ctx.width
+    spacing = bead_spacing(w, ctx.height)
     walls = plan_walls(region, proc.perimeters, w,
                        ctx.width if ctx.index == 0 and proc.first_layer_width else
-                       proc.outer_width,
+                       proc.outer_width, height=ctx.height,
                        external_first=proc.wall_order == "external-first",
                        thin_walls=proc.thin_walls, gap_fill=proc.fill_gaps,
                        min_width=proc.min_line_width, max_width=2 * w)
     out = list(walls.paths)
     if walls.inner.is_empty:
         return out
-    fill = walls.inner
-    if proc.infill_overlap > 0:
-        fill = fill.buffer(proc.infill_overlap * w, **_MITRE).intersection(walls.infill_edge)
-    bridge, solid, top, sparse = _infill_areas(fill, ctx, w)
+    # Sparse lines reach into the innermost perimeter by the infill overlap; solid
+    # lines, which abut each other and the wall, only by the solid overlap.
+    grown = {o: walls.inner.buffer(o * w, **_MITRE).intersection(walls.infill_edge)
+             if o > 0 else walls.inner
+             for o in {proc.infill_overlap, proc.solid_infill_overlap}}
+    fill = grown[max(grown)]
+    all_solid = proc.infill_density >= SOLID_DENSITY
+    bridge, solid, top, sparse = _infill_areas(fill, ctx, w, all_solid,
+                                               0.5 * proc.min_line_width
+                                               if proc.narrow_skins == "concentric" else w / 2)
+    if proc.solid_infill_overlap < max(grown):
+        bridge, solid, top = (a.intersection(grown[proc.solid_infill_overlap])
+                              for a in (bridge, solid, top))
+    if proc.infill_overlap < max(grown):
+        sparse = sparse.intersection(grown[proc.infill_overlap])
     angle = proc.infill_angle + 90.0 * (ctx.index % 2)
     last = out[-1].points[-1] if out else np.asarray(start)
     pos = (float(last[0]), float(last[1]))
@@ -152,30 +179,31 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
             continue
         if feature is Feature.BRIDGE_INFILL:
             bw = ctx.nozzle * math.sqrt(proc.bridge_flow)
-            spacing = bw + BRIDGE_EXTRA_SPACING
+            bspacing = bw + BRIDGE_EXTRA_SPACING
             a = proc.bridge_angle if proc.bridge_angle >= 0 else \
-                bridge_direction(area, ctx.carried or _EMPTY, spacing)
-            lines = hatch(area, spacing, a, feature, bw, pos, monotonic=True,
+                bridge_direction(area, ctx.carried or _EMPTY, bspacing)
+            lines = hatch(area, bspacing, a, feature, bw, pos, monotonic=True,
                           area_mm2=proc.bridge_flow * math.pi * ctx.nozzle ** 2 / 4)
         else:
             lines = []
             if proc.narrow_skins == "concentric":
                 # Narrow or not before the overlap: loops run along the walls and need
                 # no overlap to bond, so they fill the area inside the walls only.
-                inside = area.intersection(walls.inner) if proc.infill_overlap > 0 else area
+                inside = area.intersection(walls.inner)
                 narrow, _ = split_narrow(inside, w)
-                lines = concentric_skin(narrow, feature, w, proc.min_line_width)
+                lines = concentric_skin(narrow, feature, w, ctx.height, proc.min_line_width)
                 if narrow:
-                    band = MultiPolygon(narrow).buffer(proc.infill_overlap * w + 0.01, **_MITRE)
+                    band = MultiPolygon(narrow).buffer(proc.solid_infill_overlap * w + 0.01,
+                                                       **_MITRE)
                     area = opening(area.difference(band), w / 4)
             if not area.is_empty:
-                lines += hatch(area, w, angle, feature, w, pos, monotonic=mono)
+                lines += hatch(area, spacing, angle, feature, w, pos, monotonic=mono)
         if lines:
             out.extend(lines)
             pos = (float(lines[-1].points[-1][0]), float(lines[-1].points[-1][1]))
     if proc.infill_density > 0 and not sparse.is_empty:
         out.extend(fill_pattern(sparse, proc.infill_pattern, proc.infill_density, w,
-                                proc.infill_angle, ctx.index, ctx.z, pos))
+                                proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing))
     return out
 
 
@@ -188,8 +216,9 @@ def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeo
     base = _union([*first, support])
     brim: list[Path] = []
     if proc.brim_width > 0:
-        for k in range(max(1, math.ceil(proc.brim_width / w))):
-            for p in polygons_of(base.buffer(w / 2 + k * w, quad_segs=8)):
+        step = bead_spacing(w, proc.first_layer_height)  # the loops abut
+        for k in range(max(1, math.floor(proc.brim_width / step + 1e-9))):
+            for p in polygons_of(base.buffer(w / 2 + k * step, quad_segs=8)):
                 brim.extend(loops_of(Polygon(p.exterior), Feature.SKIRT, w))
         brim.reverse()
     skirt: list[Path] = []
@@ -292,7 +321,7 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
             if i > 0:
                 sup = support(i - 1)
                 carried = _union([regions[i - 1], sup.interface, sup.body])
-            ctx = _LayerCtx(i, layer.z, w, exposed, solid, carried, nozzle)
+            ctx = _LayerCtx(i, layer.z, w, layer.height, exposed, solid, carried, nozzle)
             skirt = ()
             if i == 0:
                 skirt = _first_layer_loops(layer.regions, proc, _support_area(support(0)))

@@ -8,6 +8,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
+from slicer.plan.flow import bead_spacing, width_for_spacing
 from slicer.plan.toolpaths import Feature, Path
 from slicer.plan.walls import plan_walls
 
@@ -30,23 +31,28 @@ def split_narrow(area: BaseGeometry, width: float) -> tuple[list[Polygon], list[
     return narrow, wide
 
 
-def concentric_skin(parts: list[Polygon], feature: Feature, width: float,
+def concentric_skin(parts: list[Polygon], feature: Feature, width: float, height: float,
                     min_width: float) -> list[Path]:
-    """Loops around each part, outside in (marked ``feature``), and gap fill where a
-    loop no longer fits, as walls are laid.
+    """Loops around each part, outside in, and medial lines where a loop no longer
+    fits, as walls are laid; all marked ``feature`` (a top skin is top surface
+    whatever its pattern).
 
-    The loops are as wide as the part divides into: between 0.8 and 1.25 ``width``.
+    The parts lie inside other walls, so the first loop's band abuts their
+    band's edge and each further loop lies one bead spacing in. The loops are as
+    wide as the part divides into: spacings between 0.8 and 1.25 times that of a
+    bead of ``width`` (mm) at ``height`` (mm).
     """
     out: list[Path] = []
+    spacing = bead_spacing(width, height)
     for poly in parts:
         # Loops a little wider or narrower than the line fill the ring with no strip
         # left over (a ring is 2 area / perimeter across).
         across = 2.0 * poly.area / poly.length
-        n = max(1, round(across / width))
-        wk = min(max(across / n, 0.8 * width), 1.25 * width)
-        walls = plan_walls(poly, int(NARROW) + 1, wk, wk, external_first=True,
-                           thin_walls=True, gap_fill=True, min_width=min_width,
-                           max_width=2 * width)
-        out.extend(p if p.feature is Feature.GAP_FILL else dataclasses.replace(p, feature=feature)
-                   for p in walls.paths)
+        n = max(1, round(across / spacing))
+        sk = min(max(across / n, 0.8 * spacing), 1.25 * spacing)
+        wk = width_for_spacing(sk, height)
+        walls = plan_walls(poly, int(NARROW) + 1, wk, wk, height=height, first_inset=sk / 2,
+                           external_first=True, thin_walls=True, gap_fill=True,
+                           min_width=min_width, max_width=2 * width)
+        out.extend(dataclasses.replace(p, feature=feature) for p in walls.paths)
     return out

@@ -11,10 +11,10 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from frep.contours import polygons_of
+from slicer.plan.flow import ROUND_LOSS, bead_spacing
 from slicer.plan.toolpaths import Feature, Path
 
-__all__ = ["Walls", "centerlines", "loops_of", "opening", "place_seam", "plan_perimeters",
-           "plan_walls"]
+__all__ = ["Walls", "centerlines", "loops_of", "opening", "place_seam", "plan_walls"]
 
 _MITRE = {"join_style": "mitre", "mitre_limit": 3.0}
 
@@ -50,13 +50,15 @@ def _shared_edges(c: np.ndarray) -> np.ndarray:
 
 
 def centerlines(area: BaseGeometry, min_width: float, max_width: float,
-                feature: Feature) -> list[Path]:
+                feature: Feature, extra: float = 0.0) -> list[Path]:
     """Medial lines of a thin ``area``, each as a path as wide as the area around it.
 
     The centre line is traced through a constrained Delaunay triangulation (the
     midpoints of the edges between triangles); each line's width is twice the
-    median distance of its points to the area's boundary, clamped to
-    ``[min_width, max_width]``. Lines narrower than ``min_width`` are dropped.
+    median distance of its points to the area's boundary, plus ``extra`` (mm:
+    what a bead loses to its round sides where it abuts other beads, see
+    :mod:`slicer.plan.flow`), clamped to ``[min_width, max_width]``. Lines
+    narrower than ``min_width`` are dropped.
     """
     out: list[Path] = []
     for poly in polygons_of(area):
@@ -81,7 +83,7 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
         merged = shapely.get_parts(shapely.line_merge(
             shapely.multilinestrings(shapely.linestrings(np.asarray(segs)))))
         lines = [np.asarray(g.coords)[:, :2] for g in merged]
-        widths = [2.0 * float(np.median(shapely.distance(boundary, shapely.points(pts))))
+        widths = [2.0 * float(np.median(shapely.distance(boundary, shapely.points(pts)))) + extra
                   for pts in lines]
         lengths = [float(g.length) for g in merged]
         # Branches towards corners are shorter than the strip is wide: not worth a line,
@@ -112,57 +114,67 @@ class Walls:
 
 
 def plan_walls(region: Polygon, count: int, width: float, outer_width: float | None = None, *,
+               height: float, first_inset: float | None = None,
                external_first: bool = False, thin_walls: bool = True, gap_fill: bool = True,
                min_width: float = 0.2, max_width: float | None = None) -> Walls:
     """Perimeter loops of ``region``, its thin walls and gaps, and the area left inside.
 
-    The external loop runs half its width inside the contour, so the printed edge
-    lies on the model's surface; each further loop is one width further in. A
-    loop is laid only where the band it would print is at least its width (an
-    opening), so no loop doubles back on itself; what is left, where the region is
-    too narrow for a loop (a thin wall) or between loops (a gap), is printed as
-    medial lines of the local width, within ``[min_width, max_width]``.
+    The first loop's centre runs ``first_inset`` inside the contour: by default
+    half its width, so the printed edge lies on the model's surface (a skin
+    inside other walls passes half its bead spacing instead, so its band abuts
+    theirs). Each further loop lies one bead spacing (:func:`bead_spacing` at
+    ``height``) further in, so the loops' material abuts with no gap. A loop is
+    laid only where the band it would print is at least its width (an
+    opening), so no loop doubles back on itself; what is left, where the region
+    is too narrow for a loop (a thin wall) or between loops (a gap), is printed
+    as medial lines as wide as the space they fill, within ``[min_width,
+    max_width]``.
     """
     we = outer_width or width
     wmax = max_width if max_width is not None else 2.0 * width
+    inset = we / 2 if first_inset is None else first_inset
+    round_loss = height * ROUND_LOSS  # a bead abutting others fills its width less this
     loops_by_depth: list[list[Path]] = []
     areas: list[BaseGeometry] = []
+    spacings: list[float] = []
     edge = region  # the inner edge of the material printed so far
-    spacing = we / 2
     for k in range(count):
         wk = we if k == 0 else width
-        raw = edge.buffer(-(spacing if k == 0 else wk / 2), **_MITRE)
+        sk = bead_spacing(wk, height)
+        raw = edge.buffer(-(inset if k == 0 else sk / 2), **_MITRE)
         area = opening(raw, 0.45 * wk)
         if area.is_empty:
             break
         feature = Feature.EXTERNAL_PERIMETER if k == 0 else Feature.PERIMETER
         loops_by_depth.append(loops_of(area, feature, wk))
         areas.append(area)
-        edge = area.buffer(-wk / 2, **_MITRE)
+        spacings.append(sk)
+        edge = area.buffer(-sk / 2, **_MITRE)
     extra: list[Path] = []
     if areas:
         inner = edge
         infill_edge = areas[-1]
         small = min_width * min_width  # less left over than this: no line fits
         if thin_walls:
-            printed = areas[0].buffer(we / 2, **_MITRE)
+            printed = areas[0].buffer(inset, **_MITRE)
             if region.area - printed.area > small:
                 thin = region.difference(printed)
+                # As wide as the first loop would be there: the same gap to the contour.
                 extra += centerlines(opening(thin, min_width / 2), min_width, wmax,
-                                     Feature.GAP_FILL)
+                                     Feature.GAP_FILL, we - 2 * inset)
         if gap_fill:
             for k in range(1, len(areas)):
-                inside_prev = areas[k - 1].buffer(-(we if k == 1 else width) / 2, **_MITRE)
-                printed = areas[k].buffer(width / 2, **_MITRE)
+                inside_prev = areas[k - 1].buffer(-spacings[k - 1] / 2, **_MITRE)
+                printed = areas[k].buffer(spacings[k] / 2, **_MITRE)
                 if inside_prev.area - printed.area <= small:
                     continue
                 gap = inside_prev.difference(printed)
                 extra += centerlines(opening(gap, min_width / 2), min_width, wmax,
-                                     Feature.GAP_FILL)
+                                     Feature.GAP_FILL, round_loss)
             if len(areas) < count:
                 # The loops ran out: the rest is too narrow for a loop.
                 leftover = opening(inner, min_width / 2)
-                extra += centerlines(leftover, min_width, wmax, Feature.GAP_FILL)
+                extra += centerlines(leftover, min_width, wmax, Feature.GAP_FILL, round_loss)
                 inner = shapely.Polygon()
                 infill_edge = shapely.Polygon()
     else:
@@ -170,16 +182,10 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
         infill_edge = shapely.Polygon()
         if thin_walls:
             extra += centerlines(opening(region, min_width / 2), min_width, wmax,
-                                 Feature.GAP_FILL)
+                                 Feature.GAP_FILL, we - 2 * inset)
     depths = loops_by_depth if external_first else list(reversed(loops_by_depth))
     paths = [p for depth in depths for p in depth] + extra
     return Walls(paths, inner, infill_edge)
-
-
-def plan_perimeters(region: Polygon, count: int, width: float) -> tuple[list[Path], BaseGeometry]:
-    """Perimeter loops of ``region`` (innermost first) and the area left inside them."""
-    walls = plan_walls(region, count, width, thin_walls=False, gap_fill=False)
-    return walls.paths, walls.inner
 
 
 def place_seam(points: np.ndarray, mode: str, nozzle: tuple[float, float],
@@ -187,7 +193,8 @@ def place_seam(points: np.ndarray, mode: str, nozzle: tuple[float, float],
     """``points`` (n, 2) of a closed loop rolled to start at its seam.
 
     ``aligned`` starts at the vertex nearest to the seams of the layer below
-    (``previous``, (m, 2)), else at the rear, so seams line up in a column; ``nearest`` at the vertex nearest the nozzle; ``rear`` at the
+    (``previous``, (m, 2)), else at the rear, so seams line up in a column;
+    ``nearest`` at the vertex nearest the nozzle; ``rear`` at the
     vertex of largest y; ``random`` anywhere.
     """
     n = len(points)

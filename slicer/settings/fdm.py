@@ -118,6 +118,10 @@ class Process:
                            choices=("concentric", "pattern"))
     infill_overlap: float = setting(0.25, "infill overlap with the innermost perimeter, fraction "
                                "of the extrusion width", lo=0, hi=1)
+    solid_infill_overlap: float = setting(0.15, "solid, top and bridge infill overlap with the "
+                                     "innermost perimeter, fraction of the extrusion width "
+                                     "(solid lines abut the wall: more lays plastic twice)",
+                                     lo=0, hi=1)
     bridge_flow: float = setting(1.0, "bridge flow ratio (a round bead of the nozzle's diameter)",
                             lo=0.1, hi=2.0)
     bridge_angle: float = setting(-1.0, "bridge direction in degrees (-1: the one that spans "

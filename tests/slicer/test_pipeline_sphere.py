@@ -14,6 +14,7 @@ import frep
 from slicer.gcode import extrusion_per_mm
 from slicer.gcode.read import read_moves
 from slicer.pipeline import slice_model
+from slicer.plan.flow import bead_spacing
 from slicer.plan.toolpaths import Feature
 from slicer.settings.fdm import apply_overrides, load_profile
 from tests.helpers.slicing import paths
@@ -88,9 +89,13 @@ def test_infill_inside_innermost_perimeter(sliced):
     found = 0
     for i, p in paths(result, *infill):
         z_mid = (i + 0.5) * h - R
-        innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * w
-        # Infill reaches into the innermost loop's bead by infill_overlap widths.
-        reach = innermost - w / 2 + profile.print.infill_overlap * w
+        s = bead_spacing(w, h)
+        innermost = math.sqrt(R * R - z_mid * z_mid) - w / 2 - (n - 1) * s
+        # Infill reaches into the innermost loop's band by its overlap in widths: sparse
+        # lines by infill_overlap, solid lines (which abut the wall) by solid_infill_overlap.
+        overlap = (profile.print.infill_overlap if p.feature is Feature.INTERNAL_INFILL
+                   else profile.print.solid_infill_overlap)
+        reach = innermost - s / 2 + overlap * w
         assert np.hypot(p.points[:, 0] - cx, p.points[:, 1] - cy).max() <= reach + 0.02, i
         found += 1
     assert found

@@ -7,6 +7,7 @@ import pytest
 from shapely.geometry import Point, box
 
 import frep
+from slicer.plan.flow import bead_spacing
 from slicer.plan.infill import fill_pattern
 from slicer.plan.toolpaths import Feature
 from tests.helpers.slicing import assert_inside, bed_centre, paths, points, slice_with
@@ -55,7 +56,8 @@ def test_infill_overlaps_the_innermost_perimeter_by_the_fraction(overlap):
                               "infill_pattern=rectilinear")
     cx, cy = bed_centre(prof)
     w, n = prof.print.extrusion_width, prof.print.perimeters
-    inner_edge = r - n * w  # the inner edge of the innermost perimeter
+    s = bead_spacing(w, prof.print.layer_height)
+    inner_edge = r - w / 2 - (n - 0.5) * s  # the inner edge of the innermost perimeter
     pts = points(list(paths(result, Feature.INTERNAL_INFILL)))
     reach = np.hypot(pts[:, 0] - cx, pts[:, 1] - cy).max()
     assert reach == pytest.approx(inner_edge + overlap * w, abs=0.03)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import frep
+from slicer.plan.flow import bead_spacing, width_for_spacing
 from slicer.plan.toolpaths import Feature
 from tests.helpers.slicing import assert_inside, bed_centre, layer_paths, paths, points, slice_with
 
@@ -68,11 +69,14 @@ def test_thin_walls_are_printed_at_their_width(thickness):
 
 
 def test_gap_between_perimeters_is_filled():
-    _, result = slice_with(frep.box((1.6, 20, 1)))
+    prof, result = slice_with(frep.box((1.6, 20, 1)))
     gaps = [p for i, p in paths(result, Feature.GAP_FILL) if i == 2]
-    # 1.6 mm: one loop (0.45 wide each side) leaves a 0.7 mm band in the middle.
+    # 1.6 mm: one loop each side (its band ends w/2 + s/2 from the surface) leaves a
+    # band of 1.6 - w - s in the middle, filled by a bead that fills it: s + h (1 - pi/4).
+    w, h = prof.print.extrusion_width, prof.print.layer_height
+    band = 1.6 - w - bead_spacing(w, h)
     assert sum(p.length for p in gaps) > 15
-    assert all(p.width == pytest.approx(0.7, abs=0.05) for p in gaps)
+    assert all(p.width == pytest.approx(width_for_spacing(band, h), abs=0.02) for p in gaps)
 
 
 def test_small_features_appear():
