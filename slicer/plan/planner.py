@@ -226,7 +226,8 @@ def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeo
         hull = MultiPolygon(polygons_of(base)).convex_hull
         reach = proc.skirt_distance + w / 2 + (proc.brim_width if brim else 0.0)
         for k in range(proc.skirt_loops):
-            skirt.extend(loops_of(hull.buffer(reach + k * w, quad_segs=8), Feature.SKIRT, w))
+            skirt.extend(loops_of(hull.buffer(reach + k * bead_spacing(w, proc.first_layer_height),
+                                              quad_segs=8), Feature.SKIRT, w))
     return tuple(reversed(skirt)) + tuple(brim)
 
 
