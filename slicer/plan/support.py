@@ -23,6 +23,11 @@ __all__ = ["SupportColumns", "SupportLayer", "iter_support", "overhangs", "plan_
 
 _EMPTY = Polygon()
 
+#: Support outlines are kept within this distance (mm) of the exact ones: the
+#: model's contours carry a vertex per sampling pitch, which support, held
+#: ``support_xy_gap`` away, has no use for, and every offset pays for.
+TOLERANCE = 0.02
+
 
 @dataclass(frozen=True)
 class SupportLayer:
@@ -52,6 +57,20 @@ def overhangs(regions: list[BaseGeometry], height: float, angle: float) -> list[
     return out
 
 
+def _simplified(area: BaseGeometry) -> BaseGeometry:
+    """``area`` within :data:`TOLERANCE`, with fewer vertices; as it is if simplifying
+    would make it invalid (parts that touch can cross once moved)."""
+    simple = area.simplify(TOLERANCE, preserve_topology=False)
+    return simple if simple.is_valid else area
+
+
+def _opened(area: BaseGeometry, radius: float) -> BaseGeometry:
+    """:func:`opening` of ``area``, made valid where GEOS's offset of a simplified
+    outline crosses itself (seen on the Rind's columns)."""
+    out = opening(area, radius)
+    return out if out.is_valid else shapely.make_valid(out)
+
+
 def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
     geoms = [g for g in geoms if not g.is_empty]
     return shapely.union_all(geoms) if geoms else _EMPTY
@@ -75,14 +94,14 @@ class SupportColumns:
     def layer(self, k: int) -> SupportLayer:
         """Layer ``k``'s support: the top ``support_interface_layers`` under the model
         are the dense interface, the rest the sparse body."""
-        w = self.proc.extrusion_width
-        area = opening(self.areas[k], w / 2)
+        r = self.proc.extrusion_width / 2
+        area = _opened(self.areas[k], r)
         if area.is_empty:
             return SupportLayer(_EMPTY, _EMPTY)
         lo = k + 1 + self.gap
         above = _union(list(self.regions[lo:lo + self.proc.support_interface_layers]))
-        interface = opening(area.intersection(above), w / 2) if not above.is_empty else _EMPTY
-        body = opening(area.difference(interface), w / 2) if not interface.is_empty else area
+        interface = _opened(area.intersection(above), r) if not above.is_empty else _EMPTY
+        body = _opened(area.difference(interface), r) if not interface.is_empty else area
         return SupportLayer(body, interface)
 
 
@@ -112,14 +131,16 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
         if col.is_empty:
             continue
         col = col.difference(regions[k])  # a column ends on the model
-        near = _union(list(regions[max(0, k - gap):k + gap + 1]))
-        areas[k] = col.difference(near.buffer(clear))
+        # Offset an outline within TOLERANCE of the model's, by that much more.
+        near = _simplified(_union(list(regions[max(0, k - gap):k + gap + 1])))
+        areas[k] = _simplified(col.difference(near.buffer(clear + TOLERANCE)))
     if proc.support_material == "build-plate":
         shadow: BaseGeometry = _EMPTY
         for k in range(n):
             shadow = shadow.union(regions[k]) if not regions[k].is_empty else shadow
             if not areas[k].is_empty:
-                areas[k] = areas[k].difference(shadow.buffer(clear))
+                areas[k] = _simplified(areas[k].difference(
+                    _simplified(shadow).buffer(clear + TOLERANCE)))
     return SupportColumns(tuple(areas), tuple(regions), gap, proc)
 
 

@@ -119,6 +119,8 @@ def test_support_made_in_other_processes_equals_the_serial_one():
     forked = list(iter_support(columns, workers=2))
     assert len(serial) == len(forked) == len(columns.areas)
     assert any(not s.body.is_empty for s in serial)
+    # Outlines are simplified before they are offset: what comes out is still valid.
+    assert all(s.body.is_valid and s.interface.is_valid for s in serial)
     for a, b in zip(serial, forked, strict=True):
         assert a.body.equals_exact(b.body, 0.0) and a.interface.equals_exact(b.interface, 0.0)
     # A reader that stops early stops the processes.
