@@ -14,7 +14,8 @@ from slicer.errors import SlicingError
 from slicer.preview.raymarch import first_hits, ray_box, tight_box
 from slicer.sample.extent import find_z_range, footprint
 
-__all__ = ["VIEWS", "Camera", "Render", "camera_for", "parse_size", "placed", "render_shape"]
+__all__ = ["VIEWS", "Camera", "Render", "camera_for", "downsample", "parse_size", "placed",
+           "render_shape", "shade"]
 
 #: View name -> direction the camera looks along (into the scene).
 VIEWS: dict[str, tuple[float, float, float]] = {
@@ -196,7 +197,7 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
         lit = 1 - 0.55 * _shadowed(model, box, pts[hit] + normals * 2 * fine, fine, owner[hit])
     coloured = colour and bool(getattr(model, "has_colour", False))
     base = _surface_rgb(model, pts[hit], normals, fine) if coloured else MODEL_RGB
-    rgb[hit] = _shade(normals, d, lit, base)
+    rgb[hit] = shade(normals, d, lit, base)
     alpha[hit] = 1
     if plate and bed is not None:
         on_plate, prgb = _plate(origins[~hit], d, bed, box, fine, model if shadows else None,
@@ -205,18 +206,41 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
         rgb[sub[on_plate]] = prgb[on_plate]
         alpha[:] = 1
     rgba = np.concatenate([rgb, alpha[:, None]], axis=1).reshape(hs, ws, 4)
-    cover = hit.reshape(hs, ws).astype(float)
-    if s > 1:
-        # Average colours weighted by alpha, so edges against a transparent background stay clean.
-        rgba = rgba.reshape(height, s, width, s, 4)
-        a = rgba[..., 3:].mean(axis=(1, 3))
-        col = (rgba[..., :3] * rgba[..., 3:]).mean(axis=(1, 3)) / np.maximum(a, 1e-9)
-        rgba = np.concatenate([col, a], axis=-1)
-        cover = cover.reshape(height, s, width, s).mean(axis=(1, 3))
-    img = Image.fromarray(np.clip(rgba * 255 + 0.5, 0, 255).astype(np.uint8), "RGBA")
+    img, cover = downsample(rgba, hit.reshape(hs, ws), s)
     if plate and bed is not None and min(width, height) >= 120:
         _label(img, extent, cam)
     return Render(img, cam, cover, coloured)
+
+
+def downsample(rgba: np.ndarray, hit: np.ndarray, s: int) -> tuple[Image.Image, np.ndarray]:
+    """An image from ``s x s`` samples a pixel, and each pixel's coverage.
+
+    Parameters
+    ----------
+    rgba : (h*s, w*s, 4) float
+        Samples, colours and alpha in 0..1.
+    hit : (h*s, w*s) bool
+        Samples that show the model.
+
+    Returns
+    -------
+    image : PIL.Image.Image
+        RGBA, ``w x h``; colours are averaged weighted by alpha, so edges against a
+        transparent background stay clean.
+    coverage : (h, w) float
+        Fraction of each pixel's samples that hit the model.
+    """
+    cover = hit.astype(float)
+    if s > 1:
+        # Sums of s * s strided views: several times faster than a mean over two axes.
+        mean = lambda a: sum(a[i::s, j::s] for i in range(s) for j in range(s)) / (s * s)  # noqa: E731
+        premul = rgba.copy()
+        premul[..., :3] *= rgba[..., 3:]
+        premul, cover = mean(premul), mean(cover)
+        a = premul[..., 3:]
+        rgba = np.concatenate([premul[..., :3] / np.maximum(a, 1e-9), a], axis=-1)
+    img = Image.fromarray(np.clip(rgba * 255 + 0.5, 0, 255).astype(np.uint8), "RGBA")
+    return img, cover
 
 
 def _surface_rgb(shape: Shape, pts: np.ndarray, normals: np.ndarray, h: float) -> np.ndarray:
@@ -270,7 +294,7 @@ def _normals(shape: Shape, pts: np.ndarray, d: np.ndarray, h: float) -> np.ndarr
     return n
 
 
-def _shade(n: np.ndarray, d: np.ndarray, lit: np.ndarray,
+def shade(n: np.ndarray, d: np.ndarray, lit: np.ndarray,
            base: np.ndarray = MODEL_RGB) -> np.ndarray:
     """Lit colours (n, 3) of surface points with normals ``n``; ``base`` (3,) or (n, 3)."""
     light = LIGHT / np.linalg.norm(LIGHT)

@@ -8,8 +8,12 @@ import io
 import re
 from collections.abc import Sequence
 
+import numpy as np
+
+from frep.mesh.shape import MeshShape
 from frep.shape import Shape
 from slicer.preview.render import render_shape
+from slicer.preview.zbuffer import render_mesh
 from slicer.settings.fdm import MAX_THUMBNAIL
 
 __all__ = ["read_thumbnails", "thumbnail_block", "thumbnail_png"]
@@ -20,11 +24,22 @@ _BEGIN = re.compile(r";\s*thumbnail begin (\d+)x(\d+) (\d+)\s*$")
 
 
 def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
-    """PNG bytes of an iso view of ``shape``, ``width x height``, transparent background."""
+    """PNG bytes of an iso view of ``shape``, ``width x height``, transparent background.
+
+    A mesh is drawn from its triangles (a z-buffer), a function by ray marching;
+    both with the same camera, light and colours.
+    """
     # Small images need more rays per pixel to read as a shape rather than noise.
     ss = 4 if max(width, height) <= 64 else 2
-    img = render_shape(shape, width, height, "iso", bed=None, plate=False, shadows=False,
-                       supersample=ss, margin=0.04).image
+    if isinstance(shape, MeshShape):
+        repair = shape.repair
+        closed = repair is not None and repair.watertight and repair.winding_consistent
+        img = render_mesh(np.asarray(shape.mesh.vertices), np.asarray(shape.mesh.faces),
+                          width, height, "iso", supersample=ss, margin=0.04,
+                          closed=closed).image
+    else:
+        img = render_shape(shape, width, height, "iso", bed=None, plate=False, shadows=False,
+                           supersample=ss, margin=0.04).image
     buf = io.BytesIO()
     img.save(buf, format="PNG", optimize=True)
     return buf.getvalue()
