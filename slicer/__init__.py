@@ -5,9 +5,6 @@ The pipeline is a chain of plain functions between frozen artifacts:
 Units are millimetres and seconds throughout.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("frepslice")
-except PackageNotFoundError:  # a source tree that was never installed
-    __version__ = "0+unknown"
+#: The package version; pyproject.toml reads it from here (reading the installed metadata
+#: instead would import importlib.metadata, a fifth of ``frepslice --help``'s time).
+__version__ = "0.2.0"

@@ -10,33 +10,40 @@ from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
-from frep import gallery
-from frep.errors import FrepError
 from slicer import __version__
-from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
 from slicer.cli.options import (
     add_hyperfun_options,
     add_keep_position,
     add_profile_options,
     echo_overrides,
 )
-from slicer.cli.terminal import ProgressBar
-from slicer.errors import SlicingError
-from slicer.files import write_atomic
-from slicer.gcode import format_duration
-from slicer.pipeline import slice_model
-from slicer.settings.base import ProfileError, builtin_profiles, profile_process, read_profile_data
-from slicer.settings.fdm import apply_overrides, override_lines, profile_from_dict
+
+# The modeller, the pipeline and the printer host are imported by the commands that use
+# them, so that ``frepslice --help`` and the listing commands start at once.
 
 __all__ = ["main"]
 
-#: Errors caused by the user's input: shown in one line, exit status 1.
-USER_ERRORS: tuple[type[Exception], ...] = (ProfileError, SlicingError, ModelError, FrepError,
-                                            OSError)
+def user_errors() -> tuple[type[Exception], ...]:
+    """Errors caused by the user's input: shown in one line, exit status 1."""
+    from frep.errors import FrepError
+    from slicer.cli.models import ModelError
+    from slicer.errors import SlicingError
+    from slicer.settings.base import ProfileError
+
+    return (ProfileError, SlicingError, ModelError, FrepError, OSError)
 
 
 def cmd_slice(args: argparse.Namespace) -> int:
     """Slice a model for the profile's process: G-code (fdm), CLI, bitmaps or SL1 (sls, msla)."""
+    from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
+    from slicer.cli.terminal import ProgressBar
+    from slicer.errors import SlicingError
+    from slicer.files import write_atomic
+    from slicer.gcode import format_duration
+    from slicer.pipeline import slice_model
+    from slicer.settings.base import ProfileError, profile_process, read_profile_data
+    from slicer.settings.fdm import apply_overrides, override_lines, profile_from_dict
+
     data, source = read_profile_data(args.profile)
     process = profile_process(data, source)
     if process != "fdm":
@@ -89,6 +96,7 @@ _LAYER_FORMATS = (".cli", ".zip", ".sl1", ".sl1s")
 
 def _check_preview(folder: Path, spec: str) -> None:
     """Refuse a bad --preview folder or layer spec before any slicing is done."""
+    from slicer.cli.models import ModelError
     from slicer.preview.layers import parse_layer_spec
 
     if folder.exists() and not folder.is_dir():
@@ -101,6 +109,9 @@ def _check_preview(folder: Path, spec: str) -> None:
 
 def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
+    from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
+    from slicer.cli.terminal import ProgressBar
+    from slicer.errors import SlicingError
     from slicer.raster.run import default_extension, output_format, slice_raster
     from slicer.settings.raster import (
         apply_raster_overrides,
@@ -141,6 +152,8 @@ def _default_output(model: str) -> str:
 
 def cmd_profiles(args: argparse.Namespace) -> int:
     """List the built-in profiles."""
+    from slicer.settings.base import builtin_profiles
+
     for name, machine in builtin_profiles().items():
         print(f"{name:16} {machine}")
     return 0
@@ -148,6 +161,8 @@ def cmd_profiles(args: argparse.Namespace) -> int:
 
 def cmd_gallery(args: argparse.Namespace) -> int:
     """List the built-in models."""
+    from frep import gallery
+
     for name in gallery.names():
         print(f"gallery:{name:22} {gallery.get(name).description}")
     return 0
@@ -208,7 +223,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except USER_ERRORS as exc:
+    except Exception as exc:
+        if not isinstance(exc, user_errors()):  # imported only now: the modeller is heavy
+            raise
         print(f"frepslice: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

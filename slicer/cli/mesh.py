@@ -6,16 +6,17 @@ import argparse
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from frep.box import Box
-from frep.eval_array import evaluate_xyz
-from frep.shape import Shape
-from frep.values import finite_field
 from slicer.cli.options import add_hyperfun_options
 from slicer.errors import SlicingError
 from slicer.files import write_atomic
+
+if TYPE_CHECKING:  # numpy and the modeller are imported by the functions that mesh
+    import numpy as np
+
+    from frep.box import Box
+    from frep.shape import Shape
 
 __all__ = ["MeshReport", "add_commands", "export_mesh", "mesh_of"]
 
@@ -88,6 +89,11 @@ class MeshReport:
 
 
 def _sample(shape: Shape, bbox: Box, step: float) -> tuple[np.ndarray, np.ndarray]:
+    import numpy as np
+
+    from frep.eval_array import evaluate_xyz
+    from frep.values import finite_field
+
     # Half a step off the multiples of the step: flat faces at round coordinates
     # then never fall on a sample plane, where they would leave slivers.
     axes = [(np.arange(np.floor(lo / step) - MARGIN, np.ceil(hi / step) + MARGIN + 1) + 0.5)
@@ -118,6 +124,7 @@ def mesh_of(shape: Shape, resolution: float):  # type: ignore[no-untyped-def]
     Marching cubes (scikit-image) on the zero level of the field over the
     bounding box plus a margin; normals point outward (f >= 0 is inside).
     """
+    import numpy as np
     import trimesh
     from skimage import measure
 
@@ -163,6 +170,8 @@ def export_mesh(shape: Shape, path: str | os.PathLike[str], resolution: float) -
                            f"{', '.join(WRITES)})")
     if not out.parent.exists():
         raise SlicingError(f"{out}: the output folder does not exist")
+    import numpy as np
+
     mesh = mesh_of(shape, resolution)
     write_atomic(out, mesh.export(file_type=kind))
     solid, error = solid_volume(shape)
@@ -186,6 +195,10 @@ def solid_volume(shape: Shape, samples: int = VOLUME_SAMPLES) -> tuple[float, fl
     Seeded, so the same model gives the same figure; independent of any grid,
     so a mesh that lost thin features is measured against the solid itself.
     """
+    import numpy as np
+
+    from frep.eval_array import evaluate_xyz
+
     box = shape.bbox
     if box is None:
         return float("nan"), float("nan")

@@ -8,11 +8,12 @@ import runpy
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from frep import gallery
-from frep.box import Box
-from frep.shape import Shape
 from slicer.errors import SlicingError
+
+if TYPE_CHECKING:  # the modeller is imported when a model is loaded
+    from frep.shape import Shape
 
 __all__ = ["MESH_FORMATS", "HyperFunOptions", "ModelError", "explain", "load_model"]
 
@@ -44,6 +45,8 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
     repaired where possible (repairs are logged on ``frep.mesh`` and kept in
     ``shape.repair``); unreadable ones raise :class:`frep.mesh.MeshError`.
     """
+    from frep import gallery
+
     if spec.startswith("gallery:"):
         name = spec.split(":", 1)[1]
         try:
@@ -69,6 +72,8 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
 
 
 def _load_python(path: Path) -> Shape:
+    from frep.shape import Shape
+
     # A Python model is the user's own program, run like a script; untrusted
     # model files belong in HyperFun, which is parsed and never executed.
     try:
@@ -89,6 +94,7 @@ def _load_python(path: Path) -> Shape:
 
 def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
     from frep import hyperfun
+    from frep.box import Box
 
     try:
         bbox = None if opts.bbox is None else Box.of(opts.bbox[:3], opts.bbox[3:])

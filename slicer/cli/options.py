@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from slicer.settings.fdm import DEFAULT_PROFILE
-
 __all__ = ["DEFAULT_PROFILE", "add_hyperfun_options", "add_keep_position", "add_profile_options",
            "echo_overrides"]
+
+#: :data:`slicer.settings.fdm.DEFAULT_PROFILE`, written out so that building the parser
+#: does not import the settings (a third of ``frepslice --help``); a test keeps them equal.
+DEFAULT_PROFILE = "prusa-mk3s"
 
 
 def add_profile_options(p: argparse.ArgumentParser, *, default: str | None = DEFAULT_PROFILE,

@@ -7,22 +7,16 @@ import io
 import json
 import zipfile
 from pathlib import Path
-
-from PIL import Image
+from typing import TYPE_CHECKING
 
 from slicer.cli.models import ModelError, load_model
 from slicer.cli.options import add_profile_options, echo_overrides
 from slicer.files import atomic_file
-from slicer.gcode.read import Extrusions, read_extrusions
-from slicer.pipeline import slice_model
-from slicer.preview.layers import (
-    contact_sheet,
-    draw_bitmap,
-    draw_layer,
-    extrusions_of,
-    parse_layer_spec,
-)
-from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
+if TYPE_CHECKING:  # drawing and slicing are imported by the functions that do them
+    from PIL import Image
+
+    from slicer.gcode.read import Extrusions
 
 __all__ = ["add_commands", "write_previews"]
 
@@ -46,6 +40,8 @@ def save_png(img: Image.Image, path: Path) -> None:
 def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
                    travel: bool) -> list[Path]:
     """Draw the layers chosen by ``spec`` to ``out`` (a PNG file, or a folder of PNGs)."""
+    from slicer.preview.layers import draw_layer, parse_layer_spec
+
     if not layers:
         raise ModelError("no extrusions found to preview")
     try:
@@ -65,6 +61,10 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
 
 def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[Path]:
     """Draw layers of a bitmap stack (a .zip with ``manifest.json``) to ``out``."""
+    from PIL import Image
+
+    from slicer.preview.layers import draw_bitmap, parse_layer_spec
+
     try:
         with zipfile.ZipFile(stack) as zf:
             manifest = json.loads(zf.read("manifest.json"))
@@ -90,6 +90,8 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
 
 
 def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignore[no-untyped-def]
+    from slicer.preview.layers import contact_sheet
+
     if out.suffix and out.suffix.lower() != ".png" and not out.is_dir():
         raise ModelError(f"{out}: previews are PNG images; name a .png file, or a folder "
                          "(without a suffix) for one image per layer")
@@ -110,6 +112,11 @@ def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignor
 
 def cmd_preview(args: argparse.Namespace) -> int:
     """Preview a model (sliced first), a G-code file or a bitmap stack."""
+    from slicer.gcode.read import read_extrusions
+    from slicer.pipeline import slice_model
+    from slicer.preview.layers import extrusions_of
+    from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
     src = Path(args.input)
     if src.suffix.lower() == ".zip":
         if not src.is_file():

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
-from printers.host.job import PrintJob
 from slicer.cli.models import explain, load_model
 from slicer.cli.options import DEFAULT_PROFILE, echo_overrides
 from slicer.errors import SlicingError
-from slicer.gcode import start_block
-from slicer.pipeline import ProgramStream, StageProgress, stream_program
-from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
+if TYPE_CHECKING:  # the host and the pipeline are imported when a job is opened
+    from printers.host.job import PrintJob
+    from slicer.pipeline import ProgramStream, StageProgress
 
 __all__ = ["open_model"]
 
@@ -26,6 +27,11 @@ def open_model(spec: str, profile_name: str | None, sets: list[str], *,
     the layers above are still being sampled. No G-code file is written.
     ``progress`` gets ``("sampling", done, total)`` as layers are sampled.
     """
+    from printers.host.job import PrintJob
+    from slicer.gcode import start_block
+    from slicer.pipeline import stream_program
+    from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
     profile = apply_overrides(load_profile(profile_name or DEFAULT_PROFILE), sets)
     echo_overrides(override_lines(profile, sets))
     shape, name = load_model(spec)

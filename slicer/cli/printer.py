@@ -13,28 +13,22 @@ import threading
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from printers.gcode import parse_estimate, source_lines
-from printers.host.api import stream
-from printers.host.errors import FirmwareError, JobAborted, PrinterError
-from printers.host.job import PrintJob
-from printers.host.scripts import find_layer_line
-from printers.host.sender import Sender
-from printers.host.settings import FlowMode, JobStatus, StreamResult, StreamSettings
-from printers.sim.faults import FAULT_GRAMMAR, FaultSpec
-from printers.sim.firmware import FirmwareSettings
-from printers.sim.machine import MachineSettings
-from printers.sim.printer import SimulatedPrinter, SimulatorSettings
 from slicer.cli.options import add_profile_options
 from slicer.cli.terminal import ProgressBar, clock
+
+if TYPE_CHECKING:  # the host and the simulator are imported by the commands that run them
+    from printers.host.job import PrintJob
+    from printers.host.sender import Sender
+    from printers.host.settings import StreamResult, StreamSettings
 
 __all__ = ["OpenModel", "add_commands"]
 
 log = logging.getLogger(__name__)
 
 #: ``open_model(input, profile, sets) -> PrintJob``, supplied by the slicer.
-OpenModel = Callable[[str, str | None, list[str]], PrintJob]
+OpenModel = Callable[[str, str | None, list[str]], "PrintJob"]
 GCODE_SUFFIXES = (".gcode", ".gco", ".g")
 EXIT_ERROR, EXIT_USAGE, EXIT_CANCELLED = 1, 2, 130
 
@@ -85,8 +79,8 @@ def add_commands(subparsers: Any, open_model: OpenModel | None = None) -> None:
     s = subparsers.add_parser(
         "simulate", help="serve a simulated Marlin printer on a pseudo-terminal",
         description="Print the device path on the first line, then serve until Ctrl-C.",
-        epilog="fault SPEC grammar:\n" + FAULT_GRAMMAR,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=_FaultGrammar.EPILOG,
+        formatter_class=_FaultGrammar,
     )  # fmt: skip
     s.add_argument("--baud", type=int, default=115200, help="paced link speed (0: unpaced)")
     s.add_argument("--faults", default="", metavar="SPEC", help="faults to inject (see below)")
@@ -99,6 +93,20 @@ def add_commands(subparsers: Any, open_model: OpenModel | None = None) -> None:
     s.add_argument("--advanced-ok", action="store_true",
                    help="answer 'ok N<line> P<planner free> B<slots free>' (Marlin ADVANCED_OK)")
     s.set_defaults(func=run_simulate)  # fmt: skip
+
+
+class _FaultGrammar(argparse.RawDescriptionHelpFormatter):
+    """Help that ends with the fault grammar, imported only when the help is shown (the
+    simulator's package is too large to import for every command line)."""
+
+    EPILOG = "fault SPEC grammar:"
+
+    def add_text(self, text: str | None) -> None:
+        if text == self.EPILOG:
+            from printers.sim.faults import FAULT_GRAMMAR
+
+            text = f"{text}\n{FAULT_GRAMMAR}"
+        super().add_text(text)
 
 
 # -- print -----------------------------------------------------------------------------
@@ -115,6 +123,8 @@ class _Source:
 
 
 def _gcode_source(path: Path) -> _Source:
+    from printers.gcode import parse_estimate, source_lines
+
     try:
         with path.open("rb") as handle:
             handle.seek(0, os.SEEK_END)
@@ -174,6 +184,10 @@ def _resume_hint(args: argparse.Namespace, line: int | None) -> str:
 
 def run_print(args: argparse.Namespace, open_model: OpenModel | None = None) -> int:
     """Run ``frepslice print``; return the exit code."""
+    from printers.host.errors import FirmwareError, JobAborted, PrinterError
+    from printers.host.scripts import find_layer_line
+    from printers.host.settings import JobStatus
+
     try:
         is_gcode = args.input.lower().endswith(GCODE_SUFFIXES)
         source = _gcode_source(Path(args.input)) if is_gcode else _model_source(args, open_model)
@@ -211,6 +225,8 @@ def _fail(message: str, code: int = EXIT_ERROR) -> int:
 
 
 def _stream_settings(args: argparse.Namespace, source: _Source) -> StreamSettings:
+    from printers.host.settings import FlowMode, StreamSettings
+
     rx_buffer = source.rx_buffer or 128
     try:
         return StreamSettings(
@@ -227,6 +243,8 @@ def _print_with_controls(
     args: argparse.Namespace, source: _Source, settings: StreamSettings, resume_from: int | None
 ) -> StreamResult:
     """Stream on a worker thread; the main thread turns Ctrl-C and typed words into requests."""
+    from printers.host.api import stream
+
     bar = ProgressBar() if sys.stderr.isatty() else None
     holder: dict[str, Any] = {}
     ready = threading.Event()
@@ -301,6 +319,11 @@ def _read_commands(holder: dict[str, Any], interrupts: list[int]) -> None:
 # -- simulate --------------------------------------------------------------------------
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``frepslice simulate``: serve until SIGINT or SIGTERM; return the exit code."""
+    from printers.sim.faults import FaultSpec
+    from printers.sim.firmware import FirmwareSettings
+    from printers.sim.machine import MachineSettings
+    from printers.sim.printer import SimulatedPrinter, SimulatorSettings
+
     try:
         faults = FaultSpec.parse(args.faults)
     except ValueError as exc:

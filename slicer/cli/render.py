@@ -15,14 +15,16 @@ from slicer.cli.options import (
 )
 from slicer.cli.preview import save_png
 from slicer.errors import SlicingError
-from slicer.preview.render import VIEWS, parse_size, render_shape
-from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+from slicer.preview.views import VIEWS
 
 __all__ = ["add_commands", "cmd_render"]
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     """Render a model to a PNG file."""
+    from slicer.preview.render import parse_size, render_shape
+    from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
     started = time.monotonic()
     out = Path(args.output)
     if out.suffix.lower() != ".png":

@@ -5,9 +5,10 @@ from __future__ import annotations
 import shutil
 import sys
 import time
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
-from printers.host.settings import Progress
+if TYPE_CHECKING:  # only a print's progress is drawn from the host's type
+    from printers.host.settings import Progress
 
 __all__ = ["ProgressBar", "clock", "render"]
 

@@ -12,17 +12,12 @@ from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.preview.raymarch import first_hits, ray_box, tight_box
+from slicer.preview.views import VIEWS
 from slicer.sample.extent import find_z_range, footprint
 
 __all__ = ["VIEWS", "Camera", "Render", "camera_for", "downsample", "parse_size", "placed",
            "render_shape", "shade"]
 
-#: View name -> direction the camera looks along (into the scene).
-VIEWS: dict[str, tuple[float, float, float]] = {
-    "iso": (-1.0, 1.0, -1.0),   # from the front right, above: the three visible faces alike
-    "front": (0.0, 1.0, 0.0),
-    "top": (0.0, 0.0, -1.0),
-}
 MODEL_RGB = np.array([236.0, 112.0, 36.0]) / 255  # a filament orange
 PLATE_RGB = np.array([206.0, 208.0, 212.0]) / 255
 GRID_RGB = np.array([150.0, 152.0, 158.0]) / 255
