@@ -2,7 +2,9 @@
 
 One interpreter of the flat program is compiled per machine and cached on disk,
 so no model pays a compile. Tapes holding ``extern`` instructions (Python
-callables) stay on the numpy evaluators, as do all tapes without numba.
+callables) stay on the numpy evaluators, as do all tapes without numba, and
+tapes shorter than :data:`MIN_LENGTH` unless the kernels are forced
+(``FREPSLICE_JIT=1`` or :func:`use`).
 """
 
 from __future__ import annotations
@@ -16,11 +18,18 @@ import numpy as np
 
 from frep.tape import Tape
 
-__all__ = ["AVAILABLE", "enabled", "evaluate_boxes", "evaluate_points", "use"]
+__all__ = ["AVAILABLE", "MIN_LENGTH", "applies", "enabled", "evaluate_boxes", "evaluate_points",
+           "needs_compiling", "prepare", "use"]
 
 #: Whether numba is installed.
 AVAILABLE = importlib.util.find_spec("numba") is not None
-_state = {"on": AVAILABLE and os.environ.get("FREPSLICE_JIT", "1").strip() != "0"}
+#: Programs shorter than this stay on numpy unless the kernels are forced: numpy's cost per
+#: operation is small on them, and loading numba (its import, its registries, which import
+#: scipy, and the cached kernels: 0.5-1 s) costs more than the kernels save. Sampling the
+#: sphere (10 instructions) takes 0.05 s either way; reptile-relief (775) 1.1 s against 0.4 s.
+MIN_LENGTH = 64
+_SWITCH = os.environ.get("FREPSLICE_JIT", "").strip()
+_state = {"on": AVAILABLE and _SWITCH != "0", "min_length": 0 if _SWITCH == "1" else MIN_LENGTH}
 
 
 def enabled() -> bool:
@@ -39,16 +48,63 @@ def use(flag: bool) -> Iterator[None]:
     """
     if flag and not AVAILABLE:
         raise RuntimeError("numba is not installed: pip install 'frepslice[fast]'")
-    old = _state["on"]
+    old = dict(_state)
     _state["on"] = bool(flag)
+    _state["min_length"] = 0  # on means every tape the kernels can run
     try:
         yield
     finally:
-        _state["on"] = old
+        _state.update(old)
+
+
+def applies(tape: Tape) -> bool:
+    """Whether the kernels evaluate ``tape``: on, long enough (or forced), and no externs."""
+    if not _state["on"] or len(tape) < _state["min_length"]:
+        return False
+    from frep.jit.encode import encode
+
+    return encode(tape) is not None
+
+
+def needs_compiling(tape: Tape) -> bool:
+    """Whether evaluating ``tape`` now would first compile the kernels: they apply to it
+    and numba's disk cache holds no fresh copy for this machine (the first use after
+    installing; about 12 s). Imports numba when the kernels apply."""
+    if not applies(tape):
+        return False
+    from frep.jit.dense import run_dense
+    from frep.jit.interval import run_interval
+
+    return not all(_cached(kernel) for kernel in (run_dense, run_interval))
+
+
+def _cached(kernel: object) -> bool:
+    """Whether numba's cache index of ``kernel`` is fresh and holds this machine's code."""
+    try:
+        index = kernel._cache._cache_file._load_index()  # type: ignore[attr-defined]
+        magic = kernel.targetctx.codegen().magic_tuple()  # type: ignore[attr-defined]
+    except (AttributeError, OSError, ValueError, EOFError):  # numba's internals moved
+        return False
+    return any(key[1] == magic for key in index)
+
+
+def prepare() -> None:
+    """Compile the kernels now (or load them from numba's cache), as a first evaluation
+    would: for installers and images, so no user waits for it. Needs numba."""
+    from frep.primitives import sphere
+
+    tape = sphere(1.0).tape
+    with use(True):
+        pts = np.zeros(1)
+        evaluate_points(tape, pts, pts, pts)
+        evaluate_boxes(tape, np.array([[-1.0], [1.0]] * 3).reshape(6, 1))
 
 
 def evaluate_points(tape: Tape, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray | None:
-    """Field at points; three contiguous (n,) float64 arrays. None if ``tape`` has externs."""
+    """Field at points; three contiguous (n,) float64 arrays. None if ``tape`` has externs
+    or is shorter than the kernels are used for (:data:`MIN_LENGTH`)."""
+    if len(tape) < _state["min_length"]:
+        return None
     from frep.jit.encode import encode
 
     prog = encode(tape)
@@ -66,8 +122,10 @@ def evaluate_boxes(tape: Tape, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     """Bounds over boxes ``box`` (6, n) float64 rows xlo, xhi, ylo, yhi, zlo, zhi.
 
     Returns (lo, hi), each (n,), by the rules of :mod:`frep.eval_interval`; None
-    if ``tape`` has externs.
+    if ``tape`` has externs or is shorter than the kernels are used for.
     """
+    if len(tape) < _state["min_length"]:
+        return None
     from frep.jit.encode import encode
 
     prog = encode(tape)

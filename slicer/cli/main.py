@@ -35,6 +35,7 @@ def user_errors() -> tuple[type[Exception], ...]:
 
 def cmd_slice(args: argparse.Namespace) -> int:
     """Slice a model for the profile's process: G-code (fdm), CLI, bitmaps or SL1 (sls, msla)."""
+    from frep import jit
     from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
     from slicer.cli.terminal import ProgressBar
     from slicer.errors import SlicingError
@@ -61,6 +62,9 @@ def cmd_slice(args: argparse.Namespace) -> int:
     shape, name = load_model(args.model, hyperfun_options(args))
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
+    if jit.needs_compiling(shape.tape):
+        print("frepslice: compiling the evaluator once for this machine (about 15 s; later "
+              "runs load it)", file=sys.stderr, flush=True)
     preview = Path(args.preview) if args.preview else None
     if preview is not None:
         _check_preview(preview, args.preview_layers)
