@@ -10,7 +10,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from frep.mesh.shape import MeshShape
 from frep.shape import Shape
 from slicer.preview.render import render_shape
 from slicer.preview.zbuffer import render_mesh
@@ -31,10 +30,11 @@ def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
     """
     # Small images need more rays per pixel to read as a shape rather than noise.
     ss = 4 if max(width, height) <= 64 else 2
-    if isinstance(shape, MeshShape):
-        repair = shape.repair
+    mesh = getattr(shape, "mesh", None)  # a MeshShape's triangles (trimesh.Trimesh)
+    if mesh is not None:
+        repair = getattr(shape, "repair", None)
         closed = repair is not None and repair.watertight and repair.winding_consistent
-        img = render_mesh(np.asarray(shape.mesh.vertices), np.asarray(shape.mesh.faces),
+        img = render_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces),
                           width, height, "iso", supersample=ss, margin=0.04,
                           closed=closed).image
     else:
