@@ -12,7 +12,6 @@ from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
-from slicer.preview.thumbnails import thumbnail_block
 from slicer.sample.layers import Layer, LayerStack, format_ranges, slice_layers, stream_layers
 from slicer.settings.fdm import Profile, parse_sizes
 
@@ -58,7 +57,11 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
                             nozzle=m.nozzle_diameter)
     for first in toolpaths.layers[:1]:
         _check_skirt(first, m.bed_x, m.bed_y)
-    thumbs = thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
+    thumbs, sizes = "", parse_sizes(profile.gcode.thumbnails)
+    if sizes:
+        from slicer.preview.thumbnails import thumbnail_block  # the renderer, when asked for
+
+        thumbs = thumbnail_block(shape, sizes)
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"), thumbnails=thumbs)
     notes = slice_notes(shape, layers.layers, toolpaths.layers, profile.print.extrusion_width)
     warnings = slice_warnings(toolpaths.layers)

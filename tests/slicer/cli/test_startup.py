@@ -38,11 +38,12 @@ def test_help_needs_neither_numpy_nor_the_modeller_nor_the_printer_host():
     assert not loaded & {"numpy", "frep", "printers", "PIL", "shapely", *HEAVY}
 
 
-def test_slicing_imports_no_mesh_or_distance_packages():
-    """The pipeline of a function model reads no mesh (trimesh) and builds no distance
-    grid (scipy)."""
+def test_slicing_imports_no_mesh_or_distance_packages_nor_the_renderer():
+    """The pipeline of a function model reads no mesh (trimesh), builds no distance
+    grid (scipy) and draws no thumbnail until a profile asks for one (PIL)."""
     loaded = _loaded_after("import slicer.pipeline, slicer.cli.main")
-    assert not loaded & {"trimesh", "scipy", "networkx"}
+    # scikit-image's top level is a lazy loader: what it holds loads when first used.
+    assert not loaded & {"trimesh", "scipy", "networkx", "PIL", "numba", "llvmlite"}
 
 
 def test_the_written_out_default_profile_is_the_settings_default():
