@@ -66,13 +66,10 @@ def render_mesh(vertices: np.ndarray, faces: np.ndarray, width: int, height: int
     sx = (rel @ np.asarray(cam.right) / cam.pixel + width / 2) * s
     sy = (height / 2 - rel @ np.asarray(cam.up) / cam.pixel) * s
     hs, ws = height * s, width * s
-    tri = v[f]
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # area-weighted, outward
-    drawn = np.nonzero(fn @ d < 0)[0] if closed else np.arange(len(f))
-    face, bary = _rasterise(sx, sy, rel @ d, f[drawn], ws, hs)
+    face, bary = _rasterise(sx, sy, rel @ d, f, ws, hs, closed)
     hit = face >= 0
-    seen, which = np.unique(drawn[face[hit]], return_inverse=True)
-    corners = _corner_normals(v, f, fn, seen)[which]  # (k, 3, 3)
+    seen, which = np.unique(face[hit], return_inverse=True)
+    corners = _corner_normals(v, f, seen)[which]  # (k, 3, 3)
     n = np.einsum("kc,kcj->kj", bary[hit], corners)
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     n[n @ d > 0] *= -1  # the side facing the viewer, whatever the winding
@@ -83,28 +80,32 @@ def render_mesh(vertices: np.ndarray, faces: np.ndarray, width: int, height: int
     return Render(img, cam, cover)
 
 
-def _corner_normals(v: np.ndarray, f: np.ndarray, fn: np.ndarray, which: np.ndarray
-                    ) -> np.ndarray:
+def _corner_normals(v: np.ndarray, f: np.ndarray, which: np.ndarray) -> np.ndarray:
     """Unit normals (k, 3, 3) at the corners of faces ``which`` (k,): the vertex's mean
-    normal, each face round it (normals ``fn`` (m, 3)) weighted by its angle there
-    (so a cube's corner is the same however its squares are split), or the
-    face's own across a crease."""
+    normal, each face round it weighted by its angle there (so a cube's corner is
+    the same however its squares are split), or the face's own across a crease."""
     unit = lambda a: a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-30)  # noqa: E731
-    tri = v[f]
+    # Only the faces round the corners drawn contribute: a fraction of a large mesh.
+    touched = np.zeros(len(v), dtype=bool)
+    touched[f[which]] = True
+    near = np.nonzero(touched[f[:, 0]] | touched[f[:, 1]] | touched[f[:, 2]])[0]
+    fr = f[near]
+    tri = v[fr]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # outward for CCW faces
     e = [unit(tri[:, (c + 1) % 3] - tri[:, c]) for c in range(3)]  # edge leaving corner c
     angle = np.stack([np.arccos(np.clip(-(e[c] * e[c - 1]).sum(axis=1), -1, 1))
-                      for c in range(3)], axis=1)  # (m, 3)
-    fu_all = unit(fn)
-    idx = f.ravel()
-    vn = np.stack([np.bincount(idx, (angle * fu_all[:, j:j + 1]).ravel(), len(v))
+                      for c in range(3)], axis=1)  # (r, 3)
+    fu_near = unit(fn)
+    vn = np.stack([np.bincount(fr.ravel(), (angle * fu_near[:, j:j + 1]).ravel(), len(v))
                    for j in range(3)], axis=1)
-    fu, cn = fu_all[which], unit(vn)[f[which]]
+    fu = fu_near[np.searchsorted(near, which)]  # ``which`` is sorted and within ``near``
+    cn = unit(vn[f[which]])
     smooth = (cn * fu[:, None, :]).sum(axis=2) > np.cos(np.radians(CREASE_DEG))
     return np.where(smooth[..., None], cn, fu[:, None, :])
 
 
 def _rasterise(x: np.ndarray, y: np.ndarray, depth: np.ndarray, f: np.ndarray, w: int,
-               h: int) -> tuple[np.ndarray, np.ndarray]:
+               h: int, cull: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """The nearest triangle at each sample and its barycentric coordinates there.
 
     Parameters
@@ -114,6 +115,8 @@ def _rasterise(x: np.ndarray, y: np.ndarray, depth: np.ndarray, f: np.ndarray, w
     f : (m, 3) int
     w, h : int
         Samples per row and per column.
+    cull : bool
+        Skip the triangles facing away (clockwise on the screen, whose rows run down).
 
     Returns
     -------
@@ -126,12 +129,16 @@ def _rasterise(x: np.ndarray, y: np.ndarray, depth: np.ndarray, f: np.ndarray, w
     area = ((tx[:, 1] - tx[:, 0]) * (ty[:, 2] - ty[:, 0])
             - (ty[:, 1] - ty[:, 0]) * (tx[:, 2] - tx[:, 0]))
     # Sample centres inside each triangle's bounding box, clipped to the image.
-    c0 = np.maximum(np.ceil(tx.min(axis=1) - 0.5), 0).astype(np.int64)
-    c1 = np.minimum(np.floor(tx.max(axis=1) - 0.5), w - 1).astype(np.int64)
-    r0 = np.maximum(np.ceil(ty.min(axis=1) - 0.5), 0).astype(np.int64)
-    r1 = np.minimum(np.floor(ty.max(axis=1) - 0.5), h - 1).astype(np.int64)
+    # Elementwise over the three corners: reductions along a short axis are slow in numpy.
+    lo = lambda a: np.minimum(np.minimum(a[:, 0], a[:, 1]), a[:, 2])  # noqa: E731
+    hi = lambda a: np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])  # noqa: E731
+    c0 = np.maximum(np.ceil(lo(tx) - 0.5), 0).astype(np.int64)
+    c1 = np.minimum(np.floor(hi(tx) - 0.5), w - 1).astype(np.int64)
+    r0 = np.maximum(np.ceil(lo(ty) - 0.5), 0).astype(np.int64)
+    r1 = np.minimum(np.floor(hi(ty) - 0.5), h - 1).astype(np.int64)
     nx, ny = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
-    count = np.where(np.abs(area) > 1e-12, nx * ny, 0)  # edge-on triangles cover nothing
+    drawn = (area < -1e-12) if cull else (np.abs(area) > 1e-12)  # edge-on: nothing covered
+    count = np.where(drawn, nx * ny, 0)
     zbuf = np.full(h * w, np.inf)
     face = np.full(h * w, -1, dtype=np.int64)
     bary = np.zeros((h * w, 3))
