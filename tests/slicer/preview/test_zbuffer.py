@@ -91,3 +91,13 @@ def test_mesh_thumbnails_draw_the_triangles_without_the_distance_field():
 def test_a_mesh_without_triangles_is_refused():
     with pytest.raises(ValueError, match="no triangles"):
         render_mesh(np.zeros((3, 3)), np.zeros((0, 3), dtype=int), 16)
+
+
+def test_passes_of_any_size_draw_the_same(monkeypatch):
+    from slicer.preview import zbuffer
+
+    mesh = trimesh.creation.icosphere(3, radius=R)
+    whole = render_mesh(mesh.vertices, mesh.faces, 64, 48, supersample=2, closed=True)
+    monkeypatch.setattr(zbuffer, "_BATCH", 50)  # smaller than one large triangle's samples
+    pieces = render_mesh(mesh.vertices, mesh.faces, 64, 48, supersample=2, closed=True)
+    assert np.array_equal(np.asarray(whole.image), np.asarray(pieces.image))
