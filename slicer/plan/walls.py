@@ -137,6 +137,7 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
     loops_by_depth: list[list[Path]] = []
     areas: list[BaseGeometry] = []
     spacings: list[float] = []
+    edges: list[BaseGeometry] = []  # the inner edge of each loop's band
     edge = region  # the inner edge of the material printed so far
     for k in range(count):
         wk = we if k == 0 else width
@@ -150,6 +151,7 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
         areas.append(area)
         spacings.append(sk)
         edge = area.buffer(-sk / 2, **_MITRE)
+        edges.append(edge)
     extra: list[Path] = []
     if areas:
         inner = edge
@@ -164,7 +166,7 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
                                      Feature.GAP_FILL, we - 2 * inset)
         if gap_fill:
             for k in range(1, len(areas)):
-                inside_prev = areas[k - 1].buffer(-spacings[k - 1] / 2, **_MITRE)
+                inside_prev = edges[k - 1]
                 printed = areas[k].buffer(spacings[k] / 2, **_MITRE)
                 if inside_prev.area - printed.area <= small:
                     continue
