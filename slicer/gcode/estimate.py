@@ -9,6 +9,9 @@ import numpy as np
 
 __all__ = ["MotionLog", "block_times", "corner_speeds"]
 
+#: Whole-array relaxation rounds tried before the look-ahead falls back to one loop.
+ROUNDS = 6
+
 
 def corner_speeds(u_out: np.ndarray, u_in: np.ndarray, v_prev: np.ndarray, v_next: np.ndarray,
                   jerk: float) -> np.ndarray:
@@ -27,6 +30,43 @@ def corner_speeds(u_out: np.ndarray, u_in: np.ndarray, v_prev: np.ndarray, v_nex
     return np.minimum(np.minimum(v_prev, v_next), limit)
 
 
+def _backward(v: np.ndarray, two_al: np.ndarray) -> None:
+    """``v[i] = min(v[i], sqrt(v[i + 1]^2 + two_al[i]))`` from the last move to the first.
+
+    The result is the one solution of those equations, so whole-array rounds
+    reach it exactly, usually in one or two; a long chain of slowing moves
+    falls back to the plain loop (over floats), which gives the same numbers.
+    """
+    for _ in range(ROUNDS):
+        new = np.minimum(v[:-1], np.sqrt(v[1:] * v[1:] + two_al))
+        if np.array_equal(new, v[:-1]):
+            return
+        v[:-1] = new
+    w, c = v.tolist(), two_al.tolist()
+    sqrt = math.sqrt
+    for i in range(len(c) - 1, -1, -1):
+        s = sqrt(w[i + 1] * w[i + 1] + c[i])
+        if s < w[i]:
+            w[i] = s
+    v[:] = w
+
+
+def _forward(v: np.ndarray, two_al: np.ndarray) -> None:
+    """``v[i + 1] = min(v[i + 1], sqrt(v[i]^2 + two_al[i]))`` from the first move on."""
+    for _ in range(ROUNDS):
+        new = np.minimum(v[1:], np.sqrt(v[:-1] * v[:-1] + two_al))
+        if np.array_equal(new, v[1:]):
+            return
+        v[1:] = new
+    w, c = v.tolist(), two_al.tolist()
+    sqrt = math.sqrt
+    for i in range(len(c)):
+        s = sqrt(w[i] * w[i] + c[i])
+        if s < w[i + 1]:
+            w[i + 1] = s
+    v[:] = w
+
+
 def block_times(length: np.ndarray, speed: np.ndarray, accel: np.ndarray,
                 corner: np.ndarray) -> np.ndarray:
     """Time of each move of a chain, mm and mm/s: trapezoids between corner speeds.
@@ -42,10 +82,8 @@ def block_times(length: np.ndarray, speed: np.ndarray, accel: np.ndarray,
         return np.zeros(0)
     v = np.minimum(corner.astype(float).copy(), np.inf)
     two_al = 2.0 * accel * length
-    for i in range(n - 1, -1, -1):  # decelerate in time for what comes next
-        v[i] = min(v[i], math.sqrt(v[i + 1] * v[i + 1] + two_al[i]))
-    for i in range(n):  # and accelerate no faster than the machine can
-        v[i + 1] = min(v[i + 1], math.sqrt(v[i] * v[i] + two_al[i]))
+    _backward(v, two_al)  # decelerate in time for what comes next
+    _forward(v, two_al)  # and accelerate no faster than the machine can
     v0, v1 = v[:-1], v[1:]
     vmax = speed
     da = np.maximum(vmax * vmax - v0 * v0, 0) / (2 * accel)
@@ -62,55 +100,84 @@ def block_times(length: np.ndarray, speed: np.ndarray, accel: np.ndarray,
 class MotionLog:
     """The moves of one stretch of G-code, for the time estimate.
 
-    ``move`` adds an XY move (line or arc: its start and end directions);
-    ``pause`` a move the planner cannot blend (retraction, z move), which stops
-    the chain. ``times`` returns seconds per label.
+    ``move`` adds an XY move (line or arc: its start and end directions) and
+    ``moves`` a run of them as arrays; ``pause`` a move the planner cannot
+    blend (retraction, z move), which stops the chain. ``times`` returns
+    seconds per label.
     """
 
     jerk: float
-    lengths: list[float] = field(default_factory=list)
+    #: Runs of moves: lengths (n,), start and end directions (n, 2), one speed,
+    #: acceleration and label per run.
+    lengths: list = field(default_factory=list)
+    u_in: list = field(default_factory=list)
+    u_out: list = field(default_factory=list)
     speeds: list[float] = field(default_factory=list)
     accels: list[float] = field(default_factory=list)
-    u_in: list[tuple[float, float]] = field(default_factory=list)
-    u_out: list[tuple[float, float]] = field(default_factory=list)
     labels: list[str] = field(default_factory=list)
+    counts: list[int] = field(default_factory=list)
+    count: int = 0
     stops: list[int] = field(default_factory=list)  # move indices that start at rest
     fixed: dict[str, float] = field(default_factory=dict)
+    _times: dict[str, float] | None = None
 
     def move(self, length: float, u_in: tuple[float, float], u_out: tuple[float, float],
              speed: float, accel: float, label: str) -> None:
         """Record one XY move of ``length`` mm at ``speed`` mm/s."""
         if length <= 0:
             return
+        self._run([length], [u_in], [u_out], 1, speed, accel, label)
+
+    def moves(self, length: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, speed: float,
+              accel: float, label: str) -> None:
+        """Record a run of XY moves: ``length`` (n,) mm, directions ``u_in``, ``u_out``
+        (n, 2) at their start and end, all at ``speed`` mm/s (every length above 0)."""
+        if len(length):
+            self._run(length, u_in, u_out, len(length), speed, accel, label)
+
+    def _run(self, length, u_in, u_out, n: int, speed: float, accel: float,
+             label: str) -> None:
         self.lengths.append(length)
-        self.speeds.append(speed)
-        self.accels.append(accel)
         self.u_in.append(u_in)
         self.u_out.append(u_out)
+        self.speeds.append(speed)
+        self.accels.append(accel)
         self.labels.append(label)
+        self.counts.append(n)
+        self.count += n
+        self._times = None
 
     def pause(self, seconds: float, label: str) -> None:
         """Record a move that starts and ends at rest and takes ``seconds``."""
-        self.stops.append(len(self.lengths))
+        self.stops.append(self.count)
         self.fixed[label] = self.fixed.get(label, 0.0) + seconds
+        self._times = None
 
     def times(self) -> dict[str, float]:
         """Seconds spent per label (features, ``Travel``, ``Retract``...)."""
+        if self._times is None:
+            self._times = self._compute()
+        return dict(self._times)
+
+    def _compute(self) -> dict[str, float]:
         out = dict(self.fixed)
-        n = len(self.lengths)
+        n = self.count
         if n == 0:
             return out
-        length = np.asarray(self.lengths)
-        speed = np.asarray(self.speeds)
-        accel = np.asarray(self.accels)
+        counts = np.asarray(self.counts)
+        length = np.concatenate(self.lengths).astype(float, copy=False)
+        speed = np.repeat(np.asarray(self.speeds, dtype=float), counts)
+        accel = np.repeat(np.asarray(self.accels, dtype=float), counts)
         corner = np.zeros(n + 1)
         if n > 1:
-            corner[1:-1] = corner_speeds(np.asarray(self.u_out[:-1]), np.asarray(self.u_in[1:]),
-                                         speed[:-1], speed[1:], self.jerk)
+            u_in = np.concatenate(self.u_in).reshape(n, 2)
+            u_out = np.concatenate(self.u_out).reshape(n, 2)
+            corner[1:-1] = corner_speeds(u_out[:-1], u_in[1:], speed[:-1], speed[1:], self.jerk)
         stops = [s for s in self.stops if 0 < s < n]
         corner[stops] = 0.0
         t = block_times(length, speed, accel, corner)
-        for label in set(self.labels):
-            mask = np.fromiter((lb == label for lb in self.labels), bool, n)
-            out[label] = out.get(label, 0.0) + float(t[mask].sum())
+        names = list(dict.fromkeys(self.labels))
+        code = np.repeat(np.asarray([names.index(lb) for lb in self.labels]), counts)
+        for c, label in enumerate(names):
+            out[label] = out.get(label, 0.0) + float(t[code == c].sum())
         return out

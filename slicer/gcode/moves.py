@@ -9,18 +9,15 @@ import numpy as np
 
 from slicer.gcode.arcs import Arc, fit_arcs
 from slicer.gcode.estimate import MotionLog
-from slicer.plan.toolpaths import Path
+from slicer.gcode.segments import MIN_MOVE, Segments, extrusion_per_mm, walk_moves
 from slicer.settings.fdm import Profile
 
+__all__ = ["Nozzle", "Writer", "bed_temp", "extrusion_per_mm", "fan_command", "nozzle_temp",
+           "progress_command"]
 
-def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> float:
-    """Filament length per mm of an extruded line of ``width`` x ``height`` (mm).
-
-    The line's cross-section is a rectangle with semicircular sides
-    (``(w - h) h + pi h^2 / 4``), over the filament's cross-section.
-    """
-    area = (width - height) * height + math.pi * height * height / 4
-    return area / (math.pi * filament_diameter * filament_diameter / 4)
+#: Templates of the numbered lines; every number goes through one ``%`` per layer.
+LINE = "G1 X%.3f Y%.3f E%.5f"
+ARC = {True: "G3 X%.3f Y%.3f I%.3f J%.3f E%.5f", False: "G2 X%.3f Y%.3f I%.3f J%.3f E%.5f"}
 
 
 # -- flavours: the commands that differ between firmwares ---------------------------------
@@ -73,13 +70,17 @@ def _unit(dx: float, dy: float) -> tuple[float, float]:
 
 
 class Writer:
-    """Accumulates the moves of one layer, tracking nozzle state, E and motion."""
+    """Accumulates the lines of one layer, tracking nozzle state, E and motion.
+
+    Lines are kept as ``%`` templates (one per line) and their numbers in one
+    flat list, runs of extrusion moves added as whole arrays; :meth:`finish`
+    settles the E axis and the filament, :meth:`text` formats the layer at once.
+    """
 
     def __init__(self, profile: Profile, state: Nozzle, scale: float = 1.0) -> None:
         self.p = profile
         self.s = state
         self.scale = scale  # extrusion speeds times this (slowing down short layers)
-        self.out: list[str] = []
         self.log = MotionLog(profile.machine.max_jerk)
         self.filament = 0.0
         self.retractions = 0
@@ -87,6 +88,52 @@ class Writer:
         self.accel = m.max_acceleration
         self.travel_accel = m.travel_acceleration or m.max_acceleration
         self.flavor = m.flavor
+        self.absolute = profile.gcode.absolute_extrusion
+        self._tpl: list[str] = []
+        self._vals: list[float] = []
+        self._e_at: list[range] = []  # where E deltas sit in _vals (absolute E turns them)
+        self._fil: list = []  # filament of every extrusion, in order
+        self._e0 = state.e
+        self._text: str | None = None
+
+    # -- the text -------------------------------------------------------------------------
+
+    def line(self, text: str) -> None:
+        """Add a line written as it is (a comment, a fan or temperature command)."""
+        self._tpl.append(text.replace("%", "%%") if "%" in text else text)
+
+    def _numbered(self, template: str, values: list[float], e_last: bool = False) -> None:
+        if e_last and self.absolute:
+            at = len(self._vals) + len(values) - 1
+            self._e_at.append(range(at, at + 1))
+        self._tpl.append(template)
+        self._vals.extend(values)
+
+    def finish(self) -> None:
+        """Settle the E axis (absolute E counts up through the layer) and the filament."""
+        if self._fil:
+            self.filament = float(np.cumsum(np.concatenate(self._fil))[-1])
+        if self.absolute and self._e_at:
+            at = np.concatenate([np.arange(r.start, r.stop, r.step) for r in self._e_at])
+            vals = np.array(self._vals)
+            e = np.cumsum(np.concatenate(([self._e0], vals[at])))
+            vals[at] = e[1:]
+            self.s.e = float(e[-1])
+            self._vals = vals.tolist()
+            self._e_at = []
+
+    def text(self) -> str:
+        """The layer's lines, newline-separated (no newline after the last)."""
+        if self._text is None:
+            self._text = "\n".join(self._tpl) % tuple(self._vals)
+        return self._text
+
+    @property
+    def lines(self) -> int:
+        """How many lines the layer holds."""
+        return len(self._tpl)
+
+    # -- moves ----------------------------------------------------------------------------
 
     def _f(self, mm_s: float) -> str:
         f = round(mm_s * 60.0)
@@ -95,35 +142,33 @@ class Writer:
         self.s.f = f
         return f" F{f}"
 
-    def _e(self, delta: float) -> str:
-        if self.p.gcode.absolute_extrusion:
-            self.s.e += delta
-            return f" E{self.s.e:.5f}"
-        return f" E{delta:.5f}"
-
     def fan(self, speed: float) -> None:
         if self.s.fan is None or abs(self.s.fan - speed) > 1e-9:
-            self.out.append(fan_command(self.flavor, speed))
+            self.line(fan_command(self.flavor, speed))
             self.s.fan = speed
 
     def _z(self, z: float) -> None:
         dz = max(abs(z - self.s.z), 0.01)
-        self.out.append(f"G1 Z{z:.3f}{self._f(self.p.machine.max_z_speed)}")
+        self._numbered("G1 Z%.3f" + self._f(self.p.machine.max_z_speed), [z])
         self.log.pause(dz / self.p.machine.max_z_speed, "Layer change")
+
+    def _retraction(self, length: float, speed: float) -> None:
+        self._numbered("G1 E%.5f" + self._f(speed), [length], e_last=True)
 
     def retract(self) -> None:
         r = self.p.retraction
         if self.s.retracted or (r.length <= 0 and not r.firmware):
             return
         if r.firmware:
-            self.out.append("G10")
+            self.line("G10")
         else:
-            self.out.append(f"G1{self._e(-r.length)}{self._f(r.speed)}")
+            self._retraction(-r.length, r.speed)
         self.log.pause(r.length / r.speed, "Retract")
         self.retractions += 1
         self.s.retracted = True
         if r.z_hop > 0:
-            self.out.append(f"G1 Z{self.s.z + r.z_hop:.3f}{self._f(self.p.machine.max_z_speed)}")
+            self._numbered("G1 Z%.3f" + self._f(self.p.machine.max_z_speed),
+                           [self.s.z + r.z_hop])
             self.log.pause(r.z_hop / self.p.machine.max_z_speed, "Retract")
 
     def unretract(self) -> None:
@@ -131,12 +176,12 @@ class Writer:
         if not self.s.retracted:
             return
         if r.z_hop > 0:
-            self.out.append(f"G1 Z{self.s.z:.3f}{self._f(self.p.machine.max_z_speed)}")
+            self._numbered("G1 Z%.3f" + self._f(self.p.machine.max_z_speed), [self.s.z])
             self.log.pause(r.z_hop / self.p.machine.max_z_speed, "Retract")
         if r.firmware:
-            self.out.append("G11")
+            self.line("G11")
         else:
-            self.out.append(f"G1{self._e(r.length)}{self._f(r.speed)}")
+            self._retraction(r.length, r.speed)
         self.log.pause(r.length / r.speed, "Retract")
         self.s.retracted = False
 
@@ -154,28 +199,47 @@ class Writer:
         if retract:
             self.retract()
         v = self.p.speed.travel
-        for x, y in route[1:]:
+        for x, y in route[1:].tolist():
             seg = math.hypot(x - self.s.x, y - self.s.y)
             if seg < 1e-4:
                 continue
             u = _unit(x - self.s.x, y - self.s.y)
-            self.out.append(f"G0 X{x:.3f} Y{y:.3f}{self._f(v)}")
+            self._numbered("G0 X%.3f Y%.3f" + self._f(v), [x, y])
             self.log.move(seg, u, u, v, self.travel_accel, "Travel")
-            self.s.x, self.s.y = float(x), float(y)
+            self.s.x, self.s.y = x, y
 
-    def extrude(self, path: Path, height: float, speed: float) -> None:
-        pts = path.points
-        if path.closed:
-            pts = np.vstack((pts, pts[:1]))
+    def extrude(self, segs: Segments, p: int, path_points: np.ndarray, closed: bool,
+                label: str, speed: float) -> None:
+        """Extrude path ``p`` of ``segs`` (its ``path_points`` (n, 2)) at ``speed`` mm/s."""
         self.unretract()
-        fil_area = math.pi * self.p.filament.diameter ** 2 / 4
-        k = path.area / fil_area if path.area > 0 else \
-            extrusion_per_mm(path.width, height, self.p.filament.diameter)
-        label = path.feature.value
         f = self._f(speed)
         g = self.p.gcode
-        moves = fit_arcs(pts, g.arc_tolerance) if g.arc_fitting and len(pts) > 3 else \
-            [(float(x), float(y)) for x, y in pts[1:]]
+        if g.arc_fitting and len(path_points) + closed > 3:
+            pts = np.vstack((path_points, path_points[:1])) if closed else path_points
+            self._arcs(fit_arcs(pts, g.arc_tolerance), segs.flow[p], f, label, speed)
+            return
+        a, b = segs.bounds[p], segs.bounds[p + 1]
+        if segs.clean[p] and (self.s.x, self.s.y) == segs.start[p]:
+            xyf, length, u = segs.xyf[a:b], segs.length[a:b], segs.u[a:b]
+        else:
+            xyf, length, u = walk_moves(segs, p, self.s.x, self.s.y)
+        m = len(length)
+        if m == 0:
+            return
+        if self.absolute:
+            at = len(self._vals) + 2
+            self._e_at.append(range(at, at + 3 * m, 3))
+        self._tpl.append(LINE + f)
+        self._tpl += [LINE] * (m - 1)
+        self._vals += xyf.ravel().tolist()
+        self._fil.append(xyf[:, 2])
+        self.log.moves(length, u, u, speed, self.accel, label)
+        self.s.x, self.s.y = float(xyf[-1, 0]), float(xyf[-1, 1])
+
+    def _arcs(self, moves: list[tuple[float, float] | Arc], k: float, f: str, label: str,
+              speed: float) -> None:
+        """Write arc-fitted moves: G2/G3 arcs and the G1 lines between them."""
+        lengths, u_in, u_out, fil = [], [], [], []
         for mv in moves:
             x0, y0 = self.s.x, self.s.y
             if isinstance(mv, Arc):
@@ -183,20 +247,24 @@ class Writer:
                 d = mv.length
                 i, j = mv.centre[0] - x0, mv.centre[1] - y0
                 sign = 1.0 if mv.ccw else -1.0
-                u_in = (-sign * j / mv.radius, sign * i / mv.radius)
+                u_in.append((-sign * j / mv.radius, sign * i / mv.radius))
                 ex, ey = x1 - mv.centre[0], y1 - mv.centre[1]
-                u_out = (-sign * ey / mv.radius, sign * ex / mv.radius)
-                code = "G3" if mv.ccw else "G2"
-                self.out.append(f"{code} X{x1:.3f} Y{y1:.3f} I{i:.3f} J{j:.3f}"
-                                f"{self._e(d * k)}{f}")
+                u_out.append((-sign * ey / mv.radius, sign * ex / mv.radius))
+                self._numbered(ARC[mv.ccw] + f, [x1, y1, i, j, d * k], e_last=True)
             else:
                 x1, y1 = mv
                 d = math.hypot(x1 - x0, y1 - y0)
-                if d < 1e-5:
+                if d < MIN_MOVE:
                     continue
-                u_in = u_out = _unit(x1 - x0, y1 - y0)
-                self.out.append(f"G1 X{x1:.3f} Y{y1:.3f}{self._e(d * k)}{f}")
+                u = _unit(x1 - x0, y1 - y0)
+                u_in.append(u)
+                u_out.append(u)
+                self._numbered(LINE + f, [x1, y1, d * k], e_last=True)
             f = ""
-            self.filament += d * k
-            self.log.move(d, u_in, u_out, speed, self.accel, label)
+            lengths.append(d)
+            fil.append(d * k)
             self.s.x, self.s.y = x1, y1
+        if lengths:
+            self._fil.append(np.array(fil))
+            self.log.moves(np.array(lengths), np.array(u_in), np.array(u_out), speed,
+                           self.accel, label)

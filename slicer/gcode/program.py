@@ -138,8 +138,9 @@ def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
 
 def _block(plan: LayerPlan, wr: Writer, profile: Profile, pct: int, minutes: int) -> str:
     flavor = profile.machine.flavor
-    lines = [*layer_marks(plan, flavor), progress_command(flavor, pct, minutes), *wr.out]
-    return "\n".join(lines) + "\n"
+    lines = [*layer_marks(plan, flavor), progress_command(flavor, pct, minutes)]
+    body = wr.text()
+    return "\n".join(lines) + ("\n" + body + "\n" if body else "\n")
 
 
 def _stats(writers: list[Writer], profile: Profile) -> GcodeStats:

@@ -1,0 +1,109 @@
+"""The straight extrusion moves of a layer's paths as whole arrays: ends, lengths, directions."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from slicer.plan.toolpaths import Path
+
+__all__ = ["MIN_MOVE", "Segments", "extrusion_per_mm", "layer_segments", "path_flow",
+           "walk_moves"]
+
+#: Moves shorter than this (mm) are not written: the nozzle stays where it was.
+MIN_MOVE = 1e-5
+
+
+def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> float:
+    """Filament length per mm of an extruded line of ``width`` x ``height`` (mm).
+
+    The line's cross-section is a rectangle with semicircular sides
+    (``(w - h) h + pi h^2 / 4``), over the filament's cross-section.
+    """
+    area = (width - height) * height + math.pi * height * height / 4
+    return area / (math.pi * filament_diameter * filament_diameter / 4)
+
+
+def path_flow(path: Path, height: float, filament_diameter: float) -> float:
+    """Filament per mm of ``path``: its bead's cross-section (``area``, or the flat bead of
+    its width and ``height``) over the filament's."""
+    fil_area = math.pi * filament_diameter ** 2 / 4
+    return path.area / fil_area if path.area > 0 else \
+        extrusion_per_mm(path.width, height, filament_diameter)
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Every path's moves, each path walked from its own first point, in one set of arrays.
+
+    Path ``p`` owns rows ``bounds[p]:bounds[p + 1]``. ``xyf`` (n, 3) is each move's
+    end point and filament (mm); ``length`` (n,) mm; ``u`` (n, 2) the unit direction.
+    ``start`` and ``end`` are each path's first and last point (floats), ``clean``
+    whether none of its moves is shorter than :data:`MIN_MOVE` (only then are the
+    rows what the writer sends, when the nozzle is at ``start``).
+    """
+
+    xyf: np.ndarray
+    length: np.ndarray
+    u: np.ndarray
+    bounds: list[int]
+    start: list[tuple[float, float]]
+    end: list[tuple[float, float]]
+    clean: list[bool]
+    flow: list[float]
+
+
+def layer_segments(paths: Sequence[Path], height: float, filament_diameter: float) -> Segments:
+    """The moves of ``paths`` (a layer's, in print order) as one :class:`Segments`."""
+    flow = [path_flow(p, height, filament_diameter) for p in paths]
+    if not paths:
+        z = np.zeros((0, 2))
+        return Segments(np.zeros((0, 3)), np.zeros(0), z, [0], [], [], [], [])
+    sizes = np.array([len(p.points) for p in paths])
+    closed = np.array([p.closed for p in paths])
+    pts = np.concatenate([p.points for p in paths]).astype(float, copy=False)
+    first = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    # Targets: every point but each path's first, then the first again for closed paths.
+    keep = np.ones(len(pts), bool)
+    keep[first] = False
+    target = np.flatnonzero(keep)
+    moves = sizes - 1 + closed
+    bounds = np.concatenate(([0], np.cumsum(moves)))
+    open_ends = np.cumsum(sizes - 1)  # where each path's open moves end, in ``target``
+    target = np.insert(target, open_ends[closed], first[closed])
+    prev = np.insert(np.flatnonzero(keep) - 1, open_ends[closed], (first + sizes - 1)[closed])
+    d = pts[target] - pts[prev]
+    length = np.fromiter(map(math.hypot, d[:, 0].tolist(), d[:, 1].tolist()), float, len(d))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = d / length[:, None]
+    k = np.repeat(np.asarray(flow), moves)
+    xyf = np.column_stack((pts[target], length * k))
+    tiny = np.concatenate(([0], np.cumsum(length < MIN_MOVE)))
+    clean = (tiny[bounds[1:]] == tiny[bounds[:-1]]).tolist()
+    starts = pts[first].tolist()
+    last = np.where(closed, first, first + sizes - 1)
+    return Segments(xyf, length, u, bounds.tolist(), [tuple(s) for s in starts],
+                    [tuple(e) for e in pts[last].tolist()], clean, flow)
+
+
+def walk_moves(segs: Segments, p: int, x: float, y: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Path ``p``'s moves from the nozzle at (``x``, ``y``), one at a time: rows of
+    ``xyf``, ``length`` and ``u`` for the moves sent (those of :data:`MIN_MOVE` or more
+    from the last point sent)."""
+    a, b = segs.bounds[p], segs.bounds[p + 1]
+    k = segs.flow[p]
+    rows, lengths, dirs = [], [], []
+    for x1, y1, _ in segs.xyf[a:b].tolist():
+        d = math.hypot(x1 - x, y1 - y)
+        if d < MIN_MOVE:
+            continue
+        rows.append((x1, y1, d * k))
+        lengths.append(d)
+        dirs.append(((x1 - x) / d, (y1 - y) / d))
+        x, y = x1, y1
+    return (np.array(rows, float).reshape(-1, 3), np.array(lengths, float),
+            np.array(dirs, float).reshape(-1, 2))
