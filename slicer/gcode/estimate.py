@@ -107,15 +107,9 @@ class MotionLog:
     """
 
     jerk: float
-    #: Runs of moves: lengths (n,), start and end directions (n, 2), one speed,
-    #: acceleration and label per run.
-    lengths: list = field(default_factory=list)
-    u_in: list = field(default_factory=list)
-    u_out: list = field(default_factory=list)
-    speeds: list[float] = field(default_factory=list)
-    accels: list[float] = field(default_factory=list)
-    labels: list[str] = field(default_factory=list)
-    counts: list[int] = field(default_factory=list)
+    #: Runs of moves: (lengths (n,), start and end directions (n, 2), n, speed,
+    #: acceleration, label), one speed, acceleration and label per run.
+    runs: list[tuple] = field(default_factory=list)
     count: int = 0
     stops: list[int] = field(default_factory=list)  # move indices that start at rest
     fixed: dict[str, float] = field(default_factory=dict)
@@ -126,26 +120,19 @@ class MotionLog:
         """Record one XY move of ``length`` mm at ``speed`` mm/s."""
         if length <= 0:
             return
-        self._run([length], [u_in], [u_out], 1, speed, accel, label)
+        self.runs.append(((length,), (u_in,), (u_out,), 1, speed, accel, label))
+        self.count += 1
+        self._times = None
 
     def moves(self, length: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, speed: float,
               accel: float, label: str) -> None:
         """Record a run of XY moves: ``length`` (n,) mm, directions ``u_in``, ``u_out``
         (n, 2) at their start and end, all at ``speed`` mm/s (every length above 0)."""
-        if len(length):
-            self._run(length, u_in, u_out, len(length), speed, accel, label)
-
-    def _run(self, length, u_in, u_out, n: int, speed: float, accel: float,
-             label: str) -> None:
-        self.lengths.append(length)
-        self.u_in.append(u_in)
-        self.u_out.append(u_out)
-        self.speeds.append(speed)
-        self.accels.append(accel)
-        self.labels.append(label)
-        self.counts.append(n)
-        self.count += n
-        self._times = None
+        n = len(length)
+        if n:
+            self.runs.append((length, u_in, u_out, n, speed, accel, label))
+            self.count += n
+            self._times = None
 
     def pause(self, seconds: float, label: str) -> None:
         """Record a move that starts and ends at rest and takes ``seconds``."""
@@ -164,20 +151,21 @@ class MotionLog:
         n = self.count
         if n == 0:
             return out
-        counts = np.asarray(self.counts)
-        length = np.concatenate(self.lengths).astype(float, copy=False)
-        speed = np.repeat(np.asarray(self.speeds, dtype=float), counts)
-        accel = np.repeat(np.asarray(self.accels, dtype=float), counts)
+        lengths, u_in, u_out, counts, speeds, accels, labels = zip(*self.runs, strict=True)
+        counts = np.asarray(counts)
+        length = np.concatenate(lengths).astype(float, copy=False)
+        speed = np.repeat(np.asarray(speeds, dtype=float), counts)
+        accel = np.repeat(np.asarray(accels, dtype=float), counts)
         corner = np.zeros(n + 1)
         if n > 1:
-            u_in = np.concatenate(self.u_in).reshape(n, 2)
-            u_out = np.concatenate(self.u_out).reshape(n, 2)
-            corner[1:-1] = corner_speeds(u_out[:-1], u_in[1:], speed[:-1], speed[1:], self.jerk)
+            start = np.concatenate(u_in).reshape(n, 2)
+            end = np.concatenate(u_out).reshape(n, 2)
+            corner[1:-1] = corner_speeds(end[:-1], start[1:], speed[:-1], speed[1:], self.jerk)
         stops = [s for s in self.stops if 0 < s < n]
         corner[stops] = 0.0
         t = block_times(length, speed, accel, corner)
-        names = list(dict.fromkeys(self.labels))
-        code = np.repeat(np.asarray([names.index(lb) for lb in self.labels]), counts)
+        names = list(dict.fromkeys(labels))
+        code = np.repeat(np.asarray([names.index(lb) for lb in labels]), counts)
         for c, label in enumerate(names):
             out[label] = out.get(label, 0.0) + float(t[code == c].sum())
         return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -36,24 +37,39 @@ def _speed(profile: Profile, feature: Feature, first_layer: bool) -> float:
     return min(v, sp.first_layer) if first_layer else v
 
 
+
+
+#: Features printed over air, with the bridge fan.
+_OVER_AIR = frozenset((Feature.BRIDGE_INFILL, Feature.OVERHANG_PERIMETER))
+
+
 @dataclass
 class _Area:
     """Where travel needs no retraction (the island and half a line around it), and
-    the island shrunk by a line width, whose rings combed travel follows."""
+    the island shrunk by a line width, whose rings combed travel follows (found
+    when a travel first needs it)."""
 
     allowed: BaseGeometry
-    route: Polygon | None
+    outline: BaseGeometry
+    width: float
+
+    @functools.cached_property
+    def route(self) -> Polygon | None:
+        """The largest part of the island shrunk by a line width, or None."""
+        inner = self.outline.buffer(-self.width).simplify(self.width / 4)
+        parts = [g for g in shapely.get_parts(inner)
+                 if isinstance(g, Polygon) and not g.is_empty]
+        return max(parts, key=lambda g: g.area) if parts else None
 
 
-def _travel_area(island: Island | None, w: float) -> _Area | None:
-    if island is None:
-        return None
-    allowed = island.outline.buffer(w / 2)
+def _travel_areas(islands: list[Island], w: float) -> list[_Area]:
+    """The travel areas of ``islands``, their buffers taken in one call."""
+    if not islands:
+        return []
+    outlines = np.array([isl.outline for isl in islands], dtype=object)
+    allowed = shapely.buffer(outlines, w / 2, quad_segs=16)
     shapely.prepare(allowed)
-    inner = island.outline.buffer(-w).simplify(w / 4)
-    parts = [g for g in shapely.get_parts(inner) if isinstance(g, Polygon) and not g.is_empty]
-    route = max(parts, key=lambda g: g.area) if parts else None
-    return _Area(allowed, route)
+    return [_Area(a, isl.outline, w) for a, isl in zip(allowed.tolist(), islands, strict=True)]
 
 
 @dataclass
@@ -68,34 +84,49 @@ class _LayerWork:
     segs: Segments
     inside: list[bool | None]
     routes: dict[int, tuple[tuple[float, float], np.ndarray | None]]
+    features: list[Feature]
+    labels: list[str]
+    widths: list[float]
+    over_air: list[bool]
+    speeds: dict[str, float]  # feed rate per feature, mm/s, before any slowing down
 
 
 def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
-    groups, paths, inside = [], [], []
+    spans, paths = [], []
     for island, group in [(None, plan.skirt)] + [(isl, isl.paths)
                                                  for isl in (*plan.support, *plan.islands)]:
-        groups.append((_travel_area(island, w), range(len(paths), len(paths) + len(group))))
+        spans.append((island, range(len(paths), len(paths) + len(group))))
         paths.extend(group)
+    # Travel stays within an island only after its first path: one path needs no area.
+    travelled = [isl for isl, span in spans if isl is not None and len(span) > 1]
+    areas = dict(zip(map(id, travelled), _travel_areas(travelled, w), strict=True))
+    groups = [(areas.get(id(isl)), span) for isl, span in spans]
     segs = layer_segments(paths, plan.height, profile.filament.diameter)
-    inside = [None] * len(paths)
+    inside: list[bool | None] = [None] * len(paths)
     for area, span in groups:
-        if area is None or len(span) < 2:
+        if area is None:
             continue
         ends = np.array([segs.end[p - 1] for p in span[1:]])
         starts = np.array([segs.start[p] for p in span[1:]])
         lines = shapely.linestrings(np.stack((ends, starts), axis=1))
         inside[span.start + 1:span.stop] = shapely.covers(area.allowed, lines).tolist()
-    return _LayerWork(groups, paths, segs, inside, {})
+    features = [p.feature for p in paths]
+    kinds = set(features)
+    speeds = {f.value: _speed(profile, f, plan.index == 0) for f in kinds}
+    over_air = {f: f in _OVER_AIR for f in kinds}
+    return _LayerWork(groups, paths, segs, inside, {}, features, [f.value for f in features],
+                      [p.width for p in paths], [over_air[f] for f in features], speeds)
 
 
 def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
-           start: tuple[float, float], combing: bool) -> np.ndarray | None:
-    """The travel into path ``p`` that stays within the island, or None (retract)."""
+           start: tuple[float, float], combing: bool) -> np.ndarray | bool | None:
+    """The travel into path ``p`` within the island: True for the straight move, a
+    combed route (n, 2), or None (the travel leaves it: retract)."""
     straight = work.inside[p] if here == work.segs.end[p - 1] else None
     if straight is None:
         straight = area.allowed.covers(shapely.LineString([here, start]))
     if straight:
-        return np.array([here, start])
+        return True
     if not combing or area.route is None:
         return None
     known = work.routes.get(p)
@@ -118,7 +149,6 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
                  work: _LayerWork) -> Writer:
     """The moves of one layer (its annotations and M73 are added by the caller)."""
     wr = Writer(profile, state, scale)
-    first = plan.index == 0
     c = profile.cooling
     if state.extruded:
         wr.retract()
@@ -135,34 +165,36 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
     feature, width = None, 0.0
     rc = profile.retraction
     segs = work.segs
-    speeds: dict[Feature, float] = {}
+    speeds = {label: max(v * scale, min(v, c.min_print_speed))
+              for label, v in work.speeds.items()}
+    fan = layer_fan
     for area, span in work.groups:
         entered = False
         for p in span:
-            path = work.paths[p]
             start = segs.start[p]
-            here = (state.x, state.y)
-            route = _route(work, p, area, here, start, rc.combing) \
-                if entered and area is not None else None
-            short = math.hypot(start[0] - here[0], start[1] - here[1]) < rc.min_travel
-            wr.travel(route if route is not None else np.array([here, start]),
-                      retract=route is None and not (short and state.extruded))
-            if path.feature is not feature or abs(path.width - width) > 5e-4:
-                if path.feature is not feature:
-                    feature = path.feature
-                    wr.line(f";TYPE:{feature.value}")
-                width = path.width
-                wr.line(f";WIDTH:{width:.3f}")
-            if path.feature is Feature.BRIDGE_INFILL or path.feature is \
-                    Feature.OVERHANG_PERIMETER:
-                wr.fan(bridge_fan)
+            route = _route(work, p, area, (state.x, state.y), start, rc.combing) \
+                if entered else None
+            if route is None:
+                short = math.hypot(start[0] - state.x, start[1] - state.y) < rc.min_travel
+                wr.travel_to(start[0], start[1], not (short and state.extruded))
+            elif route is True:
+                wr.travel_to(start[0], start[1], False)
             else:
-                wr.fan(layer_fan)
-            v = speeds.get(path.feature)
-            if v is None:
-                v = speeds[path.feature] = _speed(profile, path.feature, first)
-            wr.extrude(segs, p, path.points, path.closed, path.feature.value,
-                       max(v * scale, min(v, c.min_print_speed)))
+                wr.travel(route, retract=False)
+            kind = work.features[p]
+            if kind is not feature or abs(work.widths[p] - width) > 5e-4:
+                if kind is not feature:
+                    feature = kind
+                    wr.line(f";TYPE:{work.labels[p]}")
+                width = work.widths[p]
+                wr.line(f";WIDTH:{width:.3f}")
+            want = bridge_fan if work.over_air[p] else layer_fan
+            if want != fan:  # the same fan twice writes nothing
+                wr.fan(want)
+                fan = want
+            path = work.paths[p]
+            label = work.labels[p]
+            wr.extrude(segs, p, path.points, path.closed, label, speeds[label])
             state.extruded = True
             entered = area is not None
     wr.finish()

@@ -88,6 +88,7 @@ class Writer:
         self.accel = m.max_acceleration
         self.travel_accel = m.travel_acceleration or m.max_acceleration
         self.flavor = m.flavor
+        self.travel_speed = profile.speed.travel
         self.absolute = profile.gcode.absolute_extrusion
         self._tpl: list[str] = []
         self._vals: list[float] = []
@@ -192,21 +193,40 @@ class Writer:
 
     def travel(self, route: np.ndarray, retract: bool) -> None:
         """Travel through the points of ``route`` (n, 2), its first being the nozzle."""
-        end = route[-1]
-        d = math.hypot(end[0] - self.s.x, end[1] - self.s.y)
-        if d < 1e-4 and len(route) <= 2:
+        if len(route) == 2:
+            self.travel_to(*route[-1].tolist(), retract=retract)
+            return
+        if len(route) < 2:
             return
         if retract:
             self.retract()
-        v = self.p.speed.travel
         for x, y in route[1:].tolist():
-            seg = math.hypot(x - self.s.x, y - self.s.y)
-            if seg < 1e-4:
-                continue
-            u = _unit(x - self.s.x, y - self.s.y)
-            self._numbered("G0 X%.3f Y%.3f" + self._f(v), [x, y])
-            self.log.move(seg, u, u, v, self.travel_accel, "Travel")
-            self.s.x, self.s.y = x, y
+            self._travel_move(x, y)
+
+    def travel_to(self, x: float, y: float, retract: bool) -> None:
+        """Travel straight to (``x``, ``y``); nothing when the nozzle is within 0.1 um."""
+        if math.hypot(x - self.s.x, y - self.s.y) < 1e-4:
+            return
+        if retract:
+            self.retract()
+        self._travel_move(x, y)
+
+    def _travel_move(self, x: float, y: float) -> None:
+        dx, dy = x - self.s.x, y - self.s.y
+        seg = math.hypot(dx, dy)
+        if seg < 1e-4:
+            return
+        v = self.travel_speed
+        f = round(v * 60.0)
+        if f == self.s.f:
+            self._tpl.append("G0 X%.3f Y%.3f")
+        else:
+            self.s.f = f
+            self._tpl.append(f"G0 X%.3f Y%.3f F{f}")
+        self._vals += (x, y)
+        u = (dx / seg, dy / seg)
+        self.log.move(seg, u, u, v, self.travel_accel, "Travel")
+        self.s.x, self.s.y = x, y
 
     def extrude(self, segs: Segments, p: int, path_points: np.ndarray, closed: bool,
                 label: str, speed: float) -> None:

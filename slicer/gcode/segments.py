@@ -60,33 +60,31 @@ def layer_segments(paths: Sequence[Path], height: float, filament_diameter: floa
     """The moves of ``paths`` (a layer's, in print order) as one :class:`Segments`."""
     flow = [path_flow(p, height, filament_diameter) for p in paths]
     if not paths:
-        z = np.zeros((0, 2))
-        return Segments(np.zeros((0, 3)), np.zeros(0), z, [0], [], [], [], [])
+        return Segments(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 2)), [0], [], [], [], [])
     sizes = np.array([len(p.points) for p in paths])
     closed = np.array([p.closed for p in paths])
     pts = np.concatenate([p.points for p in paths]).astype(float, copy=False)
-    first = np.concatenate(([0], np.cumsum(sizes)[:-1]))
-    # Targets: every point but each path's first, then the first again for closed paths.
-    keep = np.ones(len(pts), bool)
-    keep[first] = False
-    target = np.flatnonzero(keep)
+    first = np.cumsum(sizes) - sizes
     moves = sizes - 1 + closed
     bounds = np.concatenate(([0], np.cumsum(moves)))
-    open_ends = np.cumsum(sizes - 1)  # where each path's open moves end, in ``target``
-    target = np.insert(target, open_ends[closed], first[closed])
-    prev = np.insert(np.flatnonzero(keep) - 1, open_ends[closed], (first + sizes - 1)[closed])
+    # Move j of path p runs from point first + j to first + j + 1, the closing move
+    # (j = size - 1) from the last point back to the first.
+    owner = np.repeat(np.arange(len(paths)), moves)
+    j = np.arange(bounds[-1]) - bounds[owner]
+    prev = first[owner] + j
+    target = np.where(j == sizes[owner] - 1, first[owner], prev + 1)
     d = pts[target] - pts[prev]
     length = np.fromiter(map(math.hypot, d[:, 0].tolist(), d[:, 1].tolist()), float, len(d))
     with np.errstate(divide="ignore", invalid="ignore"):
         u = d / length[:, None]
-    k = np.repeat(np.asarray(flow), moves)
-    xyf = np.column_stack((pts[target], length * k))
+    xyf = np.zeros((len(d), 3))
+    xyf[:, :2] = pts[target]
+    xyf[:, 2] = length * np.asarray(flow)[owner]
     tiny = np.concatenate(([0], np.cumsum(length < MIN_MOVE)))
     clean = (tiny[bounds[1:]] == tiny[bounds[:-1]]).tolist()
-    starts = pts[first].tolist()
     last = np.where(closed, first, first + sizes - 1)
-    return Segments(xyf, length, u, bounds.tolist(), [tuple(s) for s in starts],
-                    [tuple(e) for e in pts[last].tolist()], clean, flow)
+    return Segments(xyf, length, u, bounds.tolist(), list(map(tuple, pts[first].tolist())),
+                    list(map(tuple, pts[last].tolist())), clean, flow)
 
 
 def walk_moves(segs: Segments, p: int, x: float, y: float
