@@ -134,6 +134,13 @@ class MotionLog:
             self.count += n
             self._times = None
 
+    def with_speeds(self, speeds: dict[int, float]) -> MotionLog:
+        """The same moves with runs ``i`` at ``speeds[i]`` mm/s."""
+        runs = list(self.runs)
+        for i, v in speeds.items():
+            runs[i] = (*runs[i][:4], v, *runs[i][5:])
+        return MotionLog(self.jerk, runs, self.count, self.stops, self.fixed)
+
     def pause(self, seconds: float, label: str) -> None:
         """Record a move that starts and ends at rest and takes ``seconds``."""
         self.stops.append(self.count)

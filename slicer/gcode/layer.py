@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -39,8 +38,11 @@ def _speed(profile: Profile, feature: Feature, first_layer: bool) -> float:
 
 
 
-#: Features printed over air, with the bridge fan.
-_OVER_AIR = frozenset((Feature.BRIDGE_INFILL, Feature.OVERHANG_PERIMETER))
+#: Features printed over air, with the bridge fan (by ``;TYPE:`` label).
+_OVER_AIR = frozenset((Feature.BRIDGE_INFILL.value, Feature.OVERHANG_PERIMETER.value))
+
+#: Each feature's label by the member's id.
+_LABEL = {id(f): f.value for f in Feature}
 
 
 @dataclass
@@ -111,11 +113,12 @@ def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
         lines = shapely.linestrings(np.stack((ends, starts), axis=1))
         inside[span.start + 1:span.stop] = shapely.covers(area.allowed, lines).tolist()
     features = [p.feature for p in paths]
-    kinds = set(features)
-    speeds = {f.value: _speed(profile, f, plan.index == 0) for f in kinds}
-    over_air = {f: f in _OVER_AIR for f in kinds}
-    return _LayerWork(groups, paths, segs, inside, {}, features, [f.value for f in features],
-                      [p.width for p in paths], [over_air[f] for f in features], speeds)
+    # Enum members hash in Python; their ids and values are looked up instead.
+    labels = [_LABEL[id(f)] for f in features]
+    used = set(labels)
+    speeds = {f.value: _speed(profile, f, plan.index == 0) for f in Feature if f.value in used}
+    return _LayerWork(groups, paths, segs, inside, {}, features, labels,
+                      [p.width for p in paths], [lb in _OVER_AIR for lb in labels], speeds)
 
 
 def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
@@ -165,8 +168,7 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
     feature, width = None, 0.0
     rc = profile.retraction
     segs = work.segs
-    speeds = {label: max(v * scale, min(v, c.min_print_speed))
-              for label, v in work.speeds.items()}
+    speeds = work.speeds  # the writer slows them down by its scale
     fan = layer_fan
     for area, span in work.groups:
         entered = False
@@ -203,13 +205,10 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
 
 def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle) -> Writer:
     """The layer's moves, slowed down when they would take less than the minimum layer time."""
-    before = dataclasses.replace(state)
     work = _layer_work(plan, profile, profile.print.width_on(plan.index))
     wr = _layer_block(plan, profile, state, 1.0, work)
     t = sum(wr.log.times().values())
     goal = profile.cooling.min_layer_time
     if 0 < t < goal and plan.index > 0:
-        for f in dataclasses.fields(state):
-            setattr(state, f.name, getattr(before, f.name))
-        wr = _layer_block(plan, profile, state, t / goal, work)
+        wr = wr.slowed(t / goal)
     return wr

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -73,8 +74,12 @@ class Writer:
     """Accumulates the lines of one layer, tracking nozzle state, E and motion.
 
     Lines are kept as ``%`` templates (one per line) and their numbers in one
-    flat list, runs of extrusion moves added as whole arrays; :meth:`finish`
-    settles the E axis and the filament, :meth:`text` formats the layer at once.
+    flat list, runs of extrusion moves added as whole arrays. Feed rates are
+    settled at the end: each move asks for one, and F is written on the lines
+    that ask for a new one (an extrusion that writes no line still sets it).
+    :meth:`finish` settles F, the E axis and the filament, :meth:`text` formats
+    the layer at once, and :meth:`slowed` gives the same moves at slower
+    extrusion speeds without writing them again.
     """
 
     def __init__(self, profile: Profile, state: Nozzle, scale: float = 1.0) -> None:
@@ -90,11 +95,16 @@ class Writer:
         self.flavor = m.flavor
         self.travel_speed = profile.speed.travel
         self.absolute = profile.gcode.absolute_extrusion
+        self.min_speed = profile.cooling.min_print_speed
         self._tpl: list[str] = []
         self._vals: list[float] = []
         self._e_at: list[range] = []  # where E deltas sit in _vals (absolute E turns them)
         self._fil: list = []  # filament of every extrusion, in order
-        self._e0 = state.e
+        #: Feed rates asked for, in order: (template index or -1, mm/s, an extrusion's).
+        self._feeds: list[tuple[int, float, bool]] = []
+        self._runs: list[tuple[int, float]] = []  # extrusion runs of the log, unscaled speed
+        self._marks: list[tuple[int, int]] = []  # (template index, F) written
+        self._e0, self._f0 = state.e, state.f
         self._text: str | None = None
 
     # -- the text -------------------------------------------------------------------------
@@ -110,8 +120,24 @@ class Writer:
         self._tpl.append(template)
         self._vals.extend(values)
 
+    def _speed(self, v: float, extrusion: bool) -> float:
+        return max(v * self.scale, min(v, self.min_speed)) if extrusion else v
+
+    def _settle_feeds(self) -> None:
+        """F on the lines whose feed rate differs from the one before; the nozzle's F."""
+        f_now, marks, speed = self._f0, [], self._speed
+        for at, v, extrusion in self._feeds:
+            f = round(speed(v, extrusion) * 60.0)
+            if f != f_now:
+                f_now = f
+                if at >= 0:
+                    marks.append((at, f))
+        self._marks = marks
+        self.s.f = f_now
+
     def finish(self) -> None:
-        """Settle the E axis (absolute E counts up through the layer) and the filament."""
+        """Settle F, the E axis (absolute E counts up through the layer) and the filament."""
+        self._settle_feeds()
         if self._fil:
             self.filament = float(np.cumsum(np.concatenate(self._fil))[-1])
         if self.absolute and self._e_at:
@@ -123,10 +149,25 @@ class Writer:
             self._vals = vals.tolist()
             self._e_at = []
 
+    def slowed(self, scale: float) -> Writer:
+        """The finished layer with its extrusion speeds times ``scale`` (never below the
+        minimum print speed): other F values and times, the same moves; sets the nozzle's F."""
+        wr = copy.copy(self)
+        wr.scale = scale
+        wr.log = self.log.with_speeds({i: wr._speed(v, True) for i, v in self._runs})
+        wr._text = None
+        wr._settle_feeds()
+        return wr
+
     def text(self) -> str:
         """The layer's lines, newline-separated (no newline after the last)."""
         if self._text is None:
-            self._text = "\n".join(self._tpl) % tuple(self._vals)
+            tpl = self._tpl
+            if self._marks:
+                tpl = list(tpl)
+                for at, f in self._marks:
+                    tpl[at] += f" F{f}"
+            self._text = "\n".join(tpl) % tuple(self._vals)
         return self._text
 
     @property
@@ -136,12 +177,9 @@ class Writer:
 
     # -- moves ----------------------------------------------------------------------------
 
-    def _f(self, mm_s: float) -> str:
-        f = round(mm_s * 60.0)
-        if f == self.s.f:
-            return ""
-        self.s.f = f
-        return f" F{f}"
+    def _feed(self, v: float, extrusion: bool = False) -> None:
+        """Ask for feed rate ``v`` mm/s on the line written last (-1: on none)."""
+        self._feeds.append((len(self._tpl) - 1, v, extrusion))
 
     def fan(self, speed: float) -> None:
         if self.s.fan is None or abs(self.s.fan - speed) > 1e-9:
@@ -150,11 +188,18 @@ class Writer:
 
     def _z(self, z: float) -> None:
         dz = max(abs(z - self.s.z), 0.01)
-        self._numbered("G1 Z%.3f" + self._f(self.p.machine.max_z_speed), [z])
+        self._numbered("G1 Z%.3f", [z])
+        self._feed(self.p.machine.max_z_speed)
         self.log.pause(dz / self.p.machine.max_z_speed, "Layer change")
 
     def _retraction(self, length: float, speed: float) -> None:
-        self._numbered("G1 E%.5f" + self._f(speed), [length], e_last=True)
+        self._numbered("G1 E%.5f", [length], e_last=True)
+        self._feed(speed)
+
+    def _hop(self, z: float) -> None:
+        self._numbered("G1 Z%.3f", [z])
+        self._feed(self.p.machine.max_z_speed)
+        self.log.pause(self.p.retraction.z_hop / self.p.machine.max_z_speed, "Retract")
 
     def retract(self) -> None:
         r = self.p.retraction
@@ -168,17 +213,14 @@ class Writer:
         self.retractions += 1
         self.s.retracted = True
         if r.z_hop > 0:
-            self._numbered("G1 Z%.3f" + self._f(self.p.machine.max_z_speed),
-                           [self.s.z + r.z_hop])
-            self.log.pause(r.z_hop / self.p.machine.max_z_speed, "Retract")
+            self._hop(self.s.z + r.z_hop)
 
     def unretract(self) -> None:
         r = self.p.retraction
         if not self.s.retracted:
             return
         if r.z_hop > 0:
-            self._numbered("G1 Z%.3f" + self._f(self.p.machine.max_z_speed), [self.s.z])
-            self.log.pause(r.z_hop / self.p.machine.max_z_speed, "Retract")
+            self._hop(self.s.z)
         if r.firmware:
             self.line("G11")
         else:
@@ -217,12 +259,8 @@ class Writer:
         if seg < 1e-4:
             return
         v = self.travel_speed
-        f = round(v * 60.0)
-        if f == self.s.f:
-            self._tpl.append("G0 X%.3f Y%.3f")
-        else:
-            self.s.f = f
-            self._tpl.append(f"G0 X%.3f Y%.3f F{f}")
+        self._feeds.append((len(self._tpl), v, False))
+        self._tpl.append("G0 X%.3f Y%.3f")
         self._vals += (x, y)
         u = (dx / seg, dy / seg)
         self.log.move(seg, u, u, v, self.travel_accel, "Travel")
@@ -230,13 +268,13 @@ class Writer:
 
     def extrude(self, segs: Segments, p: int, path_points: np.ndarray, closed: bool,
                 label: str, speed: float) -> None:
-        """Extrude path ``p`` of ``segs`` (its ``path_points`` (n, 2)) at ``speed`` mm/s."""
+        """Extrude path ``p`` of ``segs`` (its ``path_points`` (n, 2)) at ``speed`` mm/s,
+        times the writer's scale (never below the minimum print speed)."""
         self.unretract()
-        f = self._f(speed)
         g = self.p.gcode
         if g.arc_fitting and len(path_points) + closed > 3:
             pts = np.vstack((path_points, path_points[:1])) if closed else path_points
-            self._arcs(fit_arcs(pts, g.arc_tolerance), segs.flow[p], f, label, speed)
+            self._arcs(fit_arcs(pts, g.arc_tolerance), segs.flow[p], label, speed)
             return
         a, b = segs.bounds[p], segs.bounds[p + 1]
         if segs.clean[p] and (self.s.x, self.s.y) == segs.start[p]:
@@ -244,22 +282,24 @@ class Writer:
         else:
             xyf, length, u = walk_moves(segs, p, self.s.x, self.s.y)
         m = len(length)
+        self._feeds.append((len(self._tpl) if m else -1, speed, True))
         if m == 0:
             return
         if self.absolute:
             at = len(self._vals) + 2
             self._e_at.append(range(at, at + 3 * m, 3))
-        self._tpl.append(LINE + f)
-        self._tpl += [LINE] * (m - 1)
+        self._tpl += [LINE] * m
         self._vals += xyf.ravel().tolist()
         self._fil.append(xyf[:, 2])
-        self.log.moves(length, u, u, speed, self.accel, label)
+        self._runs.append((len(self.log.runs), speed))
+        self.log.moves(length, u, u, self._speed(speed, True), self.accel, label)
         self.s.x, self.s.y = float(xyf[-1, 0]), float(xyf[-1, 1])
 
-    def _arcs(self, moves: list[tuple[float, float] | Arc], k: float, f: str, label: str,
+    def _arcs(self, moves: list[tuple[float, float] | Arc], k: float, label: str,
               speed: float) -> None:
         """Write arc-fitted moves: G2/G3 arcs and the G1 lines between them."""
         lengths, u_in, u_out, fil = [], [], [], []
+        first = len(self._tpl)
         for mv in moves:
             x0, y0 = self.s.x, self.s.y
             if isinstance(mv, Arc):
@@ -270,7 +310,7 @@ class Writer:
                 u_in.append((-sign * j / mv.radius, sign * i / mv.radius))
                 ex, ey = x1 - mv.centre[0], y1 - mv.centre[1]
                 u_out.append((-sign * ey / mv.radius, sign * ex / mv.radius))
-                self._numbered(ARC[mv.ccw] + f, [x1, y1, i, j, d * k], e_last=True)
+                self._numbered(ARC[mv.ccw], [x1, y1, i, j, d * k], e_last=True)
             else:
                 x1, y1 = mv
                 d = math.hypot(x1 - x0, y1 - y0)
@@ -279,12 +319,13 @@ class Writer:
                 u = _unit(x1 - x0, y1 - y0)
                 u_in.append(u)
                 u_out.append(u)
-                self._numbered(LINE + f, [x1, y1, d * k], e_last=True)
-            f = ""
+                self._numbered(LINE, [x1, y1, d * k], e_last=True)
             lengths.append(d)
             fil.append(d * k)
             self.s.x, self.s.y = x1, y1
+        self._feeds.append((first if lengths else -1, speed, True))
         if lengths:
             self._fil.append(np.array(fil))
-            self.log.moves(np.array(lengths), np.array(u_in), np.array(u_out), speed,
-                           self.accel, label)
+            self._runs.append((len(self.log.runs), speed))
+            self.log.moves(np.array(lengths), np.array(u_in), np.array(u_out),
+                           self._speed(speed, True), self.accel, label)

@@ -35,6 +35,16 @@ def path_flow(path: Path, height: float, filament_diameter: float) -> float:
         extrusion_per_mm(path.width, height, filament_diameter)
 
 
+def _flows(paths: Sequence[Path], height: float, filament_diameter: float) -> np.ndarray:
+    """:func:`path_flow` of every path, (n,): the same operations on arrays."""
+    width = np.array([p.width for p in paths], float)
+    area = np.array([p.area for p in paths], float)
+    d = filament_diameter
+    flat = ((width - height) * height + math.pi * height * height / 4) / (math.pi * d * d / 4)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(area > 0, area / (math.pi * d ** 2 / 4), flat)
+
+
 @dataclass(frozen=True)
 class Segments:
     """Every path's moves, each path walked from its own first point, in one set of arrays.
@@ -58,9 +68,9 @@ class Segments:
 
 def layer_segments(paths: Sequence[Path], height: float, filament_diameter: float) -> Segments:
     """The moves of ``paths`` (a layer's, in print order) as one :class:`Segments`."""
-    flow = [path_flow(p, height, filament_diameter) for p in paths]
     if not paths:
         return Segments(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 2)), [0], [], [], [], [])
+    flow = _flows(paths, height, filament_diameter)
     sizes = np.array([len(p.points) for p in paths])
     closed = np.array([p.closed for p in paths])
     pts = np.concatenate([p.points for p in paths]).astype(float, copy=False)
@@ -79,12 +89,12 @@ def layer_segments(paths: Sequence[Path], height: float, filament_diameter: floa
         u = d / length[:, None]
     xyf = np.zeros((len(d), 3))
     xyf[:, :2] = pts[target]
-    xyf[:, 2] = length * np.asarray(flow)[owner]
+    xyf[:, 2] = length * flow[owner]
     tiny = np.concatenate(([0], np.cumsum(length < MIN_MOVE)))
     clean = (tiny[bounds[1:]] == tiny[bounds[:-1]]).tolist()
     last = np.where(closed, first, first + sizes - 1)
     return Segments(xyf, length, u, bounds.tolist(), list(map(tuple, pts[first].tolist())),
-                    list(map(tuple, pts[last].tolist())), clean, flow)
+                    list(map(tuple, pts[last].tolist())), clean, flow.tolist())
 
 
 def walk_moves(segs: Segments, p: int, x: float, y: float
