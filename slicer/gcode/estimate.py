@@ -171,8 +171,9 @@ class MotionLog:
         stops = [s for s in self.stops if 0 < s < n]
         corner[stops] = 0.0
         t = block_times(length, speed, accel, corner)
-        names = list(dict.fromkeys(labels))
-        code = np.repeat(np.asarray([names.index(lb) for lb in labels]), counts)
+        index = {name: i for i, name in enumerate(dict.fromkeys(labels))}
+        names = list(index)
+        code = np.repeat(np.fromiter(map(index.__getitem__, labels), int, len(labels)), counts)
         for c, label in enumerate(names):
             out[label] = out.get(label, 0.0) + float(t[code == c].sum())
         return out

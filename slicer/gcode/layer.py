@@ -17,25 +17,27 @@ from slicer.gcode.travel import comb_route
 from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path
 from slicer.settings.fdm import Profile
 
+#: The speed setting of each feature, by ``;TYPE:`` label.
+_SPEED_OF = {
+    Feature.EXTERNAL_PERIMETER.value: "external_perimeter",
+    Feature.PERIMETER.value: "perimeter",
+    Feature.OVERHANG_PERIMETER.value: "bridge",
+    Feature.INTERNAL_INFILL.value: "infill",
+    Feature.SOLID_INFILL.value: "solid_infill",
+    Feature.TOP_SOLID_INFILL.value: "top_solid_infill",
+    Feature.GAP_FILL.value: "gap_fill",
+    Feature.BRIDGE_INFILL.value: "bridge",
+    Feature.SUPPORT.value: "support",
+    Feature.SUPPORT_INTERFACE.value: "support_interface",
+    Feature.SKIRT.value: "skirt",
+}
 
-def _speed(profile: Profile, feature: Feature, first_layer: bool) -> float:
+
+def _speeds(profile: Profile, labels: set[str], first_layer: bool) -> dict[str, float]:
+    """The feed rate (mm/s) of the features of ``labels``, at most the first layer's there."""
     sp = profile.speed
-    v = {
-        Feature.EXTERNAL_PERIMETER: sp.external_perimeter,
-        Feature.PERIMETER: sp.perimeter,
-        Feature.OVERHANG_PERIMETER: sp.bridge,
-        Feature.INTERNAL_INFILL: sp.infill,
-        Feature.SOLID_INFILL: sp.solid_infill,
-        Feature.TOP_SOLID_INFILL: sp.top_solid_infill,
-        Feature.GAP_FILL: sp.gap_fill,
-        Feature.BRIDGE_INFILL: sp.bridge,
-        Feature.SUPPORT: sp.support,
-        Feature.SUPPORT_INTERFACE: sp.support_interface,
-        Feature.SKIRT: sp.skirt,
-    }[feature]
-    return min(v, sp.first_layer) if first_layer else v
-
-
+    out = {label: getattr(sp, _SPEED_OF[label]) for label in labels}
+    return {k: min(v, sp.first_layer) for k, v in out.items()} if first_layer else out
 
 
 #: Features printed over air, with the bridge fan (by ``;TYPE:`` label).
@@ -115,8 +117,7 @@ def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
     features = [p.feature for p in paths]
     # Enum members hash in Python; their ids and values are looked up instead.
     labels = [_LABEL[id(f)] for f in features]
-    used = set(labels)
-    speeds = {f.value: _speed(profile, f, plan.index == 0) for f in Feature if f.value in used}
+    speeds = _speeds(profile, set(labels), plan.index == 0)
     return _LayerWork(groups, paths, segs, inside, {}, features, labels,
                       [p.width for p in paths], [lb in _OVER_AIR for lb in labels], speeds)
 

@@ -125,15 +125,17 @@ class Writer:
 
     def _settle_feeds(self) -> None:
         """F on the lines whose feed rate differs from the one before; the nozzle's F."""
-        f_now, marks, speed = self._f0, [], self._speed
-        for at, v, extrusion in self._feeds:
-            f = round(speed(v, extrusion) * 60.0)
-            if f != f_now:
-                f_now = f
-                if at >= 0:
-                    marks.append((at, f))
-        self._marks = marks
-        self.s.f = f_now
+        if not self._feeds:
+            self._marks = []
+            return
+        at, v, extrusion = np.array(self._feeds, float).T
+        speed = np.where(extrusion > 0, np.maximum(v * self.scale, np.minimum(v, self.min_speed)),
+                         v)
+        f = np.rint(speed * 60.0).astype(np.int64)  # round() of each, half to even as it
+        before = np.concatenate(([-1 if self._f0 is None else self._f0], f[:-1]))
+        new = np.flatnonzero((f != before) & (at >= 0))
+        self._marks = list(zip(at[new].astype(int).tolist(), f[new].tolist(), strict=True))
+        self.s.f = int(f[-1])
 
     def finish(self) -> None:
         """Settle F, the E axis (absolute E counts up through the layer) and the filament."""
