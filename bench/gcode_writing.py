@@ -3,11 +3,11 @@
     python bench/gcode_writing.py [-p PROFILE] [--arcs] [MODEL ...]
 
 For each model (default sphere, torus and sphere-spirals) the layers are
-sampled and planned once, then timed, best of three:
+sampled and planned once, then timed in CPU seconds of this process (the
+machine may be shared), best of five:
 
 - ``stage``: the whole G-code stage (:func:`~slicer.gcode.emit_gcode`: travel
-  areas and combing, moves, text, estimate, M73), lines per second, and its
-  time against the planning time;
+  areas and combing, moves, text, estimate, M73), lines per second;
 - ``writing``: every extrusion path written from its layer's arrays (moves,
   numbers, text), lines per second, against a per-move writer kept here (one
   f-string and one motion-log call per move, as the writer was before it took
@@ -36,7 +36,7 @@ from slicer.sample.layers import slice_layers
 from slicer.settings.fdm import Profile, apply_overrides, load_profile
 
 
-def _best(fn, repeat: int = 3):
+def _best(fn, repeat: int = 5):
     out, best = None, math.inf
     for _ in range(repeat):
         t0 = time.process_time()
@@ -152,17 +152,16 @@ def estimate_per_move(log: MotionLog) -> dict[str, float]:
 def bench(name: str, profile: Profile) -> None:
     shape = gallery.get(name).build()
     m = profile.machine
-    t0 = time.process_time()
+    t0 = time.perf_counter()
     layers = slice_layers(shape, layer_height=profile.print.layer_height,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                           first_layer_height=profile.print.first_layer_height)
     stack = plan_layers(layers, profile.print, nozzle=m.nozzle_diameter)
-    planning = time.process_time() - t0
+    planning = time.perf_counter() - t0
     prog, t_stage = _best(lambda: emit_gcode(stack, profile, name))
     lines = prog.stats.lines
-    print(f"{name}: {len(stack.layers)} layers, sampling and planning {planning:.2f} s")
-    print(f"  stage     {lines:>8} lines {t_stage:7.3f} s {lines / t_stage / 1e6:6.3f} M lines/s"
-          f"   x{t_stage / planning:.2f} of planning")
+    print(f"{name}: {len(stack.layers)} layers, sampling and planning {planning:.2f} s (wall)")
+    print(f"  stage     {lines:>8} lines {t_stage:7.3f} s {lines / t_stage / 1e6:6.3f} M lines/s")
     work = _layers(stack)
     (texts, logs), t_arr = _best(lambda: write_arrays(profile, work))
     ref, t_ref = _best(lambda: write_per_move(profile, work), 1)

@@ -249,9 +249,7 @@ class Writer:
 
     def travel_to(self, x: float, y: float, retract: bool) -> None:
         """Travel straight to (``x``, ``y``); nothing when the nozzle is within 0.1 um."""
-        if math.hypot(x - self.s.x, y - self.s.y) < 1e-4:
-            return
-        if retract:
+        if retract and math.hypot(x - self.s.x, y - self.s.y) >= 1e-4:
             self.retract()
         self._travel_move(x, y)
 
@@ -272,7 +270,8 @@ class Writer:
                 label: str, speed: float) -> None:
         """Extrude path ``p`` of ``segs`` (its ``path_points`` (n, 2)) at ``speed`` mm/s,
         times the writer's scale (never below the minimum print speed)."""
-        self.unretract()
+        if self.s.retracted:
+            self.unretract()
         g = self.p.gcode
         if g.arc_fitting and len(path_points) + closed > 3:
             pts = np.vstack((path_points, path_points[:1])) if closed else path_points
