@@ -149,10 +149,10 @@ def layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
     return marks
 
 
-def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
-                 work: _LayerWork) -> Writer:
-    """The moves of one layer (its annotations and M73 are added by the caller)."""
-    wr = Writer(profile, state, scale)
+def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, work: _LayerWork) -> Writer:
+    """The moves of one layer at full speed (its annotations and M73 are added by the
+    caller; :meth:`Writer.slowed` slows it down)."""
+    wr = Writer(profile, state)
     c = profile.cooling
     if state.extruded:
         wr.retract()
@@ -169,7 +169,7 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
     feature, width = None, 0.0
     rc = profile.retraction
     segs = work.segs
-    speeds = work.speeds  # the writer slows them down by its scale
+    speeds = work.speeds
     fan = layer_fan
     for area, span in work.groups:
         entered = False
@@ -207,7 +207,7 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float,
 def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle) -> Writer:
     """The layer's moves, slowed down when they would take less than the minimum layer time."""
     work = _layer_work(plan, profile, profile.print.width_on(plan.index))
-    wr = _layer_block(plan, profile, state, 1.0, work)
+    wr = _layer_block(plan, profile, state, work)
     t = sum(wr.log.times().values())
     goal = profile.cooling.min_layer_time
     if 0 < t < goal and plan.index > 0:
