@@ -4,7 +4,7 @@
 
 For each model (default sphere, torus and sphere-spirals) the layers are
 sampled and planned once, then timed in CPU seconds of this process (the
-machine may be shared), best of five:
+machine may be shared), best of five (the per-move versions best of three):
 
 - ``stage``: the whole G-code stage (:func:`~slicer.gcode.emit_gcode`: travel
   areas and combing, moves, text, estimate, M73), lines per second;
@@ -164,7 +164,7 @@ def bench(name: str, profile: Profile) -> None:
     print(f"  stage     {lines:>8} lines {t_stage:7.3f} s {lines / t_stage / 1e6:6.3f} M lines/s")
     work = _layers(stack)
     (texts, logs), t_arr = _best(lambda: write_arrays(profile, work))
-    ref, t_ref = _best(lambda: write_per_move(profile, work), 1)
+    ref, t_ref = _best(lambda: write_per_move(profile, work), 3)
     assert texts == ref, "the array writer and the per-move writer disagree"
     n = sum(t.count("\n") + 1 for t in texts if t)
     print(f"  writing   {n:>8} lines {t_arr:7.3f} s {n / t_arr / 1e6:6.3f} M lines/s"
@@ -176,7 +176,7 @@ def bench(name: str, profile: Profile) -> None:
         return [log.times() for log in logs]
 
     new, t_est = _best(fresh)
-    old, t_old = _best(lambda: [estimate_per_move(log) for log in logs if log.count > 1], 1)
+    old, t_old = _best(lambda: [estimate_per_move(log) for log in logs if log.count > 1], 3)
     assert [t for t, log in zip(new, logs, strict=True) if log.count > 1] == old, \
         "the estimates disagree"
     moves = sum(log.count for log in logs)

@@ -53,7 +53,8 @@ class Segments:
     end point and filament (mm); ``length`` (n,) mm; ``u`` (n, 2) the unit direction.
     ``start`` and ``end`` are each path's first and last point (floats), ``clean``
     whether none of its moves is shorter than :data:`MIN_MOVE` (only then are the
-    rows what the writer sends, when the nozzle is at ``start``).
+    rows what the writer sends, when the nozzle is at ``start``), ``flow`` its
+    filament per mm (:func:`path_flow`).
     """
 
     xyf: np.ndarray
