@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -12,47 +12,132 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from slicer.gcode.moves import Nozzle, Writer, bed_temp, nozzle_temp
+from slicer.gcode.segments import Segments, layer_segments
 from slicer.gcode.travel import comb_route
-from slicer.plan.toolpaths import Feature, Island, LayerPlan
+from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path
 from slicer.settings.fdm import Profile
 
+#: The speed setting of each feature, by ``;TYPE:`` label.
+_SPEED_OF = {
+    Feature.EXTERNAL_PERIMETER.value: "external_perimeter",
+    Feature.PERIMETER.value: "perimeter",
+    Feature.OVERHANG_PERIMETER.value: "bridge",
+    Feature.INTERNAL_INFILL.value: "infill",
+    Feature.SOLID_INFILL.value: "solid_infill",
+    Feature.TOP_SOLID_INFILL.value: "top_solid_infill",
+    Feature.GAP_FILL.value: "gap_fill",
+    Feature.BRIDGE_INFILL.value: "bridge",
+    Feature.SUPPORT.value: "support",
+    Feature.SUPPORT_INTERFACE.value: "support_interface",
+    Feature.SKIRT.value: "skirt",
+}
 
-def _speed(profile: Profile, feature: Feature, first_layer: bool) -> float:
+
+def _speeds(profile: Profile, labels: set[str], first_layer: bool) -> dict[str, float]:
+    """The feed rate (mm/s) of the features of ``labels``, at most the first layer's there."""
     sp = profile.speed
-    v = {
-        Feature.EXTERNAL_PERIMETER: sp.external_perimeter,
-        Feature.PERIMETER: sp.perimeter,
-        Feature.OVERHANG_PERIMETER: sp.bridge,
-        Feature.INTERNAL_INFILL: sp.infill,
-        Feature.SOLID_INFILL: sp.solid_infill,
-        Feature.TOP_SOLID_INFILL: sp.top_solid_infill,
-        Feature.GAP_FILL: sp.gap_fill,
-        Feature.BRIDGE_INFILL: sp.bridge,
-        Feature.SUPPORT: sp.support,
-        Feature.SUPPORT_INTERFACE: sp.support_interface,
-        Feature.SKIRT: sp.skirt,
-    }[feature]
-    return min(v, sp.first_layer) if first_layer else v
+    out = {label: getattr(sp, _SPEED_OF[label]) for label in labels}
+    return {k: min(v, sp.first_layer) for k, v in out.items()} if first_layer else out
+
+
+#: Features printed over air, with the bridge fan (by ``;TYPE:`` label).
+_OVER_AIR = frozenset((Feature.BRIDGE_INFILL.value, Feature.OVERHANG_PERIMETER.value))
+
+#: Each feature's label by the member's id.
+_LABEL = {id(f): f.value for f in Feature}
 
 
 @dataclass
 class _Area:
     """Where travel needs no retraction (the island and half a line around it), and
-    the island shrunk by a line width, whose rings combed travel follows."""
+    the island shrunk by a line width, whose rings combed travel follows (found
+    when a travel first needs it)."""
 
     allowed: BaseGeometry
-    route: Polygon | None
+    outline: BaseGeometry
+    width: float
+
+    @functools.cached_property
+    def route(self) -> Polygon | None:
+        """The largest part of the island shrunk by a line width, or None."""
+        inner = self.outline.buffer(-self.width).simplify(self.width / 4)
+        parts = [g for g in shapely.get_parts(inner)
+                 if isinstance(g, Polygon) and not g.is_empty]
+        return max(parts, key=lambda g: g.area) if parts else None
 
 
-def _travel_area(island: Island | None, w: float) -> _Area | None:
-    if island is None:
-        return None
-    allowed = island.outline.buffer(w / 2)
+def _travel_areas(islands: list[Island], w: float) -> list[_Area]:
+    """The travel areas of ``islands``, their buffers taken in one call."""
+    if not islands:
+        return []
+    outlines = np.array([isl.outline for isl in islands], dtype=object)
+    allowed = shapely.buffer(outlines, w / 2, quad_segs=16)
     shapely.prepare(allowed)
-    inner = island.outline.buffer(-w).simplify(w / 4)
-    parts = [g for g in shapely.get_parts(inner) if isinstance(g, Polygon) and not g.is_empty]
-    route = max(parts, key=lambda g: g.area) if parts else None
-    return _Area(allowed, route)
+    return [_Area(a, isl.outline, w) for a, isl in zip(allowed.tolist(), islands, strict=True)]
+
+
+@dataclass
+class _LayerWork:
+    """What writing a layer needs at any speed: its paths in print order as arrays,
+    the travel areas, and whether the straight travel into each path stays inside
+    (``inside[p]``, for the nozzle at the end of the path before, ``None`` when the
+    travel needs no such test); comb routes found are kept for a slowed-down rewrite."""
+
+    groups: list[tuple[_Area | None, range]]
+    paths: list[Path]
+    segs: Segments
+    inside: list[bool | None]
+    routes: dict[int, tuple[tuple[float, float], np.ndarray | None]]
+    features: list[Feature]
+    labels: list[str]
+    widths: list[float]
+    over_air: list[bool]
+    speeds: dict[str, float]  # feed rate per feature, mm/s, before any slowing down
+
+
+def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
+    spans, paths = [], []
+    for island, group in [(None, plan.skirt)] + [(isl, isl.paths)
+                                                 for isl in (*plan.support, *plan.islands)]:
+        spans.append((island, range(len(paths), len(paths) + len(group))))
+        paths.extend(group)
+    # Travel stays within an island only after its first path: one path needs no area.
+    travelled = [isl for isl, span in spans if isl is not None and len(span) > 1]
+    areas = dict(zip(map(id, travelled), _travel_areas(travelled, w), strict=True))
+    groups = [(areas.get(id(isl)), span) for isl, span in spans]
+    segs = layer_segments(paths, plan.height, profile.filament.diameter)
+    inside: list[bool | None] = [None] * len(paths)
+    for area, span in groups:
+        if area is None:
+            continue
+        ends = np.array([segs.end[p - 1] for p in span[1:]])
+        starts = np.array([segs.start[p] for p in span[1:]])
+        lines = shapely.linestrings(np.stack((ends, starts), axis=1))
+        inside[span.start + 1:span.stop] = shapely.covers(area.allowed, lines).tolist()
+    features = [p.feature for p in paths]
+    # Enum members hash in Python; their ids and values are looked up instead.
+    labels = [_LABEL[id(f)] for f in features]
+    speeds = _speeds(profile, set(labels), plan.index == 0)
+    return _LayerWork(groups, paths, segs, inside, {}, features, labels,
+                      [p.width for p in paths], [lb in _OVER_AIR for lb in labels], speeds)
+
+
+def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
+           start: tuple[float, float], combing: bool) -> np.ndarray | bool | None:
+    """The travel into path ``p`` within the island: True for the straight move, a
+    combed route (n, 2), or None (the travel leaves it: retract)."""
+    straight = work.inside[p] if here == work.segs.end[p - 1] else None
+    if straight is None:
+        straight = area.allowed.covers(shapely.LineString([here, start]))
+    if straight:
+        return True
+    if not combing or area.route is None:
+        return None
+    known = work.routes.get(p)
+    if known is None or known[0] != here:
+        known = (here, comb_route(area.route, area.allowed, here, start))
+        work.routes[p] = known
+    return known[1]
 
 
 def layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
@@ -64,11 +149,10 @@ def layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
     return marks
 
 
-def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float) -> Writer:
-    """The moves of one layer (its annotations and M73 are added by the caller)."""
-    wr = Writer(profile, state, scale)
-    first = plan.index == 0
-    w = profile.print.width_on(plan.index)
+def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, work: _LayerWork) -> Writer:
+    """The moves of one layer at full speed (its annotations and M73 are added by the
+    caller; :meth:`Writer.slowed` slows it down)."""
+    wr = Writer(profile, state)
     c = profile.cooling
     if state.extruded:
         wr.retract()
@@ -76,56 +160,56 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, scale: float)
     if plan.index == 1:
         t = profile.temperature
         if t.nozzle != t.nozzle_first_layer:
-            wr.out.append(nozzle_temp(wr.flavor, t.nozzle) + " ; after the first layer")
+            wr.line(nozzle_temp(wr.flavor, t.nozzle) + " ; after the first layer")
         if t.bed != t.bed_first_layer:
-            wr.out.append(bed_temp(wr.flavor, t.bed) + " ; after the first layer")
+            wr.line(bed_temp(wr.flavor, t.bed) + " ; after the first layer")
     layer_fan = c.fan_speed if plan.index >= c.disable_fan_first_layers else 0.0
     wr.fan(layer_fan)
+    bridge_fan = c.bridge_fan_speed if plan.index >= c.disable_fan_first_layers else 0
     feature, width = None, 0.0
-    groups = [(None, plan.skirt)] + [(isl, isl.paths) for isl in (*plan.support, *plan.islands)]
     rc = profile.retraction
-    for island, paths in groups:
+    segs = work.segs
+    speeds = work.speeds
+    fan = layer_fan
+    for area, span in work.groups:
         entered = False
-        area = _travel_area(island, w)
-        for path in paths:
-            start = (float(path.points[0][0]), float(path.points[0][1]))
-            here = (state.x, state.y)
-            route = None
-            if entered and area is not None:
-                straight = np.array([here, start])
-                if area.allowed.covers(shapely.LineString(straight)):
-                    route = straight
-                elif rc.combing and area.route is not None:
-                    route = comb_route(area.route, area.allowed, here, start)
-            short = math.hypot(start[0] - here[0], start[1] - here[1]) < rc.min_travel
-            wr.travel(route if route is not None else np.array([here, start]),
-                      retract=route is None and not (short and state.extruded))
-            if path.feature is not feature or abs(path.width - width) > 5e-4:
-                if path.feature is not feature:
-                    feature = path.feature
-                    wr.out.append(f";TYPE:{feature.value}")
-                width = path.width
-                wr.out.append(f";WIDTH:{width:.3f}")
-            if path.feature is Feature.BRIDGE_INFILL or path.feature is \
-                    Feature.OVERHANG_PERIMETER:
-                wr.fan(c.bridge_fan_speed if plan.index >= c.disable_fan_first_layers else 0)
+        for p in span:
+            start = segs.start[p]
+            route = _route(work, p, area, (state.x, state.y), start, rc.combing) \
+                if entered else None
+            if route is None:
+                short = math.hypot(start[0] - state.x, start[1] - state.y) < rc.min_travel
+                wr.travel_to(start[0], start[1], not (short and state.extruded))
+            elif route is True:
+                wr.travel_to(start[0], start[1], False)
             else:
-                wr.fan(layer_fan)
-            v = _speed(profile, path.feature, first)
-            wr.extrude(path, plan.height, max(v * scale, min(v, c.min_print_speed)))
+                wr.travel(route, retract=False)
+            kind = work.features[p]
+            if kind is not feature or abs(work.widths[p] - width) > 5e-4:
+                if kind is not feature:
+                    feature = kind
+                    wr.line(f";TYPE:{work.labels[p]}")
+                width = work.widths[p]
+                wr.line(f";WIDTH:{width:.3f}")
+            want = bridge_fan if work.over_air[p] else layer_fan
+            if want != fan:  # the same fan twice writes nothing
+                wr.fan(want)
+                fan = want
+            path = work.paths[p]
+            label = work.labels[p]
+            wr.extrude(segs, p, path.points, path.closed, label, speeds[label])
             state.extruded = True
-            entered = island is not None
+            entered = area is not None
+    wr.finish()
     return wr
 
 
 def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle) -> Writer:
     """The layer's moves, slowed down when they would take less than the minimum layer time."""
-    before = dataclasses.replace(state)
-    wr = _layer_block(plan, profile, state, 1.0)
+    work = _layer_work(plan, profile, profile.print.width_on(plan.index))
+    wr = _layer_block(plan, profile, state, work)
     t = sum(wr.log.times().values())
     goal = profile.cooling.min_layer_time
     if 0 < t < goal and plan.index > 0:
-        for f in dataclasses.fields(state):
-            setattr(state, f.name, getattr(before, f.name))
-        wr = _layer_block(plan, profile, state, t / goal)
+        wr = wr.slowed(t / goal)
     return wr
