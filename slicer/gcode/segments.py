@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slicer.plan.flow import bead_area
 from slicer.plan.toolpaths import Path
 
 __all__ = ["MIN_MOVE", "Segments", "extrusion_per_mm", "layer_segments", "path_flow",
@@ -21,10 +22,10 @@ def extrusion_per_mm(width: float, height: float, filament_diameter: float) -> f
     """Filament length per mm of an extruded line of ``width`` x ``height`` (mm).
 
     The line's cross-section is a rectangle with semicircular sides
-    (``(w - h) h + pi h^2 / 4``), over the filament's cross-section.
+    (``(w - h) h + pi h^2 / 4``, :func:`slicer.plan.flow.bead_area`, the model the
+    planner spaces beads by), over the filament's cross-section.
     """
-    area = (width - height) * height + math.pi * height * height / 4
-    return area / (math.pi * filament_diameter * filament_diameter / 4)
+    return bead_area(width, height) / (math.pi * filament_diameter * filament_diameter / 4)
 
 
 def path_flow(path: Path, height: float, filament_diameter: float) -> float:
@@ -40,7 +41,7 @@ def _flows(paths: Sequence[Path], height: float, filament_diameter: float) -> np
     width = np.array([p.width for p in paths], float)
     area = np.array([p.area for p in paths], float)
     d = filament_diameter
-    flat = ((width - height) * height + math.pi * height * height / 4) / (math.pi * d * d / 4)
+    flat = bead_area(width, height) / (math.pi * d * d / 4)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(area > 0, area / (math.pi * d ** 2 / 4), flat)
 
