@@ -5,11 +5,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
 
 from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
+from slicer.plan.flow import bead_spacing
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.sample.layers import Layer, LayerStack, format_ranges, slice_layers, stream_layers
@@ -129,8 +131,38 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
             yield plan
 
     plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter))
-    blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent)
+    sizes = stream.sizes()
+    weights = None if sizes is None else layer_weights(sizes, profile)
+    blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent,
+                          weights=weights)
     return ProgramStream(shape, blocks, seen, planned, profile.print.extrusion_width)
+
+
+def layer_weights(sizes: np.ndarray, profile: Profile) -> list[float]:
+    """A guess of each layer's printing time, s, from its coarse ``sizes`` ((n, 2): area
+    mm^2 and outline mm, :meth:`~slicer.sample.layers.LayerStream.sizes`).
+
+    Walls are the outline at the external perimeter speed and again at the
+    perimeter speed for each further loop (the first layer all at its speed
+    cap); the inside is lines one bead spacing apart, at the infill density and speed, or
+    solid at the solid speed where it is a bottom layer, a top one, or lies
+    under less area ``top_layers`` above (what a layer exposes is solid); a
+    second per layer for its change and travel. Only the ratios matter: the
+    stream scales them by the time the layers done took.
+    """
+    p, v = profile.print, profile.speed
+    area, outline = sizes[:, 0], sizes[:, 1]
+    n = len(area)
+    covered = np.array([area[i + 1:i + 1 + p.top_layers].min()
+                        if i + p.top_layers < n else 0.0 for i in range(n)])
+    solid = np.maximum(area - covered, 0.0)
+    solid[:p.bottom_layers] = area[:p.bottom_layers]
+    sparse = area - solid
+    unit = bead_spacing(p.extrusion_width, p.layer_height)
+    walls = outline * (1 / v.external_perimeter + max(p.perimeters - 1, 0) / v.perimeter)
+    time = walls + sparse / unit * p.infill_density / v.infill + solid / unit / v.solid_infill + 1.0
+    time[0] = (walls[0] + area[0] / unit) / min(v.first_layer, v.perimeter) + 1.0
+    return [float(t) for t in time]
 
 
 #: A model whose every side is shorter than this (mm) was likely made in other units.

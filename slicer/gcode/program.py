@@ -5,8 +5,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from slicer import __version__
 from slicer.gcode.layer import layer_marks, timed_layer
@@ -109,15 +111,21 @@ def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "mo
 
 
 def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
-                 model_name: str = "model", *, start_sent: bool = False) -> Iterator[str]:
+                 model_name: str = "model", *, start_sent: bool = False,
+                 weights: Sequence[float] | None = None) -> Iterator[str]:
     """:func:`emit_gcode` one layer at a time: each layer's text as soon as its plan arrives.
 
     Yields the header, the start block, one block per layer and the end block
     (with ``start_sent``, only what :func:`start_block` left out of the start).
     The moves equal :func:`emit_gcode`'s; only M73 differs, since the total time
     is not known while layers are still coming: its percentage counts layers
-    and its remaining time extrapolates the estimate of the layers so far.
+    and its remaining time scales the estimate of the layers so far by the
+    ``weights`` (``count`` relative costs, guessed ahead) of the layers to come
+    over those done, or by their number without weights.
     """
+    if weights is None or len(weights) != count:
+        weights = [1.0] * count
+    after = np.cumsum(np.asarray(weights, dtype=float)[::-1])[::-1]  # weight of i and above
     early = start_block(profile)
     start = _start(profile, count)
     if not start_sent:
@@ -129,7 +137,8 @@ def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
     for i, plan in enumerate(plans):
         wr = timed_layer(plan, profile, state)
         writers.append(wr)
-        remaining = done / i * (count - i) if i else 0.0
+        before = after[0] - after[i] if i < count else after[0]
+        remaining = done * after[i] / before if i and i < count and before > 0 else 0.0
         yield _block(plan, wr, profile, int(100 * i / count) if count else 0,
                      max(0, math.ceil(remaining / 60)))
         done += sum(wr.log.times().values())

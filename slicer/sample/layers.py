@@ -6,6 +6,7 @@ import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
 from shapely import affinity
 from shapely.geometry import Polygon
@@ -23,8 +24,9 @@ from slicer.sample.extent import (
     footprint,
     section_bounds,
 )
-from slicer.sample.plane import Sampler
+from slicer.sample.plane import Sampler, SelfSectioning
 from slicer.sample.section import Section, cut_section
+from slicer.sample.sizes import layer_sizes
 
 __all__ = ["Layer", "LayerStack", "LayerStream", "Placement", "format_ranges", "layer_tops",
            "narrow_features", "slice_layers", "stream_layers"]
@@ -77,12 +79,24 @@ class LayerStream:
     ``layers`` yields each :class:`Layer` (bed coordinates) in order as soon
     as it is sampled; it is iterated once. ``bounds`` is the model's footprint
     on the bed (xmin, ymin, xmax, ymax), known before any layer is sampled.
+    ``shape``, ``bbox`` and ``zs`` (the model height each layer samples) let
+    :meth:`sizes` look ahead.
     """
 
     count: int
     placement: Placement
     bounds: tuple[float, float, float, float]
     layers: Iterator[Layer]
+    shape: Shape | None = None
+    bbox: Box | None = None
+    zs: tuple[float, ...] = ()
+
+    def sizes(self) -> np.ndarray | None:
+        """Coarse area and outline length of every layer to come, (count, 2) mm^2 and mm
+        (:func:`~slicer.sample.sizes.layer_sizes`); None for a shape that cuts itself."""
+        if self.shape is None or self.bbox is None or isinstance(self.shape, SelfSectioning):
+            return None
+        return layer_sizes(self.shape, self.bbox, self.zs)
 
 
 def narrow_features(polys: list[Polygon], width: float) -> list[Polygon]:
@@ -168,7 +182,8 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
         finally:
             sections.close()  # stops the sampling processes if the reader gives up
 
-    return LayerStream(len(st.tops), Placement(offset), bounds, layers())
+    return LayerStream(len(st.tops), Placement(offset), bounds, layers(), shape, st.bbox,
+                       tuple(st.zs))
 
 
 def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
