@@ -15,6 +15,7 @@ from slicer.settings.base import (
     read_profile_data,
     section_values,
     setting,
+    shown,
 )
 
 __all__ = [
@@ -42,20 +43,20 @@ class Machine:
     """The printer's geometry and firmware."""
 
     name: str = setting("generic", "printer name shown in the G-code header")
-    bed_x: float = setting(200.0, "bed size in x, mm", above=0, hi=2000)
-    bed_y: float = setting(200.0, "bed size in y, mm", above=0, hi=2000)
-    max_z: float = setting(200.0, "build height, mm", above=0, hi=2000)
+    bed_x: float = setting(200.0, "bed size in x, mm", lo=10, hi=2000)
+    bed_y: float = setting(200.0, "bed size in y, mm", lo=10, hi=2000)
+    max_z: float = setting(200.0, "build height, mm", lo=10, hi=2000)
     nozzle_diameter: float = setting(0.4, "nozzle diameter, mm", lo=0.05, hi=3.0)
     flavor: str = setting("marlin2", "G-code flavour",
                      choices=("marlin", "marlin2", "klipper", "reprapfirmware"))
     max_acceleration: float = setting(1000.0, "printing acceleration (time estimates), mm/s^2",
-                                 above=0, hi=100000)
+                                 lo=10, hi=100000)
     travel_acceleration: float = setting(0.0, "travel acceleration, mm/s^2 (0: max_acceleration)",
-                                    lo=0, hi=100000)
+                                    lo=10, hi=100000, zero=True)
     max_jerk: float = setting(8.0, "largest instantaneous speed change at a corner, mm/s",
                          lo=0, hi=1000)
     max_z_speed: float = setting(12.0, "z feed rate for layer changes and z-hop, mm/s",
-                            above=0, hi=1000)
+                            lo=0.5, hi=1000)
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class Filament:
     """The filament's size, density and price."""
 
     diameter: float = setting(1.75, "filament diameter, mm", lo=0.5, hi=5.0)
-    density: float = setting(1.24, "density, g/cm^3", above=0, hi=25)
+    density: float = setting(1.24, "density, g/cm^3", lo=0.1, hi=25)
     cost: float = setting(25.0, "price per kg, in your currency", lo=0, hi=100000)
 
 
@@ -89,15 +90,16 @@ class Process:
     perimeters: int = setting(2, "number of perimeters", lo=0, hi=50)
     top_layers: int = setting(5, "solid layers at the top", lo=0, hi=100)
     bottom_layers: int = setting(4, "solid layers at the bottom", lo=0, hi=100)
-    infill_density: float = setting(0.2, "sparse infill density, 0 to 1", lo=0, hi=1)
+    infill_density: float = setting(0.2, "sparse infill density, 0 to 1", lo=0.01, hi=1,
+                                    zero=True)
     infill_angle: float = setting(45.0, "infill direction in degrees; alternates by 90 per layer",
                              lo=-360, hi=360)
     skirt_loops: int = setting(1, "skirt loops around the first layer", lo=0, hi=20)
     skirt_distance: float = setting(3.0, "distance of the skirt from the model, mm", lo=0, hi=100)
     external_perimeter_width: float = setting(0.0, "external perimeter width, mm "
-                                         "(0: extrusion_width)", lo=0, hi=5.0)
+                                         "(0: extrusion_width)", lo=0.05, hi=5.0, zero=True)
     first_layer_width: float = setting(0.0, "extrusion width on the first layer, mm "
-                                  "(0: extrusion_width)", lo=0, hi=5.0)
+                                  "(0: extrusion_width)", lo=0.05, hi=5.0, zero=True)
     wall_order: str = setting("internal-first", "which perimeter is printed first",
                          choices=("internal-first", "external-first"))
     seam: str = setting("aligned", "where closed loops start",
@@ -154,18 +156,18 @@ class Process:
 class Speeds:
     """Feed rates per feature, mm/s."""
 
-    external_perimeter: float = setting(25.0, "external perimeter speed", above=0, hi=1000)
-    perimeter: float = setting(45.0, "perimeter speed", above=0, hi=1000)
-    infill: float = setting(80.0, "sparse infill speed", above=0, hi=1000)
-    solid_infill: float = setting(60.0, "solid infill speed", above=0, hi=1000)
-    top_solid_infill: float = setting(40.0, "top solid infill speed", above=0, hi=1000)
-    skirt: float = setting(30.0, "skirt and brim speed", above=0, hi=1000)
-    bridge: float = setting(25.0, "bridge infill speed", above=0, hi=1000)
-    gap_fill: float = setting(30.0, "gap fill and thin wall speed", above=0, hi=1000)
-    support: float = setting(50.0, "support speed", above=0, hi=1000)
-    support_interface: float = setting(40.0, "support interface speed", above=0, hi=1000)
-    first_layer: float = setting(20.0, "speed cap on the first layer", above=0, hi=1000)
-    travel: float = setting(150.0, "travel speed", above=0, hi=2000)
+    external_perimeter: float = setting(25.0, "external perimeter speed", lo=1, hi=1000)
+    perimeter: float = setting(45.0, "perimeter speed", lo=1, hi=1000)
+    infill: float = setting(80.0, "sparse infill speed", lo=1, hi=1000)
+    solid_infill: float = setting(60.0, "solid infill speed", lo=1, hi=1000)
+    top_solid_infill: float = setting(40.0, "top solid infill speed", lo=1, hi=1000)
+    skirt: float = setting(30.0, "skirt and brim speed", lo=1, hi=1000)
+    bridge: float = setting(25.0, "bridge infill speed", lo=1, hi=1000)
+    gap_fill: float = setting(30.0, "gap fill and thin wall speed", lo=1, hi=1000)
+    support: float = setting(50.0, "support speed", lo=1, hi=1000)
+    support_interface: float = setting(40.0, "support interface speed", lo=1, hi=1000)
+    first_layer: float = setting(20.0, "speed cap on the first layer", lo=1, hi=1000)
+    travel: float = setting(150.0, "travel speed", lo=1, hi=2000)
 
 
 @dataclass(frozen=True)
@@ -173,7 +175,7 @@ class Retraction:
     """Retraction on travel moves that leave an island."""
 
     length: float = setting(0.8, "retraction length, mm", lo=0, hi=20)
-    speed: float = setting(35.0, "retraction speed, mm/s", above=0, hi=500)
+    speed: float = setting(35.0, "retraction speed, mm/s", lo=1, hi=500)
     z_hop: float = setting(0.0, "lift during retracted travel, mm", lo=0, hi=10)
     min_travel: float = setting(1.0, "travels shorter than this never retract, mm", lo=0, hi=100)
     firmware: bool = setting(False, "firmware retraction (G10/G11); the firmware sets length "
@@ -191,7 +193,7 @@ class Cooling:
     min_layer_time: float = setting(10.0, "layers faster than this are slowed down, s",
                                lo=0, hi=1000)
     min_print_speed: float = setting(10.0, "slowing down stops at this speed, mm/s",
-                                above=0, hi=1000)
+                                lo=1, hi=1000)
 
 
 @dataclass(frozen=True)
@@ -202,8 +204,9 @@ class GcodeSettings:
     value, e.g. ``{temperature.nozzle_first_layer}``.
     """
 
-    start: str = setting("G28 ; home\n", "G-code before the print")
-    end: str = setting("M104 S0\nM140 S0\nM84\n", "G-code after the print")
+    start: str = setting("G28 ; home\n", "G-code before the print", lines=True)
+    end: str = setting("M104 S0\nM140 S0\nM84\n", "G-code after the print",
+                       lines=True)
     absolute_extrusion: bool = setting(True, "absolute (M82) or relative (M83) E values")
     arc_fitting: bool = setting(False, "write curved paths as G2/G3 arcs (the firmware must "
                            "support them)")
@@ -261,6 +264,12 @@ def _validate_whole(source: str, p: Profile) -> Profile:
     if p.print.extrusion_width < p.machine.nozzle_diameter * 0.6:
         raise ProfileError(f"{source} [print] extrusion_width: must be at least 0.6 x the "
                            f"nozzle diameter ({p.machine.nozzle_diameter:g} mm)")
+    for key in ("external_perimeter_width", "first_layer_width"):
+        width = getattr(p.print, key)
+        if 0 < width < p.machine.nozzle_diameter * 0.6:
+            raise ProfileError(f"{source} [print] {key}: must be 0 (extrusion_width) or at "
+                               f"least 0.6 x the nozzle diameter "
+                               f"({p.machine.nozzle_diameter:g} mm; got {width:g})")
     if p.print.layer_height > p.machine.nozzle_diameter:
         raise ProfileError(f"{source} [print] layer_height: must not exceed the nozzle "
                            f"diameter ({p.machine.nozzle_diameter:g} mm)")
@@ -300,10 +309,11 @@ def profile_from_dict(data: dict[str, Any], source: str, *, _depth: int = 0) -> 
     """
     body = data.get("process", "fdm")
     if body != "fdm":
-        raise ProfileError(f"{source} process: {body!r} is not an FDM process")
+        raise ProfileError(f"{source} process: {shown(body)} is not an FDM process")
     parent = data.get("inherits", "" if is_builtin(source) else DEFAULT_PROFILE)
     if not isinstance(parent, str):
-        raise ProfileError(f"{source} inherits: expected a profile name or file (got {parent!r})")
+        raise ProfileError(f"{source} inherits: expected a profile name or file "
+                           f"(got {shown(parent)})")
     if _depth >= MAX_INHERITS:
         raise ProfileError(f"{source} inherits: more than {MAX_INHERITS} levels (a loop?)")
     base = Profile()

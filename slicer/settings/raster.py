@@ -14,6 +14,7 @@ from slicer.settings.base import (
     read_profile_data,
     section_values,
     setting,
+    shown,
 )
 
 __all__ = ["CliSettings", "Display", "Layers", "BuildMachine", "Material", "RasterProfile", "Scan",
@@ -29,11 +30,11 @@ class BuildMachine:
     """The build area and the largest image the machine (or its software) takes."""
 
     name: str = setting("generic", "machine name shown in outputs")
-    build_x: float = setting(200.0, "build area in x, mm (msla: from the display)", above=0,
+    build_x: float = setting(200.0, "build area in x, mm (msla: from the display)", lo=10,
                              hi=2000)
-    build_y: float = setting(200.0, "build area in y, mm (msla: from the display)", above=0,
+    build_y: float = setting(200.0, "build area in y, mm (msla: from the display)", lo=10,
                              hi=2000)
-    max_z: float = setting(200.0, "build height, mm", above=0, hi=2000)
+    max_z: float = setting(200.0, "build height, mm", lo=10, hi=2000)
     max_image_px: int = setting(16384, "largest image side in pixels", lo=16, hi=65536)
 
 
@@ -52,7 +53,7 @@ class Layers:
 class Scan:
     """Laser contours and hatches for vector (CLI) output."""
 
-    beam_diameter: float = setting(0.45, "laser spot diameter, mm", above=0, hi=5)
+    beam_diameter: float = setting(0.45, "laser spot diameter, mm", lo=0.01, hi=5)
     contour_offset: float = setting(0.0, "inward offset of the contour beyond the beam radius, mm",
                                lo=-2, hi=5)
     contour: bool = setting(True, "scan a contour around each region")
@@ -61,8 +62,8 @@ class Scan:
                             hi=360)
     hatch_angle_step: float = setting(67.0, "turn of the hatch direction per layer, degrees",
                                  lo=-360, hi=360)
-    stripe_width: float = setting(0.0, "hatch in stripes this wide, mm (0: no stripes)", lo=0,
-                             hi=1000)
+    stripe_width: float = setting(0.0, "hatch in stripes this wide, mm (0: no stripes)",
+                             lo=0.1, hi=1000, zero=True)
     hatch_first: bool = setting(False, "write hatches before contours in each layer")
 
 
@@ -159,7 +160,8 @@ def profile_from_data(data: dict[str, Any], source: str) -> RasterProfile:
     """A validated profile from parsed TOML ``data`` of process ``sls`` or ``msla``."""
     process = profile_process(data, source)
     if process not in RASTER_PROCESSES:
-        raise ProfileError(f"{source} process: {process!r} is not a powder-bed or resin process")
+        raise ProfileError(f"{source} process: {shown(process)} is not a powder-bed or resin "
+                           "process")
     base = RasterProfile(process=process, source=source)
     prof = build_profile(data, source, base, _SECTIONS[process],
                          unknown=f"unknown section for process {process!r}")

@@ -28,7 +28,7 @@ def test_settings_are_frozen():
 @pytest.mark.parametrize(("data", "message"), [
     ({"print": {"perimeters": -1}}, "src [print] perimeters: must be at least 0"),
     ({"print": {"infill_density": 1.5}}, "src [print] infill_density: must be at most 1"),
-    ({"speed": {"travel": 0}}, "src [speed] travel: must be above 0"),
+    ({"speed": {"travel": 0}}, "src [speed] travel: must be at least 1"),
     ({"print": {"nope": 1}}, "src [print] nope: unknown key"),
     ({"colour": {}}, "src [colour]: unknown section"),
     ({"gcode": {"absolute_extrusion": 1}}, "expected true or false"),

@@ -29,7 +29,7 @@ def test_builtin_profiles():
     ({"process": "fdm"}, "not a powder-bed or resin process"),
     ({"process": "sls", "display": {}}, "src [display]: unknown section for process 'sls'"),
     ({"process": "sls", "scan": {"hatch": 1}}, "src [scan] hatch: unknown key"),
-    ({"process": "sls", "scan": {"beam_diameter": 0}}, "beam_diameter: must be above 0"),
+    ({"process": "sls", "scan": {"beam_diameter": 0}}, "beam_diameter: must be at least 0.01"),
     ({"process": "sls", "layers": {"pixel_pitch": 0.1}}, "at most half the hatch spacing"),
     ({"process": "msla", "machine": {"build_x": 100.0}}, "its display"),
     ({"process": "msla", "display": {"orientation": "sideways"}}, "portrait, landscape"),
