@@ -9,6 +9,8 @@ from dataclasses import dataclass, replace
 from printers.protocol import strip_comment
 
 __all__ = [
+    "MAX_COMMAND",
+    "CommandTooLong",
     "MachineState",
     "SourceLine",
     "command_word",
@@ -18,10 +20,27 @@ __all__ = [
     "words",
 ]
 
-_LAYER = re.compile(r";\s*LAYER\s*:\s*(-?\d+)", re.IGNORECASE)
+#: ``;LAYER:n`` with at most 9 digits: a longer number is no layer a printer prints.
+_LAYER = re.compile(r";\s*LAYER\s*:\s*(-?[0-9]{1,9})(?![0-9])", re.IGNORECASE)
 _ESTIMATE = re.compile(r"estimated printing time[^=]*=\s*(.+)$", re.IGNORECASE)
 _DURATION_PART = re.compile(r"(\d+(?:\.\d+)?)\s*([dhms])")
 _UNITS = {"d": 86400.0, "h": 3600.0, "m": 60.0, "s": 1.0}
+#: Longest printing time, s, an estimate comment is believed for (a year).
+MAX_ESTIMATE = 365 * 86400.0
+
+
+#: Longest command sent, characters, comment removed: Marlin's ``MAX_CMD_SIZE`` is 96 bytes,
+#: and a longer line, cut short by the firmware, fails its checksum and is resent forever.
+MAX_COMMAND = 96
+
+
+class CommandTooLong(ValueError):
+    """A command longer than :data:`MAX_COMMAND`; ``number`` is its 1-based input line."""
+
+    def __init__(self, number: int, length: int) -> None:
+        super().__init__(f"line {number}: a command of {length} characters; printers read "
+                         f"at most {MAX_COMMAND}")
+        self.number, self.length = number, length
 
 
 @dataclass(frozen=True)
@@ -53,6 +72,11 @@ def source_lines(lines: Iterable[str], first: int = 1) -> Iterator[SourceLine]:
     first : int
         Number of the first line.
 
+    Raises
+    ------
+    CommandTooLong
+        For a command of more than :data:`MAX_COMMAND` characters.
+
     Examples
     --------
     >>> [(s.command, s.number, s.layer) for s in source_lines(["M104 S200", ";LAYER:0", "G1 X1"])]
@@ -65,6 +89,8 @@ def source_lines(lines: Iterable[str], first: int = 1) -> Iterator[SourceLine]:
             if match:
                 layer = int(match.group(1))
         command = strip_comment(raw)
+        if len(command) > MAX_COMMAND:
+            raise CommandTooLong(number, len(command))
         if command:
             yield SourceLine(command, number, layer)
 
@@ -96,8 +122,8 @@ def command_word(command: str) -> str:
     'G1'
     """
     head = command.split(maxsplit=1)[0].upper() if command.strip() else ""
-    if len(head) > 1 and head[0] in "GMT" and head[1:].isdigit():
-        return head[0] + str(int(head[1:]))
+    if len(head) > 1 and head[0] in "GMT" and head[1:].isascii() and head[1:].isdigit():
+        return head[0] + (head[1:].lstrip("0") or "0")  # no int(): any number of digits
     return head
 
 
@@ -125,7 +151,8 @@ def parse_estimate(text: str) -> float | None:
     parts = _DURATION_PART.findall(match.group(1))
     if not parts:
         return None
-    return sum(float(value) * _UNITS[unit] for value, unit in parts)
+    seconds = sum(float(value) * _UNITS[unit] for value, unit in parts)
+    return seconds if seconds <= MAX_ESTIMATE else None  # garbage, not a print's time
 
 
 @dataclass(frozen=True)

@@ -56,21 +56,26 @@ def cmd_slice(args: argparse.Namespace) -> int:
         raise ModelError(f"{out}: the output folder does not exist")
     preview = Path(args.preview) if args.preview else None
     if preview is not None:
-        _check_preview(preview, args.preview_layers)
+        _check_preview(preview, args.preview_layers, args.preview_size)
     try:
         result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
                              progress=ProgressBar().stage)
     except SlicingError as exc:
         raise explain(shape, exc) from None
+    if preview is not None:  # the layers asked for exist, before anything is written
+        from slicer.cli.preview import write_previews
+        from slicer.preview.layers import extrusions_of, parse_layer_spec
+
+        drawn = [e for e in map(extrusions_of, result.toolpaths.layers) if len(e.segments)]
+        try:
+            parse_layer_spec(args.preview_layers, len(drawn))
+        except ValueError as exc:
+            raise ModelError(f"--preview-layers {args.preview_layers}: {exc}") from None
     text = result.gcode.text()
     write_atomic(out, text)
     if preview is not None:
-        from slicer.cli.preview import write_previews
-        from slicer.preview.layers import extrusions_of
-
-        drawn = [extrusions_of(plan) for plan in result.toolpaths.layers]
-        written = write_previews([e for e in drawn if len(e.segments)], preview,
-                                 args.preview_layers, args.preview_size, travel=False)
+        written = write_previews(drawn, preview, args.preview_layers, args.preview_size,
+                                 travel=False)
         print(f"{preview}: {len(written)} layer preview(s)")
     for line in result.notes:
         print(f"note: {line}", file=sys.stderr)
@@ -87,16 +92,20 @@ def cmd_slice(args: argparse.Namespace) -> int:
 _LAYER_FORMATS = (".cli", ".zip", ".sl1", ".sl1s")
 
 
-def _check_preview(folder: Path, spec: str) -> None:
-    """Refuse a bad --preview folder or layer spec before any slicing is done."""
-    from slicer.preview.layers import parse_layer_spec
+def _check_preview(folder: Path, spec: str, size: int) -> None:
+    """Refuse a bad --preview folder, layer spec or size before any slicing is done."""
+    from slicer.preview.layers import check_layer_spec, check_preview_size
 
     if folder.exists() and not folder.is_dir():
         raise ModelError(f"--preview {folder}: exists and is not a folder")
     try:
-        parse_layer_spec(spec, 1_000_000)  # the syntax now; the range once layers are known
+        check_layer_spec(spec)  # the syntax now; the range once layers are known
     except ValueError as exc:
         raise ModelError(f"--preview-layers {spec}: {exc}") from None
+    try:
+        check_preview_size(size)
+    except ValueError as exc:
+        raise ModelError(f"--preview-size {size}: {exc}") from None
 
 
 def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:

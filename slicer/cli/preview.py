@@ -6,6 +6,7 @@ import argparse
 import io
 import json
 import zipfile
+from collections.abc import Iterable
 from pathlib import Path
 
 from PIL import Image
@@ -13,14 +14,17 @@ from PIL import Image
 from slicer.cli.models import ModelError, load_model
 from slicer.cli.options import add_profile_options, echo_overrides
 from slicer.files import atomic_file
-from slicer.gcode.read import Extrusions, read_extrusions
+from slicer.gcode.read import Extrusions, GcodeReadError, read_extrusions
 from slicer.pipeline import slice_model
 from slicer.preview.layers import (
+    check_preview_size,
     contact_sheet,
     draw_bitmap,
     draw_layer,
     extrusions_of,
+    max_preview_layers,
     parse_layer_spec,
+    sheet_cell_size,
 )
 from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
@@ -56,6 +60,8 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
     sheet = out.suffix.lower() == ".png" and len(chosen) > 1
     # A contact sheet's legend covers every layer on it; a layer's own image lists its own.
     cats = sorted({c for i in chosen for c in layers[i].categories}) if sheet else None
+    if sheet:
+        size = _sheet_size(spec, len(chosen), size)
 
     def draw(i: int) -> Image.Image:
         return draw_layer(layers[i], bounds, size, travel, categories=cats)
@@ -78,6 +84,9 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
             except ValueError as exc:
                 raise ModelError(f"--layers {spec}: {exc}") from None
 
+            if out.suffix.lower() == ".png" and len(chosen) > 1:
+                size = _sheet_size(spec, len(chosen), size, legend=False)
+
             def draw(i: int) -> Image.Image:
                 entry = layers[i]
                 with Image.open(io.BytesIO(zf.read(entry["file"]))) as bmp:
@@ -87,6 +96,19 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
             return _write_set(out, chosen, draw)
     except (KeyError, ValueError, zipfile.BadZipFile) as exc:
         raise ModelError(f"{stack}: not a readable bitmap stack ({exc})") from None
+
+
+def _sheet_size(spec: str, count: int, size: int, legend: bool = True) -> int:
+    """The cell height of a contact sheet of ``count`` layers, saying so when it is smaller
+    than ``size`` to stay within the sheet's pixels."""
+    try:
+        cell = sheet_cell_size(count, size, legend)
+    except ValueError as exc:
+        raise ModelError(f"--layers {spec}: {exc}") from None
+    if cell < size:
+        print(f"note: {count} layers drawn {cell} px high (not {size}) to keep the contact "
+              "sheet within its size; a folder holds one full-size image per layer")
+    return cell
 
 
 def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignore[no-untyped-def]
@@ -111,6 +133,10 @@ def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignor
 def cmd_preview(args: argparse.Namespace) -> int:
     """Preview a model (sliced first), a G-code file or a bitmap stack."""
     src = Path(args.input)
+    try:
+        check_preview_size(args.size)
+    except ValueError as exc:
+        raise ModelError(f"--size {args.size}: {exc}") from None
     if src.suffix.lower() == ".zip":
         if not src.is_file():
             raise ModelError(f"{src}: no such bitmap stack")
@@ -121,8 +147,8 @@ def cmd_preview(args: argparse.Namespace) -> int:
     if src.suffix.lower() in GCODE_SUFFIXES:
         if not src.is_file():
             raise ModelError(f"{src}: no such G-code file")
-        text = src.read_text(encoding="utf-8", errors="replace")
-        diameter = 1.75
+        with src.open(encoding="utf-8", errors="replace") as handle:  # read line by line
+            layers = _read_gcode(src, handle, 1.75)
     else:
         profile = apply_overrides(load_profile(args.profile), args.set)
         echo_overrides(override_lines(profile, args.set))
@@ -134,11 +160,22 @@ def cmd_preview(args: argparse.Namespace) -> int:
             print(f"wrote {len(written)} image(s): {written[0]}"
                   + (" ..." if len(written) > 1 else ""))
             return 0
-        text, diameter = result.gcode.text(), profile.filament.diameter
-    written = write_previews(read_extrusions(text, diameter), Path(args.output), args.layers,
-                             args.size, args.travel)
+        layers = _read_gcode(src, result.gcode.text(), profile.filament.diameter)
+    written = write_previews(layers, Path(args.output), args.layers, args.size, args.travel)
     print(f"wrote {len(written)} image(s): {written[0]}" + (" ..." if len(written) > 1 else ""))
     return 0
+
+
+def _read_gcode(src: Path, text: str | Iterable[str], diameter: float) -> list[Extrusions]:
+    """The layers of G-code ``text`` (or its lines) from ``src``, up to the preview's cap."""
+    cap = max_preview_layers()
+    try:
+        return read_extrusions(text, diameter, max_layers=cap)
+    except GcodeReadError as exc:
+        raise ModelError(f"{src}:{exc.line}: {exc.reason}") from None
+    except ValueError:
+        raise ModelError(f"{src}: more than {cap} layers; a preview reads at most {cap} "
+                         "(FREPSLICE_PREVIEW_LAYERS=N raises it)") from None
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from printers.gcode import parse_estimate, source_lines
+from printers.gcode import MAX_COMMAND, CommandTooLong, parse_estimate, source_lines
 from printers.host.api import stream
 from printers.host.errors import FirmwareError, JobAborted, PrinterError
 from printers.host.job import PrintJob
@@ -124,6 +124,9 @@ def _gcode_source(path: Path) -> _Source:
             total = sum(1 for _ in source_lines(handle))
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except CommandTooLong as exc:  # found before the port is opened
+        raise InputError(f"{path}:{exc.number}: a command of {exc.length} characters; "
+                         f"printers read at most {MAX_COMMAND}") from None
     estimate = next((t for t in map(parse_estimate, reversed(tail.splitlines())) if t), None)
 
     def read() -> Iterator[str]:

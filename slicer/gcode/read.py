@@ -18,18 +18,38 @@ from __future__ import annotations
 import itertools
 import math
 import re
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ARC_TOLERANCE", "CATEGORY", "Extrusions", "Move", "arc_points", "iter_moves",
+__all__ = ["ARC_TOLERANCE", "CATEGORY", "MAX_ARC_CHORDS", "MAX_ARC_RADIUS", "MAX_BEAD",
+           "MAX_COORDINATE", "Extrusions", "GcodeReadError", "Move", "arc_points", "iter_moves",
            "read_extrusions", "read_moves"]
 
 _WORD = re.compile(r"([XYZEFIJR])\s*([-+]?\d*\.?\d+)")
 _FAN_WORD = re.compile(r"([PS])\s*([-+]?\d*\.?\d+)")
 #: Largest chord deviation from an arc, mm, when G2/G3 arcs are cut into segments.
 ARC_TOLERANCE = 0.01
+#: Most chords one arc is cut into (a full circle of 10 m radius needs about 2,200).
+MAX_ARC_CHORDS = 4096
+#: Arcs of a larger radius, mm, are read as straight lines (10 m: no printer is larger).
+MAX_ARC_RADIUS = 10_000.0
+#: Widths and heights, mm, beyond which an annotation is taken for garbage and ignored.
+MAX_BEAD = 20.0
+#: Coordinates, mm, beyond which a move is an error (1 km: no printer is larger).
+MAX_COORDINATE = 1e6
+#: Largest ``;LAYER:`` number read; larger ones count as unnumbered marks.
+MAX_LAYER_NUMBER = 10**9
+
+
+class GcodeReadError(ValueError):
+    """A move that no printer could make (a coordinate not finite, or beyond a kilometre);
+    ``line`` is its 1-based line number."""
+
+    def __init__(self, line: int, reason: str) -> None:
+        super().__init__(f"line {line}: {reason}")
+        self.line, self.reason = line, reason
 
 #: Move commands as written (``G01`` is ``G1``) to the code a :class:`Move` carries.
 _MOVES = {"G0": "G0", "G00": "G0", "G1": "G1", "G01": "G1", "G2": "G2", "G02": "G2",
@@ -142,13 +162,16 @@ class _Machine:
         elif low.startswith("layer:"):
             self.mark += 1
             number = _number(comment[6:], None)
-            self.layer = self.layer + 1 if number is None else int(number)
+            if number is not None and number.is_integer() and abs(number) <= MAX_LAYER_NUMBER:
+                self.layer = int(number)
+            else:
+                self.layer += 1
         elif low.startswith("type:"):
             self.feature = comment[5:].strip()
         elif low.startswith("width:"):
-            self.width = _number(comment[6:], self.width)
+            self.width = _bead(comment[6:], self.width)
         elif low.startswith("height:"):
-            self.height = _number(comment[7:], self.height)
+            self.height = _bead(comment[7:], self.height)
 
     def run(self, code: str) -> Move | None:
         """Run one command; the move it makes, if it is one."""
@@ -163,6 +186,8 @@ class _Machine:
         elif head == "G92":
             w = dict(_WORD.findall(code.upper()))
             self.e = float(w.get("E", self.e))
+            if not math.isfinite(self.e):
+                raise ValueError(f"E is not a finite number in {code.strip()[:60]!r}")
         elif head in ("M106", "M107"):
             self._fan(head, code)
         elif head in _MOVES:
@@ -183,6 +208,12 @@ class _Machine:
 
     def _move(self, code: str, text: str) -> Move:
         w = {k: float(v) for k, v in _WORD.findall(text.upper())}
+        for axis in "XYZEF":
+            limit = MAX_COORDINATE if axis in "XYZ" else math.inf
+            if axis in w and not (math.isfinite(w[axis]) and abs(w[axis]) <= limit):
+                what = ("not a finite number" if not math.isfinite(w[axis])
+                        else f"beyond {MAX_COORDINATE:g} mm")
+                raise ValueError(f"{axis} is {what} in {text.strip()[:60]!r}")
         nx, ny, nz = w.get("X", self.x), w.get("Y", self.y), w.get("Z", self.z)
         self.f = w.get("F", self.f)
         de = 0.0
@@ -201,30 +232,49 @@ class _Machine:
 
 def _number(text: str, default: float | None) -> float | None:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         return default
+    return value if math.isfinite(value) else default
 
 
-def iter_moves(text: str) -> Iterator[Move]:
+def _bead(text: str, default: float | None) -> float | None:
+    """A ``;WIDTH:`` or ``;HEIGHT:`` value, mm; one that is not in (0, MAX_BEAD] is ignored."""
+    value = _number(text, None)
+    return value if value is not None and 0 < value <= MAX_BEAD else default
+
+
+def iter_moves(text: str | Iterable[str]) -> Iterator[Move]:
     """Every G0/G1/G2/G3 move of a G-code program, in order, with its annotations.
 
-    A line's comment is read before its command. ``M82``/``M83`` set the E
-    mode, ``G92 E`` the E axis, ``M106``/``M107`` the part fan; other commands
-    move nothing here.
+    ``text`` is the program, or its lines (read lazily, e.g. an open file). A
+    line's comment is read before its command. ``M82``/``M83`` set the E mode,
+    ``G92 E`` the E axis, ``M106``/``M107`` the part fan; other commands move
+    nothing here. Annotated widths and heights outside (0, :data:`MAX_BEAD`]
+    are ignored, as are ``;LAYER:`` numbers that are not integers up to 1e9.
+
+    Raises
+    ------
+    GcodeReadError
+        For a move to a coordinate that is not finite or beyond
+        :data:`MAX_COORDINATE`, or an E or F that is not finite.
     """
     machine = _Machine()
-    for raw in text.splitlines():
+    lines = text.splitlines() if isinstance(text, str) else text
+    for number, raw in enumerate(lines, start=1):
         code, _, comment = raw.partition(";")
         comment = comment.strip()
         if comment:
             machine.note(comment)
-        move = machine.run(code)
+        try:
+            move = machine.run(code)
+        except ValueError as exc:
+            raise GcodeReadError(number, str(exc)) from None
         if move is not None:
             yield move
 
 
-def read_moves(text: str) -> list[Move]:
+def read_moves(text: str | Iterable[str]) -> list[Move]:
     """The moves of :func:`iter_moves` as a list."""
     return list(iter_moves(text))
 
@@ -255,14 +305,22 @@ class _Acc:
                           np.array(self.wid), tuple(self.cat), np.array(self.trav).reshape(-1, 4))
 
 
-def read_extrusions(text: str, filament_diameter: float = 1.75) -> list[Extrusions]:
+def read_extrusions(text: str | Iterable[str], filament_diameter: float = 1.75,
+                    max_layers: int | None = None) -> list[Extrusions]:
     """Layers of a G-code program, split at ``;LAYER_CHANGE`` / ``;LAYER:`` marks.
 
     Moves before the first mark are left out, and a mark with no move since the
     one before it (PrusaSlicer and frepslice write both per layer, Cura only
     ``LAYER:``) starts no new layer. Widths come from ``;WIDTH:`` annotations,
-    else from E and the layer height; ``;TYPE:`` values map to categories by
-    :data:`CATEGORY`.
+    else from E and the layer height (at most :data:`MAX_BEAD`); ``;TYPE:`` values
+    map to categories by :data:`CATEGORY`.
+
+    Raises
+    ------
+    GcodeReadError
+        For a move no printer could make (see :func:`iter_moves`).
+    ValueError
+        With more than ``max_layers`` layers (when given), once the one past it starts.
     """
     fil_area = math.pi * filament_diameter ** 2 / 4
     layers: list[_Acc] = []
@@ -272,6 +330,8 @@ def read_extrusions(text: str, filament_diameter: float = 1.75) -> list[Extrusio
         if move.mark != mark:
             mark = move.mark
             if cur is None or cur.seg or cur.trav:
+                if max_layers is not None and len(layers) >= max_layers:
+                    raise ValueError(f"more than {max_layers} layers")
                 cur = _Acc(len(layers))
                 layers.append(cur)
         if cur is not None:
@@ -294,7 +354,7 @@ def _add_moves(cur: _Acc, pts: list[tuple[float, float]], z: float, de: float,
         if not cur.seg:
             cur.z = z  # the height it prints at, not where the end block parks
         h = height or 0.2
-        wd = width or (de * fil_area / length / h + h * (1 - math.pi / 4))
+        wd = width or min(de * fil_area / length / h + h * (1 - math.pi / 4), MAX_BEAD)
         for seg in segs:
             cur.seg.append(seg)
             cur.wid.append(wd)
@@ -309,8 +369,9 @@ def arc_points(x: float, y: float, nx: float, ny: float, words: dict[str, float]
 
     The centre is at offset ``I``, ``J`` from the start, or found from the radius
     ``R`` (negative: the longer arc). Ending where it starts with ``I``/``J`` is a
-    full circle. Chords stay within :data:`ARC_TOLERANCE` of the arc. Without a
-    usable centre the move is a straight line, as firmware treats it.
+    full circle. Chords stay within :data:`ARC_TOLERANCE` of the arc, at most
+    :data:`MAX_ARC_CHORDS` of them. Without a usable centre (none, or more than
+    :data:`MAX_ARC_RADIUS` away) the move is a straight line, as firmware treats it.
     """
     arc = _arc(x, y, nx, ny, words, clockwise)
     if arc is None:
@@ -325,6 +386,8 @@ def _arc(x: float, y: float, nx: float, ny: float, words: dict[str, float],
         cx, cy = x + words.get("I", 0.0), y + words.get("J", 0.0)
     elif "R" in words:
         r = words["R"]
+        if not abs(r) <= MAX_ARC_RADIUS:
+            return None
         dx, dy = nx - x, ny - y
         chord = math.hypot(dx, dy)
         if chord == 0 or abs(r) < chord / 2 - 1e-9:
@@ -336,8 +399,8 @@ def _arc(x: float, y: float, nx: float, ny: float, words: dict[str, float],
         cy = (y + ny) / 2 + side * dx * off
     else:
         return None
-    if math.hypot(x - cx, y - cy) == 0:
-        return None
+    if not 0 < math.hypot(x - cx, y - cy) <= MAX_ARC_RADIUS:
+        return None  # no centre, or one so far that the arc is a straight line
     a0 = math.atan2(y - cy, x - cx)
     sweep = math.atan2(ny - cy, nx - cx) - a0
     full = math.hypot(nx - x, ny - y) < 1e-9
@@ -357,7 +420,7 @@ def _chords(x: float, y: float, nx: float, ny: float, centre: tuple[float, float
     # Sagitta r (1 - cos(step / 2)) <= tolerance; at least 4 chords per full turn.
     cos_half = max(1 - ARC_TOLERANCE / radius, -1.0)
     step = min(2 * math.acos(cos_half), math.pi / 2)
-    n = max(1, math.ceil(abs(sweep) / step))
+    n = min(max(1, math.ceil(abs(sweep) / step)), MAX_ARC_CHORDS)
     pts = [(cx + radius * math.cos(a0 + sweep * k / n), cy + radius * math.sin(a0 + sweep * k / n))
            for k in range(n)]
     pts.append((nx, ny))  # the end the firmware reaches, even if I/J were rounded

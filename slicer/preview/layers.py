@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -11,8 +13,10 @@ from PIL import Image, ImageDraw
 from slicer.gcode.read import CATEGORY, Extrusions
 from slicer.plan.toolpaths import LayerPlan
 
-__all__ = ["COLOURS", "TRAVEL", "contact_sheet", "draw_bitmap", "draw_layer", "extrusions_of",
-           "legend_rows", "parse_layer_spec"]
+__all__ = ["COLOURS", "MAX_PREVIEW_SIZE", "MAX_SHEET_PIXELS", "MIN_PREVIEW_SIZE", "TRAVEL",
+           "check_layer_spec", "check_preview_size", "contact_sheet", "draw_bitmap",
+           "draw_layer", "extrusions_of", "legend_rows", "max_preview_layers",
+           "parse_layer_spec", "sheet_cell_size"]
 
 #: Feature colours, close to what PrusaSlicer's preview uses so users recognise them.
 COLOURS: dict[str, tuple[int, int, int]] = {
@@ -34,28 +38,93 @@ BACKGROUND = (255, 255, 255)
 _LEGEND_W = 150
 
 
-def parse_layer_spec(spec: str, count: int) -> list[int]:
-    """Layer indices from ``N``, ``A,B,C``, ``A-B``, ``every:N`` or ``all``; ValueError if bad."""
+#: Layers a G-code preview reads unless ``FREPSLICE_PREVIEW_LAYERS`` says otherwise (each
+#: layer read takes about 2.5 KB; 20,000 layers of 0.05 mm are a metre tall).
+PREVIEW_LAYERS = 20_000
+#: Largest contact sheet, pixels (192 MB of RGB); beyond it the cells are drawn smaller.
+MAX_SHEET_PIXELS = 64_000_000
+#: Preview image heights, px: the margins and labels need the least, memory caps the most.
+MIN_PREVIEW_SIZE, MAX_PREVIEW_SIZE = 64, 8192
+
+_SPEC_ITEM = re.compile(r"(\d{1,12})(?:-(\d{1,12}))?")
+
+
+def max_preview_layers() -> int:
+    """The most layers a G-code preview reads: ``FREPSLICE_PREVIEW_LAYERS``, else
+    :data:`PREVIEW_LAYERS`."""
+    text = os.environ.get("FREPSLICE_PREVIEW_LAYERS", "").strip()
+    return int(text) if text.isdigit() and 0 < int(text) < 10**9 else PREVIEW_LAYERS
+
+
+def check_preview_size(size: int) -> int:
+    """``size`` (a preview's image height, px) if it is one; ValueError saying the range."""
+    if not MIN_PREVIEW_SIZE <= size <= MAX_PREVIEW_SIZE:
+        raise ValueError(f"must be {MIN_PREVIEW_SIZE}..{MAX_PREVIEW_SIZE} px (got {size})")
+    return size
+
+
+def check_layer_spec(spec: str) -> None:
+    """Check the syntax of a layer spec (see :func:`parse_layer_spec`); ValueError if bad."""
+    parse_layer_spec(spec, None)
+
+
+def parse_layer_spec(spec: str, count: int | None) -> list[int]:
+    """Layer indices from ``N``, ``A,B,C``, ``A-B``, ``every:N`` or ``all``; ValueError if bad.
+
+    Each layer is chosen once, in the order first given. Ranges are checked
+    against the ``count`` layers present before any is listed, so
+    ``0-100000000000`` is an error, not a list of 1e11 numbers; with ``count``
+    None only the syntax is checked (and ``[]`` returned).
+    """
     spec = spec.strip().lower()
+    last = "" if count is None else f" (layers 0..{count - 1})"
     if spec == "all":
-        return list(range(count))
+        return [] if count is None else list(range(count))
     if spec.startswith("every:"):
+        if not re.fullmatch(r"\d{1,12}", spec[6:].strip()):
+            raise ValueError("every:N needs a whole number N >= 1")
         step = int(spec[6:])
         if step <= 0:
             raise ValueError("every:N needs N >= 1")
-        return list(range(0, count, step))
-    out: list[int] = []
+        return [] if count is None else list(range(0, count, step))
+    out: dict[int, None] = {}
     for part in spec.split(","):
-        a, sep, b = part.partition("-")
-        lo = int(a)
-        hi = int(b) if sep else lo
+        m = _SPEC_ITEM.fullmatch(part.strip())
+        if m is None:
+            raise ValueError(f"{part.strip()[:40]!r} is not a layer N or a range A-B "
+                             "(expected N, A,B,C, A-B, every:N or all)")
+        lo = int(m.group(1))
+        hi = lo if m.group(2) is None else int(m.group(2))
         if lo > hi:
-            raise ValueError(f"range {part} runs backwards")
-        out.extend(range(lo, hi + 1))
-    bad = [i for i in out if not 0 <= i < count]
-    if bad:
-        raise ValueError(f"layer {bad[0]} does not exist (layers 0..{count - 1})")
-    return out
+            raise ValueError(f"range {part.strip()} runs backwards")
+        if count is not None:
+            if hi >= count:
+                raise ValueError(f"layer {hi if lo < count else lo} does not exist{last}")
+            out.update(dict.fromkeys(range(lo, hi + 1)))
+    return list(out)
+
+
+def sheet_cell_size(count: int, size: int, legend: bool = True) -> int:
+    """The height, px, of each of ``count`` cells of a contact sheet asked at ``size``: smaller
+    when the sheet would pass :data:`MAX_SHEET_PIXELS`; ValueError when even the smallest
+    cells would."""
+    cols = math.ceil(math.sqrt(count))
+    rows = math.ceil(count / cols)
+
+    def pixels(h: int) -> int:
+        return cols * (h + (_LEGEND_W if legend else 0)) * rows * h
+
+    if pixels(size) <= MAX_SHEET_PIXELS:
+        return size
+    if pixels(MIN_PREVIEW_SIZE) > MAX_SHEET_PIXELS:
+        raise ValueError(f"{count} layers do not fit a contact sheet of "
+                         f"{MAX_SHEET_PIXELS // 1_000_000} megapixels; choose fewer (every:N) "
+                         "or write a folder")
+    lo, hi = MIN_PREVIEW_SIZE, size
+    while lo < hi:  # the largest height that fits
+        mid = (lo + hi + 1) // 2
+        lo, hi = (mid, hi) if pixels(mid) <= MAX_SHEET_PIXELS else (lo, mid - 1)
+    return lo
 
 
 def _nice_length(span_mm: float) -> float:

@@ -11,6 +11,7 @@ from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
 from slicer.errors import SlicingError
+from slicer.preview.layers import MAX_PREVIEW_SIZE
 from slicer.preview.raymarch import first_hits, ray_box, tight_box
 from slicer.sample.extent import find_z_range, footprint
 
@@ -353,6 +354,6 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (w.strip().isdigit() and (h.strip().isdigit() or not sep)):
         raise ValueError(f"image size {text!r}: expected W or WxH in pixels, e.g. 400 or 640x480")
     width, height = int(w), int(h) if sep else int(w)
-    if not (1 <= width <= 8192 and 1 <= height <= 8192):
-        raise ValueError(f"image size {text!r} out of range 1..8192")
+    if not (1 <= width <= MAX_PREVIEW_SIZE and 1 <= height <= MAX_PREVIEW_SIZE):
+        raise ValueError(f"image size {text!r} out of range 1..{MAX_PREVIEW_SIZE}")
     return width, height

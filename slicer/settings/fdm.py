@@ -288,7 +288,19 @@ def _validate_whole(source: str, p: Profile) -> Profile:
         for name in re.findall(r"\{([^{}]*)\}", template):
             if name not in known:
                 raise ProfileError(f"{source} [gcode] {key}: unknown placeholder {{{name}}}")
+        text = re.sub(r"\{([^{}]*)\}", lambda m: str(known[m.group(1)]), template)
+        for number, line in enumerate(text.splitlines(), start=1):
+            command = " ".join(line.split(";", 1)[0].split())
+            if len(command) > MAX_GCODE_COMMAND:
+                raise ProfileError(f"{source} [gcode] {key}: line {number} is a command of "
+                                   f"{len(command)} characters; printers read at most "
+                                   f"{MAX_GCODE_COMMAND}")
     return p
+
+
+#: Longest command of the start and end G-code, characters, comment removed (Marlin's
+#: ``MAX_CMD_SIZE``; the print host refuses longer ones too).
+MAX_GCODE_COMMAND = 96
 
 
 #: The printer a profile file builds on unless it says ``inherits = "..."``.
