@@ -21,6 +21,9 @@ log = logging.getLogger("frep.mesh")
 #: Triangle z-intervals are bucketed in this many bins, so a plane only looks
 #: at the triangles of its bin instead of the whole mesh.
 BINS = 512
+#: Grid (mm) an overlay of section rings falls back to when GEOS cannot decide the exact
+#: one (slivers of 1e-30 mm): far below any printer's resolution.
+OVERLAY_GRID = 1e-6
 
 
 def cut_segments(vertices: np.ndarray, faces: np.ndarray, z: float
@@ -277,11 +280,22 @@ def rings_by_winding(rings: list[np.ndarray]) -> list[Polygon]:
         j = i
         while j < len(polys) and polys[j][1] == polys[i][1]:
             j += 1
-        group = unary_union([p for _, _, p in polys[i:j]])
-        acc = acc.union(group) if polys[i][1] else acc.difference(group)
+        acc = _overlay(acc, [p for _, _, p in polys[i:j]], add=polys[i][1])
         i = j
     out = [g for g in getattr(acc, "geoms", [acc]) if isinstance(g, Polygon) and g.area > 0]
     return [orient(p, sign=1.0) for p in out]
+
+
+def _overlay(acc: shapely.Geometry, group: list[Polygon], add: bool) -> shapely.Geometry:
+    """``acc`` united with (``add``) or less the union of ``group``; on a grid of
+    :data:`OVERLAY_GRID` if nearly degenerate rings defeat the exact overlay."""
+    try:
+        united = unary_union(group)
+        return acc.union(united) if add else acc.difference(united)
+    except shapely.errors.GEOSException:
+        united = shapely.union_all(group, grid_size=OVERLAY_GRID)
+        return (acc.union(united, grid_size=OVERLAY_GRID) if add
+                else acc.difference(united, grid_size=OVERLAY_GRID))
 
 
 def ring_crossings(rings: list[np.ndarray]) -> int:

@@ -68,6 +68,18 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
                      f"{', '.join(MESH_FORMATS)})")
 
 
+#: The longest exception message of a model file repeated in an error, characters.
+MAX_RAISED = 300
+
+
+def _one_line(text: str) -> str:
+    """``text``'s first line, cut at :data:`MAX_RAISED` characters."""
+    lines = text.strip().splitlines() or [""]
+    line = lines[0]
+    cut = len(line) > MAX_RAISED or len(lines) > 1
+    return (line[:MAX_RAISED] + " ...") if cut else line
+
+
 def _load_python(path: Path) -> Shape:
     # A Python model is the user's own program, run like a script; untrusted
     # model files belong in HyperFun, which is parsed and never executed.
@@ -76,7 +88,8 @@ def _load_python(path: Path) -> Shape:
     except SystemExit as exc:
         raise ModelError(f"{path}: the model file exited (code {exc.code})") from None
     except Exception as exc:  # the user's code may raise anything: report it in one line
-        raise ModelError(f"{path}: the model file raised {type(exc).__name__}: {exc}") from None
+        raise ModelError(f"{path}: the model file raised {type(exc).__name__}: "
+                         f"{_one_line(str(exc))}") from None
     model = namespace.get("model")
     if model is None:
         raise ModelError(f"{path}: defines no 'model' (assign a frep shape to 'model')")
