@@ -1,0 +1,1 @@
+"""Seeded fuzzing of every input through the command line: hostile files, profiles, options."""
