@@ -20,6 +20,7 @@ import pytest
 from tests.fuzz.figures import record
 from tests.fuzz.generators import GENERATORS, KINDS, cases, save
 from tests.fuzz.runner import run_cases
+from tests.helpers.paths import require_shared
 
 
 def _runs(kind: str) -> int:
@@ -32,6 +33,8 @@ SEED = int(os.environ.get("FREPSLICE_FUZZ_SEED", "1") or 1)
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_fuzz(kind: str, tmp_path: Path) -> None:
+    if kind == "hyperfun":
+        require_shared("models", "hyperfun")  # the sources it mutates
     results = run_cases(cases(kind, _runs(kind), SEED), tmp_path)
     record(results)
     bad = [r for r in results if not r.ok]
