@@ -105,8 +105,15 @@ def _hyperfun_sources() -> list[str]:
 def hyperfun(rng: random.Random, sources: list[str]) -> Case:
     """A HyperFun source mutated from the shared models (or built from nasty templates),
     rendered small, sliced coarse one time in five."""
-    if rng.random() < 0.25:
+    mode = rng.random()
+    if mode < 0.25:
         text = rng.choice(_HF_EXTRA).replace("{n}", rng.choice(NASTY_NUMBERS + ["3", "1e6"]))
+    elif mode < 0.5:  # one number changed: the source still parses, the model changes
+        text = rng.choice(sources)
+        spots = [k for k, c in enumerate(text) if c.isdigit()]
+        if spots:
+            k = rng.choice(spots)
+            text = text[:k] + _number(rng, 5.0) + text[k + 1:]
     else:
         text = _mutate(rng, rng.choice(sources), _HF_ALPHABET)
     extra: tuple[str, ...] = ()
@@ -316,6 +323,17 @@ def gcode_print(rng: random.Random) -> Case:
                 {"t.gcode": _gcode_text(rng).encode("utf-8", "surrogatepass")})
 
 
+#: Where :func:`gcode_sim` cases print: the test serves a simulated printer there.
+SIM_PORT = "ttySIM"
+
+
+def gcode_sim(rng: random.Random) -> Case:
+    """A G-code program streamed to the simulated printer (``frepslice simulate``), served
+    at ``SIM_PORT`` in the case's folder by the test."""
+    return Case("gcode-sim", "hostile G-code", ("print", "t.gcode", "--port", SIM_PORT),
+                {"t.gcode": _gcode_text(rng).encode("utf-8", "surrogatepass")})
+
+
 # -- Python models ----------------------------------------------------------------------
 _PY_SHAPES = ["frep.sphere({n})", "frep.box(({n}, {n}, {n}))", "frep.cylinder({n}, {n})",
               "frep.torus({n}, {n})", "frep.cone({n}, {n})",
@@ -358,7 +376,7 @@ _keys = _cached(_profile_keys)
 
 #: Each kind's generator of one case from a random source, and its default run count.
 GENERATORS: dict[str, tuple[Callable[[random.Random], Case], int]] = {
-    "hyperfun": (lambda rng: hyperfun(rng, _sources()), 60),  # type: ignore[arg-type]
+    "hyperfun": (lambda rng: hyperfun(rng, _sources()), 40),  # type: ignore[arg-type]
     "profile": (lambda rng: profile(rng, _keys()), 50),  # type: ignore[arg-type]
     "set": (lambda rng: set_values(rng, _keys()), 50),  # type: ignore[arg-type]
     "mesh": (mesh, 30),
