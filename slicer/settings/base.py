@@ -49,7 +49,10 @@ SHOWN_CHARS = 60
 def shown(value: Any) -> str:
     """``repr(value)`` for an error message, cut short past :data:`SHOWN_CHARS` characters."""
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** SHOWN_CHARS:
-        return f"an integer of {len(str(abs(value)))} digits"
+        try:
+            return f"an integer of {len(str(abs(value)))} digits"
+        except ValueError:  # past Python's conversion limit
+            return f"an integer of more than {_MAX_DIGITS} digits"
     text = repr(value)
     if len(text) > SHOWN_CHARS:
         return f"{text[:SHOWN_CHARS - 20]}... ({len(text)} characters)"
