@@ -72,8 +72,10 @@ CASES: dict[tuple[str, str], str | None] = {
     ("python/raises_long_message.py", "python"):
         r"raises_long_message.py: the model file raised ValueError: x{300} \.\.\.$",
 }
-#: Found by the fuzzer and not fixed yet: a GEOS overlay of the regions of crossing shells
-#: fails in the planner's skin areas (slicer/plan/planner.py).
+#: Found by the fuzzer and not fixed yet: two layers' regions touch at a vertex, so their
+#: intersection in the planner's skin areas (slicer/plan/planner.py) is a collection of
+#: polygons and a point, and intersecting that with the empty region beyond the stack
+#: fails in GEOS ("Unable to determine overlay result geometry dimension").
 KNOWN: dict[tuple[str, str], str | None] = {("mesh/crossing_shells.stl", "mesh"): None}
 ENV = {"gcode/many_layers.gcode": {"FREPSLICE_PREVIEW_LAYERS": "20"}}
 
@@ -112,7 +114,7 @@ def test_regression(key: tuple[str, str], outcomes: dict) -> None:
     _check(outcomes[key], CASES[key])
 
 
-@pytest.mark.xfail(strict=True, reason="GEOS overlay fails in the planner's skin areas")
+@pytest.mark.xfail(strict=True, reason="skin areas intersect a polygon-and-point collection")
 @pytest.mark.parametrize("key", list(KNOWN), ids=lambda k: f"{k[0]}-{k[1]}")
 def test_known_failure(key: tuple[str, str], outcomes: dict) -> None:
     _check(outcomes[key], KNOWN[key])
