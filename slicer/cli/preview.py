@@ -25,6 +25,7 @@ from slicer.preview.layers import (
     max_preview_layers,
     parse_layer_spec,
     sheet_cell_size,
+    stack_layers,
 )
 from slicer.settings.fdm import apply_overrides, load_profile, override_lines
 
@@ -73,12 +74,7 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
     """Draw layers of a bitmap stack (a .zip with ``manifest.json``) to ``out``."""
     try:
         with zipfile.ZipFile(stack) as zf:
-            manifest = json.loads(zf.read("manifest.json"))
-            if manifest.get("format") != "frepslice-bitmap-stack":
-                raise ModelError(f"{stack}: not a bitmap stack (manifest format "
-                                 f"{manifest.get('format')!r})")
-            layers = manifest["layers"]
-            pitch = float(manifest["pixel_pitch_mm"])
+            pitch, layers = stack_layers(json.loads(zf.read("manifest.json")))
             try:
                 chosen = parse_layer_spec(spec, len(layers))
             except ValueError as exc:
@@ -88,14 +84,16 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
                 size = _sheet_size(spec, len(chosen), size, legend=False)
 
             def draw(i: int) -> Image.Image:
-                entry = layers[i]
-                with Image.open(io.BytesIO(zf.read(entry["file"]))) as bmp:
-                    return draw_bitmap(bmp, pitch, int(entry["index"]), float(entry["z_mm"]),
-                                       size)
+                name, index, z = layers[i]
+                try:
+                    with Image.open(io.BytesIO(zf.read(name))) as bmp:
+                        return draw_bitmap(bmp, pitch, index, z, size)
+                except (OSError, Image.DecompressionBombError):  # not an image, or a bomb
+                    raise ValueError(f"{name[:60]}: not a readable image") from None
 
             return _write_set(out, chosen, draw)
     except (KeyError, ValueError, zipfile.BadZipFile) as exc:
-        raise ModelError(f"{stack}: not a readable bitmap stack ({exc})") from None
+        raise ModelError(f"{stack}: not a readable bitmap stack ({str(exc)[:200]})") from None
 
 
 def _sheet_size(spec: str, count: int, size: int, legend: bool = True) -> int:

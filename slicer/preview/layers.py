@@ -16,7 +16,7 @@ from slicer.plan.toolpaths import LayerPlan
 __all__ = ["COLOURS", "MAX_PREVIEW_SIZE", "MAX_SHEET_PIXELS", "MIN_PREVIEW_SIZE", "TRAVEL",
            "check_layer_spec", "check_preview_size", "contact_sheet", "draw_bitmap",
            "draw_layer", "extrusions_of", "legend_rows", "max_preview_layers",
-           "parse_layer_spec", "sheet_cell_size"]
+           "parse_layer_spec", "sheet_cell_size", "stack_layers"]
 
 #: Feature colours, close to what PrusaSlicer's preview uses so users recognise them.
 COLOURS: dict[str, tuple[int, int, int]] = {
@@ -125,6 +125,36 @@ def sheet_cell_size(count: int, size: int, legend: bool = True) -> int:
         mid = (lo + hi + 1) // 2
         lo, hi = (mid, hi) if pixels(mid) <= MAX_SHEET_PIXELS else (lo, mid - 1)
     return lo
+
+
+#: Largest pixel pitch of a bitmap stack a preview believes, mm.
+MAX_STACK_PITCH = 10.0
+
+
+def stack_layers(manifest: object) -> tuple[float, list[tuple[str, int, float]]]:
+    """The pixel pitch (mm) and the layers, ``(file, index, z_mm)``, of a bitmap stack's
+    parsed ``manifest.json``; ValueError saying what is wrong with it."""
+    if not isinstance(manifest, dict) or manifest.get("format") != "frepslice-bitmap-stack":
+        got = manifest.get("format") if isinstance(manifest, dict) else type(manifest).__name__
+        raise ValueError(f"manifest format {str(got)[:40]!r}, not frepslice-bitmap-stack")
+    pitch = manifest.get("pixel_pitch_mm")
+    if isinstance(pitch, bool) or not isinstance(pitch, int | float) or \
+            not 0 < pitch <= MAX_STACK_PITCH:
+        raise ValueError(f"pixel_pitch_mm must be a number in (0, {MAX_STACK_PITCH:g}] mm "
+                         f"(got {str(pitch)[:40]})")
+    entries = manifest.get("layers")
+    if not isinstance(entries, list):
+        raise ValueError("layers must be a list")
+    out = []
+    for k, e in enumerate(entries):
+        ok = isinstance(e, dict) and isinstance(e.get("file"), str) and \
+            isinstance(e.get("index"), int) and not isinstance(e.get("index"), bool) and \
+            abs(e["index"]) < 10**9 and isinstance(e.get("z_mm"), int | float) and \
+            not isinstance(e.get("z_mm"), bool) and math.isfinite(e["z_mm"])
+        if not ok:
+            raise ValueError(f"layer {k} must have a file, an integer index and a finite z_mm")
+        out.append((e["file"], int(e["index"]), float(e["z_mm"])))
+    return float(pitch), out
 
 
 def _nice_length(span_mm: float) -> float:

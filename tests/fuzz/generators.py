@@ -323,6 +323,40 @@ def gcode_print(rng: random.Random) -> Case:
                 {"t.gcode": _gcode_text(rng).encode("utf-8", "surrogatepass")})
 
 
+def bitmap_preview(rng: random.Random) -> Case:
+    """A bitmap stack (a zip of PNG layers and ``manifest.json``) with its manifest and
+    images corrupted, previewed small."""
+    import json
+
+    from PIL import Image
+
+    image = io.BytesIO()
+    Image.new("1", (rng.choice([1, 8, 40]), rng.choice([1, 8, 40])), 1).save(image, "PNG")
+    entries = [{"index": i, "file": f"layers/{i:05d}.png", "z_mm": 0.1 * (i + 1)}
+               for i in range(rng.randint(1, 4))]
+    manifest: dict = {"format": "frepslice-bitmap-stack", "pixel_pitch_mm": 0.05,
+                      "layers": entries}
+    for _ in range(rng.choice([0, 0, 1, 1, 2, 3])):
+        key = rng.choice(["format", "pixel_pitch_mm", "layers", "index", "file", "z_mm"])
+        value = rng.choice([None, 0, -1, 1e300, "nan", [], {}, "x", 10 ** 30, True, [1]])
+        if key in ("index", "file", "z_mm") and entries:
+            rng.choice(entries)[key] = value
+        else:
+            manifest[key] = value
+    text = json.dumps(manifest)
+    if rng.random() < 0.2:
+        text = _mutate(rng, text, ["{", "}", "[", "]", '"', ",", ":", "NaN", "1e999"])
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("manifest.json", text)
+        names = {e["file"] for e in entries if isinstance(e.get("file"), str)}
+        for name in sorted(names)[:rng.choice([0, 1, 4, 4, 4])]:
+            zf.writestr(name, image.getvalue() if rng.random() < 0.9 else b"\x89PNG garbage")
+    args = ("preview", "s.zip", "-o", "out.png", "--size", "64", "--layers",
+            rng.choice(["all", "0", "0-3", "every:2"]))
+    return Case("bitmap-preview", "corrupted stack", args, {"s.zip": buf.getvalue()})
+
+
 #: Where :func:`gcode_sim` cases print: the test serves a simulated printer there.
 SIM_PORT = "ttySIM"
 
@@ -382,6 +416,7 @@ GENERATORS: dict[str, tuple[Callable[[random.Random], Case], int]] = {
     "mesh": (mesh, 30),
     "gcode-preview": (gcode_preview, 50),
     "gcode-print": (gcode_print, 30),
+    "bitmap-preview": (bitmap_preview, 30),
     "python": (python_model, 20),
 }
 KINDS = tuple(GENERATORS)

@@ -69,6 +69,16 @@ CASES: dict[tuple[str, str], str | None] = {
         r"many_layers.gcode: more than 20 layers; a preview reads at most 20 "
         r"\(FREPSLICE_PREVIEW_LAYERS=N raises it\)",
     ("mesh/overlay_sliver.stl", "mesh"): None,
+    ("stack/layers_int.zip", "preview"): r"layers_int.zip: not a readable bitmap stack "
+                                          r"\(layers must be a list\)",
+    ("stack/pitch_zero.zip", "preview"): r"pitch_zero.zip: not a readable bitmap stack "
+                                          r"\(pixel_pitch_mm must be a number in \(0, 10\] mm",
+    ("stack/pitch_list.zip", "preview"): r"pitch_list.zip: .*pixel_pitch_mm must be a number",
+    ("stack/entry_str.zip", "preview"): r"entry_str.zip: .*layer 0 must have a file, an "
+                                         r"integer index and a finite z_mm",
+    ("stack/manifest_list.zip", "preview"): r"manifest_list.zip: .*manifest format 'list', "
+                                             r"not frepslice-bitmap-stack",
+    ("stack/not_png.zip", "preview"): r"not_png.zip: .*manifest.json: not a readable image",
     ("python/raises_long_message.py", "python"):
         r"raises_long_message.py: the model file raised ValueError: x{300} \.\.\.$",
 }

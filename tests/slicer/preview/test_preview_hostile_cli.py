@@ -107,3 +107,25 @@ def test_contact_sheet_cells_shrink_to_the_pixel_cap() -> None:
     assert 64 <= cell < 800
     with pytest.raises(ValueError, match="do not fit a contact sheet"):
         sheet_cell_size(MAX_SHEET_PIXELS // 1000, 800)
+
+
+@pytest.mark.parametrize(("manifest", "message"), [
+    ([1, 2], "manifest format 'list', not frepslice-bitmap-stack"),
+    ({"format": "frepslice-bitmap-stack", "pixel_pitch_mm": 0, "layers": []},
+     "pixel_pitch_mm must be a number in (0, 10] mm (got 0)"),
+    ({"format": "frepslice-bitmap-stack", "pixel_pitch_mm": float("nan"), "layers": []},
+     "pixel_pitch_mm must be a number"),
+    ({"format": "frepslice-bitmap-stack", "pixel_pitch_mm": 0.05, "layers": 5},
+     "layers must be a list"),
+    ({"format": "frepslice-bitmap-stack", "pixel_pitch_mm": 0.05,
+      "layers": [{"file": "a.png", "index": 10 ** 30, "z_mm": 0.1}]}, "layer 0 must have"),
+])
+def test_bitmap_stack_manifests_are_checked(manifest: object, message: str) -> None:
+    from slicer.preview.layers import stack_layers
+
+    with pytest.raises(ValueError) as err:
+        stack_layers(manifest)
+    assert message in str(err.value)
+    good = {"format": "frepslice-bitmap-stack", "pixel_pitch_mm": 0.05,
+            "layers": [{"file": "a.png", "index": 0, "z_mm": 0.1}]}
+    assert stack_layers(good) == (0.05, [("a.png", 0, 0.1)])
