@@ -7,7 +7,8 @@ an overrun of 2 GiB. ``FREPSLICE_FUZZ_RUNS=N`` runs N cases of each kind
 instead of the defaults (a few hundred in all), ``FREPSLICE_FUZZ_SEED=S``
 another seed; a failing case is written to ``FREPSLICE_FUZZ_SAVE`` (default: the
 test's temporary folder) with its command, to become a file under
-``tests/regressions/``. ``python -m tests.fuzz`` runs the same outside pytest.
+``tests/regressions/``. ``python -m tests.fuzz [RUNS] [SEED] [KIND ...]`` runs the
+same kinds outside pytest (all but the prints to the simulator).
 """
 
 from __future__ import annotations
