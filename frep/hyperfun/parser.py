@@ -72,7 +72,8 @@ class _Parser:
 
     def error(self, message: str, tok: Token | None = None) -> HyperFunSyntaxError:
         t = tok or self.tok
-        found = "end of file" if t.kind is Tok.EOF else repr(t.text)
+        found = "end of file" if t.kind is Tok.EOF else repr(t.text) if len(t.text) <= 40 \
+            else f"{t.text[:30]!r}... ({len(t.text)} characters)"
         return HyperFunSyntaxError(f"{message} (found {found})", self.path, t.line, t.col)
 
     def expect(self, text: str, message: str) -> Token:

@@ -53,10 +53,13 @@ def read_stl(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def _read_ascii(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
     verts: list[tuple[float, float, float]] = []
-    in_facet, line_no, facets = False, 0, 0
+    in_facet, line_no, facets, start = False, 0, 0, 0
     for line_no, line in enumerate(text.splitlines(), 1):
         word = line.split(None, 1)[0].lower() if line.strip() else ""
         if word == "facet":
+            if in_facet and len(verts) > start:  # those vertices would join no triangle
+                raise StlError(f"{name}:{line_no}: a facet starts inside facet {facets + 1}, "
+                               f"after {len(verts) - start} of its vertices")
             in_facet, start = True, len(verts)
         elif word == "vertex":
             m = _VERTEX.match(line)

@@ -119,12 +119,13 @@ def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
 
 def parse_floats(text: str, count: int | None, what: str) -> Sequence[float]:
     """Comma-separated numbers, ``count`` of them if given; ModelError otherwise."""
+    shown = repr(text) if len(text) <= 80 else f"{text[:60]!r}... ({len(text)} characters)"
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise ModelError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+        raise ModelError(f"{what}: expected comma-separated numbers, got {shown}") from None
     if not all(math.isfinite(v) for v in values):
-        raise ModelError(f"{what}: expected finite numbers, got {text!r}")
+        raise ModelError(f"{what}: expected finite numbers, got {shown}")
     if count is not None and len(values) != count:
         raise ModelError(f"{what}: expected {count} numbers, got {len(values)}")
     return values

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.fuzz.generators import COARSE, SMALL_MODEL
+from tests.fuzz.mutate import COARSE, RENDER, SMALL_MODEL
 from tests.fuzz.runner import Case, Outcome, run_cases
 
 FUZZ = Path(__file__).resolve().parent.parent / "regressions" / "fuzz"
@@ -26,6 +26,7 @@ COMMANDS = {
     "print": ("print", "{file}", "--port", "/dev/ttyFUZZ-none"),
     "mesh": ("slice", "{file}", "-o", "out.gcode", *COARSE),
     "python": ("slice", "{file}", "-o", "out.gcode", *COARSE),
+    "hyperfun": ("render", "{file}", "-o", "out.png", *RENDER),
 }
 NO_PORT = r"port /dev/ttyFUZZ-none not found"
 
@@ -69,6 +70,10 @@ CASES: dict[tuple[str, str], str | None] = {
         r"many_layers.gcode: more than 20 layers; a preview reads at most 20 "
         r"\(FREPSLICE_PREVIEW_LAYERS=N raises it\)",
     ("mesh/overlay_sliver.stl", "mesh"): None,
+    ("mesh/facet_in_facet.stl", "mesh"):
+        r"facet_in_facet.stl:24: a facet starts inside facet 3, after 2 of its vertices",
+    ("hyperfun/long_token.hf", "hyperfun"):
+        r"long_token.hf:4:1: Right bracket expected \(found '9{30}'\.\.\. \(2544 characters\)\)$",
     ("stack/layers_int.zip", "preview"): r"layers_int.zip: not a readable bitmap stack "
                                           r"\(layers must be a list\)",
     ("stack/pitch_zero.zip", "preview"): r"pitch_zero.zip: not a readable bitmap stack "
@@ -86,7 +91,8 @@ CASES: dict[tuple[str, str], str | None] = {
 #: intersection in the planner's skin areas (slicer/plan/planner.py) is a collection of
 #: polygons and a point, and intersecting that with the empty region beyond the stack
 #: fails in GEOS ("Unable to determine overlay result geometry dimension").
-KNOWN: dict[tuple[str, str], str | None] = {("mesh/crossing_shells.stl", "mesh"): None}
+KNOWN: dict[tuple[str, str], str | None] = {("mesh/crossing_shells.stl", "mesh"): None,
+                                            ("mesh/touching_regions.stl", "mesh"): None}
 ENV = {"gcode/many_layers.gcode": {"FREPSLICE_PREVIEW_LAYERS": "20"}}
 
 
@@ -133,3 +139,11 @@ def test_known_failure(key: tuple[str, str], outcomes: dict) -> None:
 def test_every_file_is_run() -> None:
     files = {str(p.relative_to(FUZZ)) for p in FUZZ.rglob("*") if p.is_file()}
     assert files == {name for name, _ in [*CASES, *KNOWN]}
+
+
+def test_long_parameters_are_cut_short_in_errors() -> None:
+    from slicer.cli.models import ModelError, parse_floats
+
+    with pytest.raises(ModelError) as err:
+        parse_floats("1,2," + "9" * 5000, None, "--param")
+    assert str(err.value).endswith("... (5004 characters)") and len(str(err.value)) < 150
