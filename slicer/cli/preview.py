@@ -8,26 +8,16 @@ import json
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
-
-from PIL import Image
+from typing import TYPE_CHECKING
 
 from slicer.cli.models import ModelError, load_model
 from slicer.cli.options import add_profile_options, echo_overrides
 from slicer.files import atomic_file
-from slicer.gcode.read import Extrusions, GcodeReadError, read_extrusions
-from slicer.pipeline import slice_model
-from slicer.preview.layers import (
-    check_preview_size,
-    contact_sheet,
-    draw_bitmap,
-    draw_layer,
-    extrusions_of,
-    max_preview_layers,
-    parse_layer_spec,
-    sheet_cell_size,
-    stack_layers,
-)
-from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
+if TYPE_CHECKING:  # drawing and slicing are imported by the functions that do them
+    from PIL import Image
+
+    from slicer.gcode.read import Extrusions
 
 __all__ = ["add_commands", "write_previews"]
 
@@ -51,6 +41,8 @@ def save_png(img: Image.Image, path: Path) -> None:
 def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
                    travel: bool) -> list[Path]:
     """Draw the layers chosen by ``spec`` to ``out`` (a PNG file, or a folder of PNGs)."""
+    from slicer.preview.layers import draw_layer, parse_layer_spec
+
     if not layers:
         raise ModelError("no extrusions found to preview")
     try:
@@ -72,6 +64,10 @@ def write_previews(layers: list[Extrusions], out: Path, spec: str, size: int,
 
 def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[Path]:
     """Draw layers of a bitmap stack (a .zip with ``manifest.json``) to ``out``."""
+    from PIL import Image
+
+    from slicer.preview.layers import draw_bitmap, parse_layer_spec, stack_layers
+
     try:
         with zipfile.ZipFile(stack) as zf:
             pitch, layers = stack_layers(json.loads(zf.read("manifest.json")))
@@ -93,12 +89,14 @@ def write_bitmap_previews(stack: Path, out: Path, spec: str, size: int) -> list[
 
             return _write_set(out, chosen, draw)
     except (KeyError, ValueError, zipfile.BadZipFile) as exc:
-        raise ModelError(f"{stack}: not a readable bitmap stack ({str(exc)[:200]})") from None
+        raise ModelError(f"{stack}: not a readable bitmap stack ({exc})") from None
 
 
 def _sheet_size(spec: str, count: int, size: int, legend: bool = True) -> int:
     """The cell height of a contact sheet of ``count`` layers, saying so when it is smaller
     than ``size`` to stay within the sheet's pixels."""
+    from slicer.preview.layers import sheet_cell_size
+
     try:
         cell = sheet_cell_size(count, size, legend)
     except ValueError as exc:
@@ -110,6 +108,8 @@ def _sheet_size(spec: str, count: int, size: int, legend: bool = True) -> int:
 
 
 def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignore[no-untyped-def]
+    from slicer.preview.layers import contact_sheet
+
     if out.suffix and out.suffix.lower() != ".png" and not out.is_dir():
         raise ModelError(f"{out}: previews are PNG images; name a .png file, or a folder "
                          "(without a suffix) for one image per layer")
@@ -130,6 +130,10 @@ def _write_set(out: Path, chosen: list[int], draw) -> list[Path]:  # type: ignor
 
 def cmd_preview(args: argparse.Namespace) -> int:
     """Preview a model (sliced first), a G-code file or a bitmap stack."""
+    from slicer.pipeline import slice_model
+    from slicer.preview.layers import check_preview_size, extrusions_of
+    from slicer.settings.fdm import apply_overrides, load_profile, override_lines
+
     src = Path(args.input)
     try:
         check_preview_size(args.size)
@@ -166,6 +170,9 @@ def cmd_preview(args: argparse.Namespace) -> int:
 
 def _read_gcode(src: Path, text: str | Iterable[str], diameter: float) -> list[Extrusions]:
     """The layers of G-code ``text`` (or its lines) from ``src``, up to the preview's cap."""
+    from slicer.gcode.read import GcodeReadError, read_extrusions
+    from slicer.preview.layers import max_preview_layers
+
     cap = max_preview_layers()
     try:
         return read_extrusions(text, diameter, max_layers=cap)
