@@ -71,6 +71,18 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
                      f"{', '.join(MESH_FORMATS)})")
 
 
+#: The longest exception message of a model file repeated in an error, characters.
+MAX_RAISED = 300
+
+
+def _one_line(text: str) -> str:
+    """``text``'s first line, cut at :data:`MAX_RAISED` characters."""
+    lines = text.strip().splitlines() or [""]
+    line = lines[0]
+    cut = len(line) > MAX_RAISED or len(lines) > 1
+    return (line[:MAX_RAISED] + " ...") if cut else line
+
+
 def _load_python(path: Path) -> Shape:
     from frep.shape import Shape
 
@@ -81,7 +93,8 @@ def _load_python(path: Path) -> Shape:
     except SystemExit as exc:
         raise ModelError(f"{path}: the model file exited (code {exc.code})") from None
     except Exception as exc:  # the user's code may raise anything: report it in one line
-        raise ModelError(f"{path}: the model file raised {type(exc).__name__}: {exc}") from None
+        raise ModelError(f"{path}: the model file raised {type(exc).__name__}: "
+                         f"{_one_line(str(exc))}") from None
     model = namespace.get("model")
     if model is None:
         raise ModelError(f"{path}: defines no 'model' (assign a frep shape to 'model')")
@@ -112,12 +125,13 @@ def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
 
 def parse_floats(text: str, count: int | None, what: str) -> Sequence[float]:
     """Comma-separated numbers, ``count`` of them if given; ModelError otherwise."""
+    shown = repr(text) if len(text) <= 80 else f"{text[:60]!r}... ({len(text)} characters)"
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise ModelError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+        raise ModelError(f"{what}: expected comma-separated numbers, got {shown}") from None
     if not all(math.isfinite(v) for v in values):
-        raise ModelError(f"{what}: expected finite numbers, got {text!r}")
+        raise ModelError(f"{what}: expected finite numbers, got {shown}")
     if count is not None and len(values) != count:
         raise ModelError(f"{what}: expected {count} numbers, got {len(values)}")
     return values

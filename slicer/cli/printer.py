@@ -123,7 +123,7 @@ class _Source:
 
 
 def _gcode_source(path: Path) -> _Source:
-    from printers.gcode import parse_estimate, source_lines
+    from printers.gcode import MAX_COMMAND, CommandTooLong, parse_estimate, source_lines
 
     try:
         with path.open("rb") as handle:
@@ -134,6 +134,9 @@ def _gcode_source(path: Path) -> _Source:
             total = sum(1 for _ in source_lines(handle))
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except CommandTooLong as exc:  # found before the port is opened
+        raise InputError(f"{path}:{exc.number}: a command of {exc.length} characters; "
+                         f"printers read at most {MAX_COMMAND}") from None
     estimate = next((t for t in map(parse_estimate, reversed(tail.splitlines())) if t), None)
 
     def read() -> Iterator[str]:
