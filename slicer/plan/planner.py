@@ -48,6 +48,15 @@ def _union(polys: Sequence[BaseGeometry]) -> BaseGeometry:
     return shapely.union_all(list(polys)) if polys else _EMPTY
 
 
+def _areal(geom: BaseGeometry) -> BaseGeometry:
+    """The polygons of ``geom`` alone: regions that touch at a vertex or along an edge
+    intersect in points and lines too, which further overlays cannot always place."""
+    if isinstance(geom, Polygon | MultiPolygon):
+        return geom
+    parts = polygons_of(geom)
+    return MultiPolygon(parts) if len(parts) > 1 else (parts[0] if parts else _EMPTY)
+
+
 def skin_areas(regions: list[BaseGeometry], i: int, top: int,
                bottom: int) -> tuple[BaseGeometry, BaseGeometry]:
     """Areas of layer ``i`` that must be solid: (exposed to the top, solid in all).
@@ -64,13 +73,13 @@ def skin_areas(regions: list[BaseGeometry], i: int, top: int,
         for k in ks:
             if k < 0 or k >= n:
                 return _EMPTY
-            acc = acc.intersection(regions[k])
+            acc = _areal(acc.intersection(regions[k]))
         return acc
 
     above = covered(range(i + 1, i + 1 + top)) if top else here
     below = covered(range(i - bottom, i)) if bottom else here
-    solid = here.difference(above.intersection(below))
-    exposed = here.difference(regions[i + 1]) if i + 1 < n else here
+    solid = _areal(here.difference(_areal(above.intersection(below))))
+    exposed = _areal(here.difference(regions[i + 1])) if i + 1 < n else here
     return exposed.intersection(solid) if top else _EMPTY, solid
 
 

@@ -87,12 +87,11 @@ CASES: dict[tuple[str, str], str | None] = {
     ("python/raises_long_message.py", "python"):
         r"raises_long_message.py: the model file raised ValueError: x{300} \.\.\.$",
 }
-#: Found by the fuzzer and not fixed yet: two layers' regions touch at a vertex, so their
-#: intersection in the planner's skin areas (slicer/plan/planner.py) is a collection of
-#: polygons and a point, and intersecting that with the empty region beyond the stack
-#: fails in GEOS ("Unable to determine overlay result geometry dimension").
-KNOWN: dict[tuple[str, str], str | None] = {("mesh/crossing_shells.stl", "mesh"): None,
-                                            ("mesh/touching_regions.stl", "mesh"): None}
+# Two layers' regions that touch at a vertex intersect in polygons and a point, which the
+# planner's skin areas once passed on to GEOS ("Unable to determine overlay result geometry
+# dimension"); both now slice.
+CASES[("mesh/crossing_shells.stl", "mesh")] = None
+CASES[("mesh/touching_regions.stl", "mesh")] = None
 ENV = {"gcode/many_layers.gcode": {"FREPSLICE_PREVIEW_LAYERS": "20"}}
 
 
@@ -109,7 +108,7 @@ def _case(name: str, command: str) -> Case:
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict:
     """Every case, two at a time, each through ``python -m slicer`` of its own."""
-    keys = [*CASES, *KNOWN]
+    keys = list(CASES)
     results = run_cases([_case(*k) for k in keys], tmp_path_factory.mktemp("regressions"),
                         exec_each=True)
     return dict(zip(keys, results, strict=True))
@@ -130,15 +129,9 @@ def test_regression(key: tuple[str, str], outcomes: dict) -> None:
     _check(outcomes[key], CASES[key])
 
 
-@pytest.mark.xfail(strict=True, reason="skin areas intersect a polygon-and-point collection")
-@pytest.mark.parametrize("key", list(KNOWN), ids=lambda k: f"{k[0]}-{k[1]}")
-def test_known_failure(key: tuple[str, str], outcomes: dict) -> None:
-    _check(outcomes[key], KNOWN[key])
-
-
 def test_every_file_is_run() -> None:
     files = {str(p.relative_to(FUZZ)) for p in FUZZ.rglob("*") if p.is_file()}
-    assert files == {name for name, _ in [*CASES, *KNOWN]}
+    assert files == {name for name, _ in CASES}
 
 
 def test_long_parameters_are_cut_short_in_errors() -> None:
