@@ -117,8 +117,8 @@ class Firmware(SerialInput):
         self.serving: int | None = None  # line number of the command being run
         self.last_n = 0
         self.planner = Planner(m)
-        self.hotend = Heater(m.hotend_rate, m)
-        self.bed = Heater(m.bed_rate, m)
+        self.hotend = Heater(m.hotend_rate, m, m.hotend_max)
+        self.bed = Heater(m.bed_rate, m, m.bed_max)
         self.position = [0.0, 0.0, 0.0, 0.0]
         self.feedrate = 1500.0
         self.feed_factor = 1.0

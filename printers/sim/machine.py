@@ -32,6 +32,9 @@ class MachineSettings:
         Degrees per second of heating (hot end, bed) and of cooling.
     homing_time : float
         Seconds one G28 takes.
+    hotend_max, bed_max : float
+        Highest target, degrees C: higher ones are held there, as Marlin limits a
+        target to its MAXTEMP less the overshoot margin.
     """
 
     time_scale: float = 1.0
@@ -45,6 +48,8 @@ class MachineSettings:
     cool_rate: float = 1.5
     homing_time: float = 3.0
     ambient: float = 21.0
+    hotend_max: float = 285.0
+    bed_max: float = 120.0
 
 
 def _trapezoid_time(distance: float, v_in: float, v_max: float, v_out: float, accel: float) -> float:
@@ -126,8 +131,9 @@ class Planner:
 class Heater:
     """A heater that moves linearly towards its target."""
 
-    def __init__(self, rate: float, settings: MachineSettings) -> None:
+    def __init__(self, rate: float, settings: MachineSettings, maximum: float) -> None:
         self._rate = rate * settings.time_scale
+        self._max = maximum
         self._cool = settings.cool_rate * settings.time_scale
         self._ambient = settings.ambient
         self.current = settings.ambient
@@ -145,9 +151,10 @@ class Heater:
             self.current = max(goal, self.current - self._cool * dt)
 
     def set_target(self, now: float, target: float) -> None:
-        """Set a new target (0 = off) at ``now``."""
+        """Set a new target (0 = off) at ``now``, held to the heater's maximum (a target
+        that is not a number turns the heater off)."""
         self.update(now)
-        self.target = max(target, 0.0)
+        self.target = min(max(target, 0.0), self._max) if math.isfinite(target) else 0.0
 
     def reached(self) -> bool:
         """Return True once within a degree of the target (heating) or below it (cooling)."""
