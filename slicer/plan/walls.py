@@ -49,6 +49,14 @@ def _shared_edges(c: np.ndarray) -> np.ndarray:
     return (counts[inv] > 1).reshape(-1, 3)
 
 
+def _medians(values: np.ndarray, group: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """The median of ``values`` (n,) in each run of equal ``group`` (n,, ascending) that
+    begins at ``starts`` (g,), as :func:`numpy.median` gives it: (g,)."""
+    ordered = values[np.lexsort((values, group))]
+    counts = np.diff(np.r_[starts, len(values)])
+    return (ordered[starts + (counts - 1) // 2] + ordered[starts + counts // 2]) / 2
+
+
 def centerlines(area: BaseGeometry, min_width: float, max_width: float,
                 feature: Feature, extra: float = 0.0) -> list[Path]:
     """Medial lines of a thin ``area``, each as a path as wide as the area around it.
@@ -82,10 +90,12 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
             continue
         merged = shapely.get_parts(shapely.line_merge(
             shapely.multilinestrings(shapely.linestrings(np.asarray(segs)))))
-        lines = [np.asarray(g.coords)[:, :2] for g in merged]
-        widths = [2.0 * float(np.median(shapely.distance(boundary, shapely.points(pts)))) + extra
-                  for pts in lines]
-        lengths = [float(g.length) for g in merged]
+        coords, which = shapely.get_coordinates(merged, return_index=True)
+        starts = np.flatnonzero(np.r_[True, which[1:] != which[:-1]])
+        lines = np.split(coords, starts[1:])
+        widths = list(2.0 * _medians(shapely.distance(boundary, shapely.points(coords)),
+                                     which, starts) + extra)
+        lengths = list(shapely.length(merged))
         # Branches towards corners are shorter than the strip is wide: not worth a line,
         # unless nothing else would print the area.
         main = max(widths)
