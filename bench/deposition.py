@@ -16,7 +16,6 @@ the same widths, layers, walls and skins.
 from __future__ import annotations
 
 import argparse
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -28,6 +27,7 @@ import numpy as np
 import trimesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from peers import cura_definitions, peer_commands, write_stl  # noqa: E402
 
 import frep  # noqa: E402
 from slicer.pipeline import slice_model  # noqa: E402
@@ -40,9 +40,7 @@ from tests.helpers.deposition import (  # noqa: E402
     torus_section,
 )
 
-CENTRE = (125.0, 105.0)
-CURA_DEFINITIONS = ("/usr/share/cura/resources/definitions/fdmprinter.def.json",
-                    "/work/cura/cura-deb/usr/share/cura/resources/definitions/fdmprinter.def.json")
+CENTRE = (125.0, 105.0)  # where the peers and frepslice centre a part (bench/peers.py)
 
 
 def _torus_mesh(major: float, minor: float, nu: int = 256, nv: int = 96) -> trimesh.Trimesh:
@@ -85,40 +83,14 @@ def ours(shape: frep.Shape, full: bool) -> tuple[str, float]:
     return text, time.perf_counter() - t0
 
 
-def prusa(exe: str, stl: Path, out: Path, full: bool) -> tuple[str, float]:
-    cmd = [exe, "--export-gcode", "--gcode-flavor", "marlin2",
-           "--bed-shape", "0x0,250x0,250x210,0x210", "--center", "125,105",
-           "--nozzle-diameter", "0.4", "--filament-diameter", "1.75",
-           "--extrusion-width", "0.45", "--first-layer-extrusion-width", "0.45",
-           "--layer-height", "0.2", "--first-layer-height", "0.2", "--perimeters", "2",
-           "--top-solid-layers", "5", "--bottom-solid-layers", "4",
-           "--fill-density", "100%" if full else "20%",
-           "--fill-pattern", "rectilinear" if full else "grid",
-           "--skirts", "0", "--brim-width", "0", "--no-support-material",
-           "-o", str(out), str(stl)]
-    return _run(cmd, out)
-
-
-def cura(exe: str, definitions: Path, placed: Path, out: Path, full: bool) -> tuple[str, float]:
-    # CuraEngine evaluates no formulas: the line distance follows from the density by hand.
-    density = 100 if full else 20
-    distance = 0.45 / (density / 100) * (1 if full else 2)
-    cmd = [exe, "slice", "-j", str(definitions),
-           "-s", "machine_width=250", "-s", "machine_depth=210", "-s", "machine_height=210",
-           "-s", "machine_heated_bed=true",
-           "-s", "machine_gcode_flavor=RepRap (Marlin/Sprinter)",
-           "-s", "layer_height=0.2", "-s", "layer_height_0=0.2",
-           "-s", "line_width=0.45", "-s", "wall_line_width=0.45", "-s", "wall_line_width_0=0.45",
-           "-s", "wall_line_width_x=0.45", "-s", "skin_line_width=0.45",
-           "-s", "infill_line_width=0.45", "-s", "wall_line_count=2",
-           "-s", "top_layers=5", "-s", "bottom_layers=4",
-           "-s", f"infill_sparse_density={density}",
-           "-s", f"infill_pattern={'lines' if full else 'grid'}",
-           "-s", f"infill_line_distance={distance}",
-           "-s", "adhesion_type=none", "-s", "support_enable=false",
-           "-e0", "-s", "machine_nozzle_size=0.4", "-s", "material_diameter=1.75",
-           "-l", str(placed), "-o", str(out)]
-    return _run(cmd, out)
+def peers(stl: Path, folder: Path, definitions: Path | None,
+          full: bool) -> dict[str, Callable[[], tuple[str, float]]]:
+    """Each installed peer on ``stl`` with frepslice's settings here, as a run giving
+    (G-code, seconds)."""
+    cmds = peer_commands(stl, folder, definitions, density=1.0 if full else 0.2,
+                         pattern="rectilinear" if full else "grid", top_layers=5, skirts=0)
+    out = {"PrusaSlicer": folder / "prusa.gcode", "CuraEngine": folder / "cura.gcode"}
+    return {who: lambda cmd=cmd, path=out[who]: _run(cmd, path) for who, cmd in cmds.items()}
 
 
 def _run(cmd: list[str], out: Path) -> tuple[str, float]:
@@ -130,13 +102,6 @@ def _run(cmd: list[str], out: Path) -> tuple[str, float]:
     return out.read_text(), dt
 
 
-def _cura_definitions(given: str | None) -> Path | None:
-    for p in ([given] if given else []) + list(CURA_DEFINITIONS):
-        if p and Path(p).is_file():
-            return Path(p)
-    return None
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -145,34 +110,22 @@ def main() -> None:
     args = parser.parse_args()
     found = models()
     names = args.models or list(found)
-    exe_prusa = shutil.which("prusa-slicer") or shutil.which("PrusaSlicer")
-    exe_cura = shutil.which("CuraEngine")
-    defs = _cura_definitions(args.cura_definitions)
+    defs = cura_definitions(args.cura_definitions)
     print("unfilled and doubled share of the exact section per layer, % "
           "(mean / worst, first and last two layers left out)")
     print(f"{'model':7} {'infill':7} {'slicer':12} {'unfilled':>15} {'doubled':>15} "
           f"{'layers':>6} {'seconds':>8}")
+    compared: set[str] = set()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for name in names:
             shape, mesh, section = found[name]
             stl = folder / f"{name}.stl"
-            mesh.export(stl)
-            placed = folder / f"{name}-placed.stl"
-            moved = mesh.copy()
-            lo, hi = moved.bounds
-            # CuraEngine places the mesh's origin at the bed's centre and slices it where
-            # it stands: centred on the origin, on z = 0.
-            moved.apply_translation([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
-            moved.export(placed)
+            write_stl(stl, np.asarray(mesh.vertices), np.asarray(mesh.faces))
             for full in (True, False):
-                runs = {"frepslice": lambda full=full, shape=shape: ours(shape, full)}
-                if exe_prusa:
-                    runs["PrusaSlicer"] = lambda full=full, stl=stl: prusa(
-                        exe_prusa, stl, folder / "prusa.gcode", full)
-                if exe_cura and defs:
-                    runs["CuraEngine"] = lambda full=full, placed=placed: cura(
-                        exe_cura, defs, placed, folder / "cura.gcode", full)
+                runs = {"frepslice": lambda full=full, shape=shape: ours(shape, full),
+                        **peers(stl, folder, defs, full)}
+                compared |= set(runs)
                 base = None
                 for who, run in runs.items():
                     try:
@@ -188,8 +141,10 @@ def main() -> None:
                           f"{int(s['layers']):6d} {secs:8.2f}"
                           + ("" if who == "frepslice" else f"  (frepslice / {who} "
                              f"{base / secs:.2f}x the time)"))
-    if not exe_prusa or not exe_cura or not defs:
-        print("PrusaSlicer or CuraEngine (with Cura's definitions) not found: not compared")
+    missing = {"PrusaSlicer", "CuraEngine"} - compared
+    if missing:
+        print(f"not found, not compared: {', '.join(sorted(missing))} (CuraEngine needs "
+              "Cura's definitions: --cura-definitions)")
 
 
 if __name__ == "__main__":

@@ -61,8 +61,14 @@ def write_stl(path: Path, verts: np.ndarray, faces: np.ndarray) -> None:
         fh.write(rec.tobytes())
 
 
-def peer_commands(stl: Path, out: Path, definitions: Path | None) -> dict[str, list[str]]:
-    """The command of each installed peer slicer for ``stl``, writing into ``out``."""
+def peer_commands(stl: Path, out: Path, definitions: Path | None, *, density: float = 0.2,
+                  pattern: str = "rectilinear", top_layers: int = 4, bottom_layers: int = 4,
+                  skirts: int = 1) -> dict[str, list[str]]:
+    """The command of each installed peer slicer for ``stl``, writing into ``out``.
+
+    ``density`` (0 to 1) and ``pattern`` (``rectilinear`` or ``grid``, Cura's ``lines``
+    and ``grid``), the solid layers and the skirt loops vary the settings above.
+    """
     found: dict[str, list[str]] = {}
     prusa = shutil.which("prusa-slicer") or shutil.which("PrusaSlicer")
     if prusa:
@@ -72,20 +78,26 @@ def peer_commands(stl: Path, out: Path, definitions: Path | None) -> dict[str, l
             "--nozzle-diameter", "0.4", "--filament-diameter", "1.75",
             "--extrusion-width", "0.45", "--first-layer-extrusion-width", "0.45",
             "--layer-height", "0.2", "--first-layer-height", "0.2", "--perimeters", "2",
-            "--top-solid-layers", "4", "--bottom-solid-layers", "4",
-            "--fill-density", "20%", "--fill-pattern", "rectilinear", "--skirts", "1",
-            "--brim-width", "0", "--no-support-material",
+            "--top-solid-layers", str(top_layers), "--bottom-solid-layers", str(bottom_layers),
+            "--fill-density", f"{100 * density:g}%", "--fill-pattern", pattern,
+            "--skirts", str(skirts), "--brim-width", "0", "--no-support-material",
             "-o", str(out / "prusa.gcode"), str(stl)]
     cura = shutil.which("CuraEngine")
     if cura and definitions is not None:
+        # Not derived by CuraEngine: lines of one family are width / density apart, a
+        # grid's two families twice that.
+        families = 2 if pattern == "grid" else 1
         s = {"machine_width": 250, "machine_depth": 210, "machine_height": 210,
              "machine_heated_bed": "true", "machine_gcode_flavor": "RepRap (Marlin/Sprinter)",
              "layer_height": 0.2, "layer_height_0": 0.2, "line_width": 0.45,
              "wall_line_width": 0.45, "wall_line_width_0": 0.45, "wall_line_width_x": 0.45,
              "skin_line_width": 0.45, "infill_line_width": 0.45, "wall_line_count": 2,
-             "top_layers": 4, "bottom_layers": 4, "infill_sparse_density": 20,
-             "infill_pattern": "lines", "infill_line_distance": 2.25,
-             "adhesion_type": "skirt", "skirt_line_count": 1, "support_enable": "false",
+             "top_layers": top_layers, "bottom_layers": bottom_layers,
+             "infill_sparse_density": f"{100 * density:g}",
+             "infill_pattern": "grid" if pattern == "grid" else "lines",
+             "infill_line_distance": f"{families * 0.45 / density:g}",
+             "adhesion_type": "skirt" if skirts else "none", "skirt_line_count": skirts,
+             "support_enable": "false",
              "material_print_temperature": 210, "material_bed_temperature": 60}
         cmd = [cura, "slice", "-j", str(definitions)]
         for key, value in s.items():

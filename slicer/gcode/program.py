@@ -137,8 +137,9 @@ def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
     for i, plan in enumerate(plans):
         wr = timed_layer(plan, profile, state)
         writers.append(wr)
-        before = after[0] - after[i] if i < count else after[0]
-        remaining = done * after[i] / before if i and i < count and before > 0 else 0.0
+        remaining = 0.0
+        if 0 < i < count and after[0] > after[i]:
+            remaining = done * after[i] / (after[0] - after[i])
         yield _block(plan, wr, profile, int(100 * i / count) if count else 0,
                      max(0, math.ceil(remaining / 60)))
         done += sum(wr.log.times().values())

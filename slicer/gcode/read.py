@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slicer.plan.flow import width_for_spacing
+
 __all__ = ["ARC_TOLERANCE", "CATEGORY", "MAX_ARC_CHORDS", "MAX_ARC_RADIUS", "MAX_BEAD",
            "MAX_COORDINATE", "Extrusions", "GcodeReadError", "Move", "arc_points", "iter_moves",
            "read_extrusions", "read_moves"]
@@ -354,7 +356,7 @@ def _add_moves(cur: _Acc, pts: list[tuple[float, float]], z: float, de: float,
         if not cur.seg:
             cur.z = z  # the height it prints at, not where the end block parks
         h = height or 0.2
-        wd = width or min(de * fil_area / length / h + h * (1 - math.pi / 4), MAX_BEAD)
+        wd = width or min(width_for_spacing(de * fil_area / length / h, h), MAX_BEAD)
         for seg in segs:
             cur.seg.append(seg)
             cur.wid.append(wd)

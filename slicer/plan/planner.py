@@ -222,10 +222,10 @@ def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeo
     if not first:
         return ()
     w = proc.width_on(0)
+    step = bead_spacing(w, proc.first_layer_height)  # brim and skirt loops abut
     base = _union([*first, support])
     brim: list[Path] = []
     if proc.brim_width > 0:
-        step = bead_spacing(w, proc.first_layer_height)  # the loops abut
         for k in range(max(1, math.floor(proc.brim_width / step + 1e-9))):
             for p in polygons_of(base.buffer(w / 2 + k * step, quad_segs=8)):
                 brim.extend(loops_of(Polygon(p.exterior), Feature.SKIRT, w))
@@ -235,8 +235,7 @@ def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeo
         hull = MultiPolygon(polygons_of(base)).convex_hull
         reach = proc.skirt_distance + w / 2 + (proc.brim_width if brim else 0.0)
         for k in range(proc.skirt_loops):
-            skirt.extend(loops_of(hull.buffer(reach + k * bead_spacing(w, proc.first_layer_height),
-                                              quad_segs=8), Feature.SKIRT, w))
+            skirt.extend(loops_of(hull.buffer(reach + k * step, quad_segs=8), Feature.SKIRT, w))
     return tuple(reversed(skirt)) + tuple(brim)
 
 

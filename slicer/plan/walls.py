@@ -146,7 +146,6 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
     round_loss = height * ROUND_LOSS  # a bead abutting others fills its width less this
     loops_by_depth: list[list[Path]] = []
     areas: list[BaseGeometry] = []
-    spacings: list[float] = []
     edges: list[BaseGeometry] = []  # the inner edge of each loop's band
     edge = region  # the inner edge of the material printed so far
     for k in range(count):
@@ -159,7 +158,6 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
         feature = Feature.EXTERNAL_PERIMETER if k == 0 else Feature.PERIMETER
         loops_by_depth.append(loops_of(area, feature, wk))
         areas.append(area)
-        spacings.append(sk)
         edge = area.buffer(-sk / 2, **_MITRE)
         edges.append(edge)
     extra: list[Path] = []
@@ -177,7 +175,7 @@ def plan_walls(region: Polygon, count: int, width: float, outer_width: float | N
         if gap_fill:
             for k in range(1, len(areas)):
                 inside_prev = edges[k - 1]
-                printed = areas[k].buffer(spacings[k] / 2, **_MITRE)
+                printed = areas[k].buffer(bead_spacing(width, height) / 2, **_MITRE)
                 if inside_prev.area - printed.area <= small:
                     continue
                 gap = inside_prev.difference(printed)

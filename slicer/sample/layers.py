@@ -87,14 +87,14 @@ class LayerStream:
     placement: Placement
     bounds: tuple[float, float, float, float]
     layers: Iterator[Layer]
-    shape: Shape | None = None
-    bbox: Box | None = None
-    zs: tuple[float, ...] = ()
+    shape: Shape
+    bbox: Box
+    zs: tuple[float, ...]
 
     def sizes(self) -> np.ndarray | None:
         """Coarse area and outline length of every layer to come, (count, 2) mm^2 and mm
         (:func:`~slicer.sample.sizes.layer_sizes`); None for a shape that cuts itself."""
-        if self.shape is None or self.bbox is None or isinstance(self.shape, SelfSectioning):
+        if isinstance(self.shape, SelfSectioning):
             return None
         return layer_sizes(self.shape, self.bbox, self.zs)
 

@@ -88,6 +88,24 @@ def _category(feature: str | None) -> str:
     return CATEGORY.get(feature.lower(), feature)
 
 
+@dataclass
+class _Run:
+    """Extrusion moves joined end to end while they are read."""
+
+    points: list[tuple[float, float]]
+    filament: float
+    length: float
+    category: str
+    z: float
+
+    def takes(self, z: float, category: str, per_mm: float,
+              start: tuple[float, float]) -> bool:
+        """Whether a move of ``per_mm`` filament from ``start`` continues this run."""
+        mine = self.filament / self.length
+        return (z == self.z and category == self.category and abs(per_mm - mine) <= 0.05 * mine
+                and math.dist(self.points[-1], start) < 1e-4)
+
+
 def bands_of(text: str, filament_diameter: float = 1.75) -> list[LayerBands]:
     """Every layer's extrusions as bands, bottom up.
 
@@ -97,37 +115,31 @@ def bands_of(text: str, filament_diameter: float = 1.75) -> list[LayerBands]:
     layer below (the first layer's is its z).
     """
     fil_area = math.pi * filament_diameter ** 2 / 4
-    runs: dict[float, list[tuple[list[tuple[float, float]], float, float, str]]] = {}
-    cur: list | None = None
+    runs: dict[float, list[_Run]] = {}
+    cur: _Run | None = None
     for move in iter_moves(text):
         if move.de <= 0 or move.length <= 1e-6:
             cur = None
             continue
-        z = round(move.z, 4)
-        cat = _category(move.feature)
-        pts = move.points()
-        per_mm = move.de / move.length
-        if (cur is not None and cur[4] == z and cur[3] == cat
-                and abs(per_mm - cur[1] / cur[2]) <= 0.05 * cur[1] / cur[2]
-                and math.dist(cur[0][-1], pts[0]) < 1e-4):
-            cur[0].extend(pts[1:])
-            cur[1] += move.de
-            cur[2] += move.length
+        z, cat, pts = round(move.z, 4), _category(move.feature), move.points()
+        if cur is not None and cur.takes(z, cat, move.de / move.length, pts[0]):
+            cur.points.extend(pts[1:])
+            cur.filament += move.de
+            cur.length += move.length
         else:
-            cur = [list(pts), move.de, move.length, cat, z]
-            runs.setdefault(z, []).append(cur)  # type: ignore[arg-type]
+            cur = _Run(list(pts), move.de, move.length, cat, z)
+            runs.setdefault(z, []).append(cur)
     out = []
     below = 0.0
     for z in sorted(runs):
         h = z - below
         below = z
         bands = []
-        for pts, de, length, cat, _ in runs[z]:  # type: ignore[misc]
-            arr = np.asarray(pts, dtype=float)
+        for run in runs[z]:
+            arr = np.asarray(run.points, dtype=float)
             closed = len(arr) > 3 and math.dist(arr[0], arr[-1]) < 1e-3
-            if closed:
-                arr = arr[:-1]
-            bands.append(Band(arr, de * fil_area / (length * h), cat, closed))
+            bands.append(Band(arr[:-1] if closed else arr,
+                              run.filament * fil_area / (run.length * h), run.category, closed))
         out.append(LayerBands(z, h, tuple(bands)))
     return out
 
