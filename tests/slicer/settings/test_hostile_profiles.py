@@ -15,8 +15,9 @@ from slicer.settings.base import MAX_PROFILE_BYTES, ProfileError, unit_of
 from slicer.settings.fdm import apply_overrides, load_profile, profile_from_dict
 from slicer.settings.raster import load_raster_profile
 
-#: Every settings dataclass of every process.
-SECTIONS = [*fdm._SECTIONS.values(), *{c for s in raster._SECTIONS.values() for c in s.values()}]
+#: Every settings dataclass of every process, in a fixed order (parallel workers collect alike).
+SECTIONS = [*fdm._SECTIONS.values(),
+            *dict.fromkeys(c for s in raster._SECTIONS.values() for c in s.values())]
 
 
 def _numeric(cls: type) -> list[dataclasses.Field]:
