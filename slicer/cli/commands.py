@@ -16,10 +16,11 @@ def registered() -> list[AddCommand]:
     from slicer.cli import preview as preview_cli
     from slicer.cli import printer as printers_cli
     from slicer.cli import render as render_cli
+    from slicer.cli import send as send_cli
     from slicer.cli.print_job import open_model
 
     def add_printing(sub: argparse._SubParsersAction) -> None:
         printers_cli.add_commands(sub, open_model=open_model)
 
     return [preview_cli.add_commands, render_cli.add_commands, mesh_export.add_commands,
-            add_printing]
+            add_printing, send_cli.add_commands]

@@ -1,0 +1,174 @@
+"""``frepslice send`` against a real OctoPrint server and its virtual printer."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from printers.octoprint import OctoPrint, ServerSettings
+from slicer.cli.main import main
+from tests.printers.octoprint.server import API_KEY, ROOT, free_port, start_server, stop_server
+
+#: A ball of radius 2.5 mm: 25 layers, about 4,000 lines, printed in seconds.
+TINY_HF = "my_model(x[3], a[1])\n{\n    my_model = 6.25 - x[1]^2 - x[2]^2 - x[3]^2;\n}\n"
+SLICE_ARGS = ["--bbox=-3,-3,-3,3,3,3", "--set", "min_layer_time=0"]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """One OctoPrint for the module (it takes seconds to start)."""
+    running = start_server(tmp_path_factory.mktemp("octoprint"))
+    yield running
+    stop_server(running)
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory) -> Path:
+    """A folder with the model, its local slice and a settings file of fast polls."""
+    folder = tmp_path_factory.mktemp("send")
+    (folder / "tiny.hf").write_text(TINY_HF, encoding="ascii")
+    assert main(["slice", str(folder / "tiny.hf"), *SLICE_ARGS,
+                 "-o", str(folder / "tiny.gcode")]) == 0
+    return folder
+
+
+@pytest.fixture(autouse=True)
+def _isolated(tmp_path, monkeypatch):
+    """No user's own settings file or key is read."""
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.delenv("FREPSLICE_API_KEY", raising=False)
+
+
+def settings_file(folder: Path, url: str, key: str | None = API_KEY, **extra: object) -> Path:
+    lines = [f'host = "{url}"', "poll_interval = 0.2", "backoff = 0.05"]
+    lines += [f'api_key = "{key}"'] if key is not None else []
+    lines += [f"{k} = {v!r}".replace("'", '"') for k, v in extra.items()]
+    path = folder / f"octoprint-{len(list(folder.glob('octoprint-*.toml')))}.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def send(capsys, *args: str) -> tuple[int, str, str]:
+    code = main(["send", *args])
+    out, err = capsys.readouterr()
+    assert API_KEY not in out + err
+    assert "Traceback" not in err
+    return code, out, err
+
+
+def client(server) -> OctoPrint:
+    return OctoPrint(ServerSettings(server.url, api_key=API_KEY))
+
+
+def test_a_model_is_sliced_in_memory_and_uploaded_byte_for_byte(server, work, capsys,
+                                                                 monkeypatch):
+    monkeypatch.setenv("FREPSLICE_API_KEY", API_KEY)
+    code, out, _ = send(capsys, str(work / "tiny.hf"), *SLICE_ARGS, "--host", server.url,
+                        "--folder", "frepslice")
+    assert code == 0
+    assert f"{server.url}: uploaded frepslice/tiny.gcode" in out
+    assert client(server).download("frepslice/tiny.gcode") == (work / "tiny.gcode").read_bytes()
+    assert not list(work.glob("*.gcode.*")) and sorted(p.name for p in work.glob("*.gcode")) \
+        == ["tiny.gcode"]  # nothing written beside the local slice
+    assert server.job()["job"]["file"]["path"] != "frepslice/tiny.gcode"  # not selected
+
+
+def test_print_and_watch_follow_the_job_to_completion(server, work, capsys):
+    server.wait_until_idle()
+    config = settings_file(work, server.url)
+    code, out, err = send(capsys, str(work / "tiny.gcode"), "--config", str(config),
+                          "--name", "watched.gcode", "--watch")
+    assert code == 0, err
+    assert "uploaded watched.gcode" in out and "printing" in out
+    assert "watched.gcode: completed after" in out
+    lines = err.splitlines()
+    assert any(line.startswith("printing") and "layer " in line for line in lines), err
+    layers = (work / "tiny.gcode").read_text().count("\n;LAYER:")
+    assert layers > 10 and f"layer {layers}/{layers}" in err  # found from the file position
+    assert "tool0 " in err and "bed " in err
+    job = server.job()
+    assert job["job"]["file"]["path"] == "watched.gcode"
+    assert job["progress"]["completion"] == pytest.approx(100.0)
+    assert job["state"] == "Operational"
+    assert client(server).download("watched.gcode") == (work / "tiny.gcode").read_bytes()
+
+
+def test_a_wrong_key_is_refused_in_one_line_and_nothing_is_uploaded(server, work, capsys):
+    before = server.job()["job"]["file"]["path"]
+    code, out, err = send(capsys, str(work / "tiny.gcode"), "--host", server.url,
+                          "--api-key", "not-the-key", "--name", "wrongkey.gcode", "--print")
+    assert code == 1 and out == ""
+    assert err.count("\n") == 1 and "refused the API key (403" in err
+    assert not client(server).exists("wrongkey.gcode")
+    assert server.job()["job"]["file"]["path"] == before
+
+
+def test_a_stopped_server_is_retried_then_reported_in_one_line(work, capsys):
+    url = f"http://127.0.0.1:{free_port()}"
+    config = settings_file(work, url, retries=2)
+    started = time.monotonic()
+    code, out, err = send(capsys, str(work / "tiny.gcode"), "--config", str(config), "--print")
+    assert code == 1 and out == ""
+    assert err == (f"frepslice: error: cannot reach {url}: connection refused (is the "
+                   f"server running?) (3 attempts)\n")
+    assert time.monotonic() - started >= 0.05 + 0.1  # backed off 0.05 s, then 0.1 s
+
+
+def test_a_busy_printer_refuses_print_and_nothing_is_left_selected(server, work, capsys):
+    server.wait_until_idle()
+    api = client(server)
+    busy = api.upload("busy.gcode", (work / "tiny.gcode").read_bytes(), start=True)
+    assert busy.printing
+    status, _ = server.api("POST", "/api/job", {"command": "pause", "action": "pause"})
+    assert status == 204
+    try:
+        code, out, err = send(capsys, str(work / "tiny.gcode"), "--host", server.url,
+                              "--api-key", API_KEY, "--name", "second.gcode", "--print")
+        assert code == 1 and out == ""
+        assert err.count("\n") == 1
+        assert "the printer is busy (paus" in err and "busy.gcode): nothing was uploaded" in err
+        assert not api.exists("second.gcode")
+        assert server.job()["job"]["file"]["path"] == "busy.gcode"
+    finally:
+        server.api("POST", "/api/job", {"command": "cancel"})
+        server.wait_until_idle()
+
+
+def test_ctrl_c_without_a_terminal_stops_watching_and_leaves_the_job(server, work):
+    server.wait_until_idle()
+    config = settings_file(work, server.url)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+         str(config), "--name", "interrupted.gcode", "--watch"],
+        cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        assert "uploaded interrupted.gcode" in proc.stdout.readline()
+        first = proc.stderr.readline()  # a status line: it is watching
+        assert first.startswith(("printing", "operational", "starting")), first
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        assert proc.returncode == 130
+        assert ("stopped watching (no terminal to ask whether to cancel); interrupted.gcode "
+                "goes on printing on the server") in err
+        assert API_KEY not in out + err + first
+        job = server.job()
+        assert job["job"]["file"]["path"] == "interrupted.gcode"
+        assert job["state"] in ("Printing", "Finishing", "Operational")
+        assert job["state"] != "Operational" or job["progress"]["completion"] == 100
+    finally:
+        proc.kill()
+        server.api("POST", "/api/job", {"command": "cancel"})  # no need to print it all
+        server.wait_until_idle()
+
+
+def test_the_key_is_in_no_log_and_no_uploaded_file(server, work):
+    api = client(server)
+    for path in ("frepslice/tiny.gcode", "watched.gcode"):
+        assert API_KEY.encode() not in api.download(path)
+    assert server.logs() and API_KEY not in server.logs()
