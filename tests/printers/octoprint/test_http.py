@@ -1,0 +1,132 @@
+"""The transport against small local HTTP(S) servers: which failures are retried, what
+the messages say, and certificates."""
+
+from __future__ import annotations
+
+import http.server
+import json
+import shutil
+import ssl
+import subprocess
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+
+from printers.octoprint import Forbidden, Rejected, ServerSettings, Unreachable
+from printers.octoprint.http import Transport, summary
+
+
+class Scripted(http.server.BaseHTTPRequestHandler):
+    """Answers each request with the next (status, body) of the server's script."""
+
+    def do_GET(self) -> None:
+        self.server.seen.append((self.command, self.path, dict(self.headers)))
+        status, body = self.server.script.pop(0) if self.server.script else (200, b"{}")
+        self.send_response(status)
+        if status in (301, 302):
+            self.send_header("Location", "http://127.0.0.2:9/elsewhere")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    do_POST = do_GET
+
+    def log_message(self, *args: object) -> None:
+        pass  # quiet
+
+
+@contextmanager
+def scripted(script: list[tuple[int, bytes]], context: ssl.SSLContext | None = None
+             ) -> Iterator[http.server.HTTPServer]:
+    server = http.server.HTTPServer(("127.0.0.1", 0), Scripted)
+    server.script, server.seen = list(script), []
+    if context is not None:
+        server.socket = context.wrap_socket(server.socket, server_side=True)
+    thread = threading.Thread(target=server.serve_forever, args=(0.02,), daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def transport(server: http.server.HTTPServer, scheme: str = "http", **kw: object
+              ) -> tuple[Transport, list[float]]:
+    waits: list[float] = []
+    settings = ServerSettings(f"{scheme}://127.0.0.1:{server.server_port}",
+                              api_key="k-123", retries=3, backoff=0.5, **kw)
+    return Transport(settings, sleep=waits.append), waits
+
+
+def test_transient_statuses_are_retried_with_doubling_backoff():
+    with scripted([(503, b""), (502, b""), (200, b'{"api": "0.1"}')]) as server:
+        t, waits = transport(server)
+        assert t.request("GET", "/api/version").json() == {"api": "0.1"}
+    assert waits == [0.5, 1.0]
+    assert [h["X-Api-Key"] for _, _, h in server.seen] == ["k-123"] * 3
+
+
+@pytest.mark.parametrize(("status", "body", "error", "text"), [
+    (403, b"Forbidden", Forbidden, "refused the API key (403"),
+    (409, json.dumps({"error": "Printer is not operational"}).encode(), Rejected,
+     "POST /api/files/local: 409 Conflict: Printer is not operational"),
+    (413, b"<html><body>" + b"x" * 5000 + b"</body></html>", Rejected,
+     "POST /api/files/local: 413 Request Entity Too Large"),
+    (507, b"Insufficient storage: " + b"y" * 400, Rejected, "507"),
+    (302, b"", Rejected, "302"),  # a redirect could take the key to another host
+])
+def test_errors_are_not_retried_and_read_in_one_short_line(status, body, error, text):
+    with scripted([(status, body)]) as server:
+        t, waits = transport(server)
+        with pytest.raises(error) as err:
+            t.request("POST", "/api/files/local", body=b"x")
+    assert waits == [] and len(server.seen) == 1
+    message = str(err.value)
+    assert text in message and "\n" not in message and len(message) < 240
+    assert "k-123" not in message
+
+
+def test_a_refused_connection_is_retried_then_reported():
+    with scripted([]) as server:
+        port = server.server_port
+    t = Transport(ServerSettings(f"http://127.0.0.1:{port}", retries=2, backoff=0.1),
+                  sleep=(waits := []).append)
+    with pytest.raises(Unreachable, match=r"connection refused .* \(3 attempts\)$"):
+        t.request("GET", "/api/version")
+    assert waits == [0.1, 0.2]
+
+
+def test_summary_keeps_a_json_error_and_drops_html():
+    assert summary(b'{"error": "Not enough space"}') == "Not enough space"
+    assert summary(b"<!DOCTYPE html><p>500</p>") == ""
+    assert summary(b"line one\nline two") == "line one line two"
+
+
+@pytest.fixture(scope="module")
+def certificate(tmp_path_factory) -> Path:
+    """A self-signed certificate for 127.0.0.1 and its key, in one PEM file."""
+    if shutil.which("openssl") is None:
+        pytest.skip("needs the openssl command to make a certificate")
+    folder = tmp_path_factory.mktemp("tls")
+    pem = folder / "server.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2",
+                    "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1",
+                    "-keyout", str(folder / "key.pem"), "-out", str(pem)],
+                   check=True, capture_output=True)
+    return folder
+
+
+def test_https_refuses_an_untrusted_certificate_and_trusts_a_given_one(certificate):
+    context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+    context.load_cert_chain(certificate / "server.pem", certificate / "key.pem")
+    with scripted([(200, b'{"server": "1"}')] * 2, context=context) as server:
+        t, waits = transport(server, "https")
+        with pytest.raises(Unreachable, match=r"certificate not trusted .* --cafile"):
+            t.request("GET", "/api/version")
+        assert waits == []  # a certificate does not get better by trying again
+        trusting, _ = transport(server, "https", cafile=certificate / "server.pem")
+        assert trusting.request("GET", "/api/version").json() == {"server": "1"}
