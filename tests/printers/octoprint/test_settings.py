@@ -69,3 +69,12 @@ def test_numeric_fields_are_exactly_the_ranged_ones():
     numeric = {f.name for f in dataclasses.fields(ServerSettings)
                if f.type in ("float", "int")}
     assert numeric == set(RANGES)
+
+
+def test_the_readme_example_is_a_valid_settings_file(tmp_path):
+    import re
+
+    readme = (Path(__file__).resolve().parents[3] / "README.md").read_text(encoding="utf-8")
+    (example,) = re.findall(r"```toml\n(.*?)```", readme, re.S)
+    s = load_server_settings(write(tmp_path, example), {})
+    assert (s.url, s.folder, s.api_key) == ("http://octopi.local", "frepslice", "...")
