@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import pty
 import signal
 import subprocess
 import sys
@@ -164,6 +166,55 @@ def test_ctrl_c_without_a_terminal_stops_watching_and_leaves_the_job(server, wor
     finally:
         proc.kill()
         server.api("POST", "/api/job", {"command": "cancel"})  # no need to print it all
+        server.wait_until_idle()
+
+
+def test_ctrl_c_on_a_terminal_asks_and_cancels_the_job_on_the_server(server, work):
+    server.wait_until_idle()
+    config = settings_file(work, server.url)
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+         str(config), "--name", "asked.gcode", "--watch"],
+        cwd=ROOT, stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    os.close(slave)
+    try:
+        assert b"uploaded asked.gcode" in proc.stdout.readline()
+        proc.stderr.readline()  # watching
+        proc.send_signal(signal.SIGINT)
+        assert proc.stdout.read(len(PROMPT)) == PROMPT
+        os.write(master, b"y\n")
+        out, err = proc.communicate(timeout=30)
+        assert proc.returncode == 130
+        assert b"frepslice: cancelled asked.gcode on the server" in err
+        assert API_KEY.encode() not in out + err
+        server.wait_until_idle()
+        job = server.job()
+        assert job["job"]["file"]["path"] == "asked.gcode"
+        assert job["progress"]["completion"] is None or job["progress"]["completion"] < 100
+    finally:
+        proc.kill()
+        os.close(master)
+        server.wait_until_idle()
+
+
+#: What Ctrl-C asks on a terminal.
+PROMPT = b"cancel asked.gcode on the server? [y/N] "
+
+
+def test_a_printer_that_is_not_connected_refuses_print(server, work, capsys):
+    server.wait_until_idle()
+    assert server.api("POST", "/api/connection", {"command": "disconnect"})[0] == 204
+    try:
+        code, out, err = send(capsys, str(work / "tiny.gcode"), "--host", server.url,
+                              "--api-key", API_KEY, "--name", "offline.gcode", "--watch")
+        assert code == 1 and out == ""
+        assert err.startswith("frepslice: error: the printer is not operational (")
+        assert err.count("\n") == 1 and "nothing was uploaded" in err
+        assert not client(server).exists("offline.gcode")
+    finally:
+        server.api("POST", "/api/connection", {"command": "connect", "port": "VIRTUAL",
+                                               "autoconnect": True})
         server.wait_until_idle()
 
 
