@@ -130,7 +130,11 @@ class _NoRedirect(urllib.request.HTTPRedirectHandler):
 
 
 def _status_error(method: str, path: str, exc: urllib.error.HTTPError) -> Rejected:
-    text = summary(exc.read() if exc.fp is not None else b"")
+    try:
+        body = exc.read() if exc.fp is not None else b""
+    except (OSError, http.client.HTTPException):  # e.g. a 413 sent before hanging up
+        body = b""
+    text = summary(body)
     what = f"{method} {path}: {exc.code} {exc.reason}" + (f": {text}" if text else "")
     if exc.code in (401, 403):
         return Forbidden(f"the server refused the API key ({exc.code} {exc.reason}): check "

@@ -21,6 +21,8 @@ ROOT = Path(__file__).resolve().parents[3]
 SCRIPT = ROOT / ".ci" / "octoprint-venv"
 #: The API key of the tests' user; no output, log or upload may contain it.
 API_KEY = "frepTestKey7f3c9a1e5b2d4086aa17"
+#: The largest upload the server takes, in bytes (its default is 1 GB).
+MAX_UPLOAD = 1_000_000
 #: Seconds the server may take to start and connect its virtual printer.
 START_TIMEOUT = 90.0
 
@@ -50,9 +52,11 @@ def free_port() -> int:
 def write_basedir(base: Path, port: int) -> None:
     """config.yaml and users.yaml (JSON is YAML) of a server that needs no first-run
     set-up: access control on, one admin with :data:`API_KEY`, the virtual printer
-    connected at start, without delays, already hot (so M109/M190 do not wait)."""
+    connected at start, without delays, already hot (so M109/M190 do not wait); uploads
+    above :data:`MAX_UPLOAD` bytes are refused."""
     config = {
         "server": {"host": "127.0.0.1", "port": port, "firstRun": False,
+                   "uploads": {"maxSize": MAX_UPLOAD},
                    "onlineCheck": {"enabled": False}, "pluginBlacklist": {"enabled": False}},
         "serial": {"port": "VIRTUAL", "baudrate": 0, "autoconnect": True},
         "plugins": {

@@ -14,7 +14,14 @@ import pytest
 
 from printers.octoprint import OctoPrint, ServerSettings
 from slicer.cli.main import main
-from tests.printers.octoprint.server import API_KEY, ROOT, free_port, start_server, stop_server
+from tests.printers.octoprint.server import (
+    API_KEY,
+    MAX_UPLOAD,
+    ROOT,
+    free_port,
+    start_server,
+    stop_server,
+)
 
 #: A ball of radius 2.5 mm: 25 layers, about 4,000 lines, printed in seconds.
 TINY_HF = "my_model(x[3], a[1])\n{\n    my_model = 6.25 - x[1]^2 - x[2]^2 - x[3]^2;\n}\n"
@@ -108,6 +115,15 @@ def test_a_wrong_key_is_refused_in_one_line_and_nothing_is_uploaded(server, work
     assert err.count("\n") == 1 and "refused the API key (403" in err
     assert not client(server).exists("wrongkey.gcode")
     assert server.job()["job"]["file"]["path"] == before
+
+
+def test_an_upload_the_server_refuses_is_one_line_and_leaves_nothing(server, work, capsys):
+    big = work / "big.gcode"
+    big.write_bytes(b"G28\n" + b"; padding\n" * (MAX_UPLOAD // 10 + 1))
+    code, out, err = send(capsys, str(big), "--host", server.url, "--api-key", API_KEY)
+    assert code == 1 and out == ""
+    assert err == "frepslice: error: POST /api/files/local: 400 Bad Request\n"
+    assert not client(server).exists("big.gcode")
 
 
 def test_a_stopped_server_is_retried_then_reported_in_one_line(work, capsys):
