@@ -185,6 +185,27 @@ def test_ctrl_c_without_a_terminal_stops_watching_and_leaves_the_job(server, wor
         server.wait_until_idle()
 
 
+def test_a_job_cancelled_on_the_server_ends_the_watch_with_an_error(server, work):
+    server.wait_until_idle()
+    config = settings_file(work, server.url)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+         str(config), "--name", "elsewhere.gcode", "--watch"],
+        cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        assert "uploaded elsewhere.gcode" in proc.stdout.readline()
+        proc.stderr.readline()  # watching
+        assert server.api("POST", "/api/job", {"command": "cancel"})[0] == 204
+        out, err = proc.communicate(timeout=30)
+        assert proc.returncode == 1
+        assert err.splitlines()[-1].startswith("frepslice: error: elsewhere.gcode: cancelled")
+        assert "completed" not in out
+    finally:
+        proc.kill()
+        server.wait_until_idle()
+
+
 def test_ctrl_c_on_a_terminal_asks_and_cancels_the_job_on_the_server(server, work):
     server.wait_until_idle()
     config = settings_file(work, server.url)
