@@ -13,7 +13,12 @@ class ServerError(Exception):
 
 class Unreachable(ServerError):
     """No answer from the server (refused, timed out, name unknown, TLS failed), after
-    the retries."""
+    the retries. ``reached`` is false when no attempt can have got to the server (refused
+    connections, unknown names)."""
+
+    def __init__(self, message: str, reached: bool = True) -> None:
+        super().__init__(message)
+        self.reached = reached
 
 
 class Rejected(ServerError):

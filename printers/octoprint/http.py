@@ -99,6 +99,7 @@ class Transport:
         if content_type:
             headers["Content-Type"] = content_type
         attempts = self.settings.retries + 1
+        reached = False
         for attempt in range(attempts):
             if attempt:
                 self._sleep(self.settings.backoff * 2 ** (attempt - 1))
@@ -111,15 +112,16 @@ class Transport:
                 error = _status_error(method, path, exc)
                 if exc.code not in TRANSIENT_STATUS or not retry_sent:
                     raise error from None
-                failure = str(error)
+                failure, reached = str(error), True
             except (urllib.error.URLError, OSError, http.client.HTTPException) as exc:
                 failure, unsent = _network_reason(exc)
+                reached = reached or not unsent
                 if _is_certificate(exc):
-                    raise Unreachable(f"{self.settings.url}: {failure}") from None
+                    raise Unreachable(f"{self.settings.url}: {failure}", reached) from None
                 if not (unsent or retry_sent):
-                    raise Unreachable(f"{self.settings.url}: {failure}") from None
+                    raise Unreachable(f"{self.settings.url}: {failure}", reached) from None
         tries = f" ({attempts} attempts)" if attempts > 1 else ""
-        raise Unreachable(f"cannot reach {self.settings.url}: {failure}{tries}")
+        raise Unreachable(f"cannot reach {self.settings.url}: {failure}{tries}", reached)
 
 
 class _NoRedirect(urllib.request.HTTPRedirectHandler):

@@ -25,6 +25,8 @@ def send(client: OctoPrint, name: str, data: bytes, *, folder: str = "",
 
     Raises
     ------
+    Unreachable, Forbidden
+        The server cannot be reached or refuses the key (asked before uploading).
     PrinterBusy
         ``start`` was asked and the printer is not operational or busy: nothing is
         uploaded (or, should the server refuse to start the upload after all, the upload
@@ -33,11 +35,14 @@ def send(client: OctoPrint, name: str, data: bytes, *, folder: str = "",
         The upload broke off; a partial file found on the server is deleted, and the
         message says so or says that it is still there.
     """
+    client.version()  # the address and the key, before any upload
     if start:
         _check_ready(client)
     try:
         uploaded = client.upload(name, data, folder=folder, start=start)
     except Unreachable as exc:
+        if not exc.reached:
+            raise
         path = "/".join(filter(None, (folder, name)))
         if start and _running(client, path):  # the reply was lost, the print is on
             return Sent(path, len(data), True)

@@ -89,6 +89,10 @@ def _settings(args: argparse.Namespace) -> ServerSettings:
         config = default_config()
     elif config is not None and not config.is_file():
         raise ConfigError(f"--config {config}: no such file")
+    if config is not None and config.stat().st_mode & 0o077 and \
+            b"api_key" in config.read_bytes():
+        print(f"warning: {config} holds an API key that other users can read; "
+              f"chmod 600 {config}", file=sys.stderr)
     key = args.api_key if args.api_key is not None else os.environ.get(API_KEY_VARIABLE)
     return load_server_settings(config, {"host": args.host, "api_key": key,
                                          "folder": args.folder, "cafile": args.cafile})

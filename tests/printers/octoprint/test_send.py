@@ -25,7 +25,8 @@ class BreaksUploads(Scripted):
     ((200, b"{}"), "the partial upload was deleted from the server"),
 ])
 def test_a_broken_upload_is_cleaned_up_and_said(stored, said):
-    script = [stored, (204, b"")]  # GET the file, then DELETE it when it is there
+    # The version (the key checked), the file looked for, its deletion when it is there.
+    script = [(200, b'{"api": "0.1"}'), stored, (204, b"")]
     with scripted(script) as server:
         server.RequestHandlerClass = BreaksUploads
         client = OctoPrint(ServerSettings(f"http://127.0.0.1:{server.server_port}",
@@ -36,6 +37,6 @@ def test_a_broken_upload_is_cleaned_up_and_said(stored, said):
     assert message.startswith("the upload of parts/part.gcode broke off: ")
     assert message.endswith(said) and "\n" not in message
     methods = [m for m, _, _ in server.seen]
-    assert methods[:2] == ["POST", "POST"]  # one retry: nothing had started printing
-    assert methods[2:] == (["GET"] if stored[0] == 404 else ["GET", "DELETE"])
-    assert server.seen[2][1] == "/api/files/local/parts/part.gcode"
+    assert methods[:3] == ["GET", "POST", "POST"]  # one retry: nothing had started printing
+    assert methods[3:] == (["GET"] if stored[0] == 404 else ["GET", "DELETE"])
+    assert server.seen[3][1] == "/api/files/local/parts/part.gcode"

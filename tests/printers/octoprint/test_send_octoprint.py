@@ -59,6 +59,7 @@ def settings_file(folder: Path, url: str, key: str | None = API_KEY, **extra: ob
     lines += [f"{k} = {v!r}".replace("'", '"') for k, v in extra.items()]
     path = folder / f"octoprint-{len(list(folder.glob('octoprint-*.toml')))}.toml"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    path.chmod(0o600)
     return path
 
 
@@ -129,11 +130,17 @@ def test_an_upload_the_server_refuses_is_one_line_and_leaves_nothing(server, wor
 def test_a_stopped_server_is_retried_then_reported_in_one_line(work, capsys):
     url = f"http://127.0.0.1:{free_port()}"
     config = settings_file(work, url, retries=2)
+    config.chmod(0o644)
     started = time.monotonic()
     code, out, err = send(capsys, str(work / "tiny.gcode"), "--config", str(config), "--print")
     assert code == 1 and out == ""
-    assert err == (f"frepslice: error: cannot reach {url}: connection refused (is the "
+    assert err == (f"warning: {config} holds an API key that other users can read; "
+                   f"chmod 600 {config}\n"
+                   f"frepslice: error: cannot reach {url}: connection refused (is the "
                    f"server running?) (3 attempts)\n")
+    config.chmod(0o600)
+    assert send(capsys, str(work / "tiny.gcode"), "--config", str(config))[2].startswith(
+        "frepslice: error: cannot reach")
     assert time.monotonic() - started >= 0.05 + 0.1  # backed off 0.05 s, then 0.1 s
 
 
