@@ -5,7 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from printers.octoprint.api import OctoPrint
-from printers.octoprint.errors import PrinterBusy, ServerError, Unreachable, UploadInterrupted
+from printers.octoprint.errors import (
+    PrinterBusy,
+    Rejected,
+    ServerError,
+    Unreachable,
+    UploadInterrupted,
+)
 
 __all__ = ["Sent", "send"]
 
@@ -38,16 +44,17 @@ def send(client: OctoPrint, name: str, data: bytes, *, folder: str = "",
     client.version()  # the address and the key, before any upload
     if start:
         _check_ready(client)
+    path = "/".join(filter(None, (folder, name)))
+    existed = _exists(client, path)  # a file found after a failure is then not ours alone
     try:
         uploaded = client.upload(name, data, folder=folder, start=start)
     except Unreachable as exc:
         if not exc.reached:
             raise
-        path = "/".join(filter(None, (folder, name)))
         if start and _running(client, path):  # the reply was lost, the print is on
             return Sent(path, len(data), True)
         raise UploadInterrupted(f"the upload of {path} broke off: {exc}; "
-                                f"{_clean_up(client, path)}") from None
+                                f"{_clean_up(client, path, existed)}") from None
     if start and not uploaded.printing:
         state = _describe(client)
         left = ("the upload was deleted again" if _delete(client, uploaded.path)
@@ -89,11 +96,22 @@ def _running(client: OctoPrint, path: str) -> bool:
     return job.active and job.path == path
 
 
-def _clean_up(client: OctoPrint, path: str) -> str:
-    """Delete a partial upload; say what is left."""
+def _exists(client: OctoPrint, path: str) -> bool | None:
+    """Whether ``path`` is on the server; ``None`` when it does not say (OctoPrint answers
+    500 for a file in a folder that does not exist)."""
+    try:
+        return client.exists(path)
+    except Rejected:
+        return None
+
+
+def _clean_up(client: OctoPrint, path: str, existed: bool | None) -> str:
+    """Delete a partial upload (never a file that was there before); say what is left."""
     try:
         if not client.exists(path):
             return "nothing was stored on the server"
+        if existed is not False:
+            return f"{path} on the server is the earlier file or a partial upload: check it"
         client.delete(path)
     except ServerError:
         return f"{path} may be on the server, partly uploaded: delete it there"

@@ -20,13 +20,20 @@ class BreaksUploads(Scripted):
     do_DELETE = Scripted.do_GET
 
 
-@pytest.mark.parametrize(("stored", "said"), [
-    ((404, b"Not found"), "nothing was stored on the server"),
-    ((200, b"{}"), "the partial upload was deleted from the server"),
+NO, YES = (404, b"Not found"), (200, b"{}")
+
+
+@pytest.mark.parametrize(("before", "stored", "said"), [
+    (NO, NO, "nothing was stored on the server"),
+    (NO, YES, "the partial upload was deleted from the server"),
+    (YES, YES, "parts/part.gcode on the server is the earlier file or a partial upload: "
+               "check it"),
+    ((500, b"Internal error"), YES, "is the earlier file or a partial upload: check it"),
 ])
-def test_a_broken_upload_is_cleaned_up_and_said(stored, said):
-    # The version (the key checked), the file looked for, its deletion when it is there.
-    script = [(200, b'{"api": "0.1"}'), stored, (204, b"")]
+def test_a_broken_upload_is_cleaned_up_and_said(before, stored, said):
+    # The version (the key checked), the file looked for before and after the upload, its
+    # deletion when it is there and was not before.
+    script = [(200, b'{"api": "0.1"}'), before, stored, (204, b"")]
     with scripted(script) as server:
         server.RequestHandlerClass = BreaksUploads
         client = OctoPrint(ServerSettings(f"http://127.0.0.1:{server.server_port}",
@@ -37,6 +44,7 @@ def test_a_broken_upload_is_cleaned_up_and_said(stored, said):
     assert message.startswith("the upload of parts/part.gcode broke off: ")
     assert message.endswith(said) and "\n" not in message
     methods = [m for m, _, _ in server.seen]
-    assert methods[:3] == ["GET", "POST", "POST"]  # one retry: nothing had started printing
-    assert methods[3:] == (["GET"] if stored[0] == 404 else ["GET", "DELETE"])
-    assert server.seen[3][1] == "/api/files/local/parts/part.gcode"
+    assert methods[:4] == ["GET", "GET", "POST", "POST"]  # one retry: no print to start
+    deleted = before is NO and stored is YES
+    assert methods[4:] == ["GET", "DELETE"] if deleted else ["GET"]
+    assert server.seen[4][1] == "/api/files/local/parts/part.gcode"

@@ -78,9 +78,9 @@ def client(server) -> OctoPrint:
 def test_a_model_is_sliced_in_memory_and_uploaded_byte_for_byte(server, work, capsys,
                                                                  monkeypatch):
     monkeypatch.setenv("FREPSLICE_API_KEY", API_KEY)
-    code, out, _ = send(capsys, str(work / "tiny.hf"), *SLICE_ARGS, "--host", server.url,
+    code, out, err = send(capsys, str(work / "tiny.hf"), *SLICE_ARGS, "--host", server.url,
                         "--folder", "frepslice")
-    assert code == 0
+    assert code == 0, err
     assert f"{server.url}: uploaded frepslice/tiny.gcode" in out
     assert client(server).download("frepslice/tiny.gcode") == (work / "tiny.gcode").read_bytes()
     assert not list(work.glob("*.gcode.*")) and sorted(p.name for p in work.glob("*.gcode")) \
