@@ -1,5 +1,5 @@
-"""A real OctoPrint server for the tests: its cached venv, a basedir configured without its
-wizard, one user with an API key, and its virtual printer at full speed."""
+"""Real print servers for the tests: their cached venvs, and an OctoPrint configured without
+its wizard, with one user's API key and its virtual printer at full speed."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
-SCRIPT = ROOT / ".ci" / "octoprint-venv"
+SCRIPT = ROOT / ".ci" / "server-venv"
 #: The API key of the tests' user; no output, log or upload may contain it.
 API_KEY = "frepTestKey7f3c9a1e5b2d4086aa17"
 #: The largest upload the server takes, in bytes (its default is 1 GB).
@@ -27,18 +27,19 @@ MAX_UPLOAD = 1_000_000
 START_TIMEOUT = 90.0
 
 
-def octoprint_venv() -> Path:
-    """The OctoPrint venv; made by the script in CI (a failure is an error there), skipped
-    with the reason elsewhere when it is missing."""
-    check = subprocess.run(["bash", str(SCRIPT), "--check"], capture_output=True, text=True)
+def server_venv(name: str) -> Path:
+    """The venv of a print server (``octoprint``, ``moonraker``); made by the script in CI
+    (a failure is an error there), skipped with the reason elsewhere when it is missing."""
+    check = subprocess.run(["bash", str(SCRIPT), name, "--check"], capture_output=True,
+                           text=True)
     if check.returncode == 0:
         return Path(check.stdout.strip())
     if os.environ.get("CI", "").lower() not in ("1", "true", "yes"):
-        pytest.skip(f"no OctoPrint venv: run 'bash {SCRIPT.relative_to(ROOT)}' once (about "
-                    "5 min) to test sending to a print server")
-    made = subprocess.run(["bash", str(SCRIPT)], capture_output=True, text=True)
+        pytest.skip(f"no {name} venv: run 'bash {SCRIPT.relative_to(ROOT)} {name}' once "
+                    "(minutes) to test sending to it")
+    made = subprocess.run(["bash", str(SCRIPT), name], capture_output=True, text=True)
     if made.returncode != 0:
-        pytest.fail(f"could not install OctoPrint for the tests:\n{made.stderr[-2000:]}")
+        pytest.fail(f"could not install {name} for the tests:\n{made.stderr[-2000:]}")
     return Path(made.stdout.strip())
 
 
@@ -130,7 +131,7 @@ class Server:
 
 def start_server(base: Path) -> Server:
     """Start OctoPrint on 127.0.0.1 with a fresh ``base`` and wait for its printer."""
-    venv = octoprint_venv()
+    venv = server_venv("octoprint")
     port = free_port()
     write_basedir(base, port)
     out = (base / "serve.log").open("wb")

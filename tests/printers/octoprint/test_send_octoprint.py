@@ -14,6 +14,7 @@ import pytest
 
 from printers.octoprint import OctoPrint, ServerSettings
 from slicer.cli.main import main
+from tests.printers.octoprint.conftest import SLICE_ARGS
 from tests.printers.octoprint.server import (
     API_KEY,
     MAX_UPLOAD,
@@ -23,10 +24,6 @@ from tests.printers.octoprint.server import (
     stop_server,
 )
 
-#: A ball of radius 2.5 mm: 25 layers, about 4,000 lines, printed in seconds.
-TINY_HF = "my_model(x[3], a[1])\n{\n    my_model = 6.25 - x[1]^2 - x[2]^2 - x[3]^2;\n}\n"
-SLICE_ARGS = ["--bbox=-3,-3,-3,3,3,3", "--set", "min_layer_time=0"]
-
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
@@ -34,23 +31,6 @@ def server(tmp_path_factory):
     running = start_server(tmp_path_factory.mktemp("octoprint"))
     yield running
     stop_server(running)
-
-
-@pytest.fixture(scope="module")
-def work(tmp_path_factory) -> Path:
-    """A folder with the model, its local slice and a settings file of fast polls."""
-    folder = tmp_path_factory.mktemp("send")
-    (folder / "tiny.hf").write_text(TINY_HF, encoding="ascii")
-    assert main(["slice", str(folder / "tiny.hf"), *SLICE_ARGS,
-                 "-o", str(folder / "tiny.gcode")]) == 0
-    return folder
-
-
-@pytest.fixture(autouse=True)
-def _isolated(tmp_path, monkeypatch):
-    """No user's own settings file or key is read."""
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    monkeypatch.delenv("FREPSLICE_API_KEY", raising=False)
 
 
 def settings_file(folder: Path, url: str, key: str | None = API_KEY, **extra: object) -> Path:
