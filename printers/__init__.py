@@ -1,6 +1,7 @@
 """Streaming G-code to Marlin-style printers over USB serial, and a simulated printer.
 
 This package streams any G-code; it does not depend on the modeller or the slicer.
+:mod:`printers.octoprint` uploads G-code to print servers (OctoPrint, Moonraker) instead.
 """
 
 from printers.host.api import stream

@@ -1,5 +1,4 @@
-"""Uploading G-code to a print server over HTTP: OctoPrint, and Moonraker through its
-OctoPrint API.
+"""Uploading G-code to print servers over HTTP: OctoPrint, and Moonraker's OctoPrint API.
 
 Layered like the serial host: :mod:`~printers.octoprint.multipart` and
 :mod:`~printers.octoprint.settings` are pure, :mod:`~printers.octoprint.http` is the

@@ -1,5 +1,7 @@
-"""The endpoints of OctoPrint's REST API that a slicer needs (Moonraker answers the same
-ones with ``[octoprint_compat]``), as small frozen values."""
+"""The endpoints of OctoPrint's REST API that a slicer needs, as small frozen values.
+
+Moonraker answers the same ones when its configuration has ``[octoprint_compat]``.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +18,8 @@ __all__ = ["JobState", "OctoPrint", "PrinterState", "Temperature", "Uploaded"]
 
 #: Job states in which the printer is busy with a job (OctoPrint's state strings).
 ACTIVE_STATES = ("printing", "pausing", "paused", "resuming", "cancelling", "finishing",
-                 "starting", "sending file to sd", "transferring file to sd")
+                 "starting", "printing from sd", "sending file to sd",
+                 "transferring file to sd")
 
 
 @dataclass(frozen=True)

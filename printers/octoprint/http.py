@@ -1,5 +1,8 @@
-"""HTTP transport to the print server: the standard library's ``urllib``, with the API key
-in a header, certificates verified, and retries with backoff on transient failures."""
+"""HTTP transport to the print server, on the standard library's ``urllib``.
+
+The API key goes in a header, certificates are verified, and transient failures are tried
+again with backoff.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""The ``send`` subcommand: upload G-code (or a model sliced in memory) to OctoPrint or
-Moonraker, optionally start it and follow it."""
+"""The ``send`` subcommand: G-code, or a model sliced in memory, to OctoPrint or Moonraker.
+
+It uploads, optionally starts the print and follows it.
+"""
 
 from __future__ import annotations
 

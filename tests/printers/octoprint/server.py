@@ -1,5 +1,8 @@
-"""Real print servers for the tests: their cached venvs, and an OctoPrint configured without
-its wizard, with one user's API key and its virtual printer at full speed."""
+"""Real print servers for the tests: their cached venvs, and a configured OctoPrint.
+
+OctoPrint starts without its wizard, with one user's API key and its virtual printer at
+full speed.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""The transport against small local HTTP(S) servers: which failures are retried, what
-the messages say, and certificates."""
+"""The transport against small local HTTP(S) servers: retries, messages, certificates."""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""``frepslice send`` to a real Moonraker through its ``[octoprint_compat]`` API (without
-Klipper behind it, so its printer is offline: uploads work, prints are refused)."""
+"""``frepslice send`` to a real Moonraker through its ``[octoprint_compat]`` API.
+
+No Klipper runs behind it, so its printer is offline: uploads work, prints are refused.
+"""
 
 from __future__ import annotations
 
