@@ -86,8 +86,8 @@ def follow(client: OctoPrint, path: str, *, data: bytes | None = None,
             seen_active = True
         elif job.failed:
             return JobEnd(Outcome.FAILED, _failure(job, printer), job.print_time)
-        elif seen_active or not ours or (job.completion or 0) >= 100 or polls >= START_POLLS:
-            break
+        elif seen_active or (ours and (job.completion or 0) >= 100) or polls >= START_POLLS:
+            break  # over, done before the first poll, or never started
         sleep(interval)
     assert job is not None
     done = (job.completion or 0.0) >= 99.95 and not cancelling and job.path == path

@@ -193,6 +193,32 @@ def test_a_job_cancelled_on_the_server_ends_the_watch_with_an_error(server, work
         server.wait_until_idle()
 
 
+def test_a_printer_error_ends_the_watch_as_failed(server, work):
+    server.wait_until_idle()
+    config = settings_file(work, server.url)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+         str(config), "--name", "halted.gcode", "--watch"],
+        cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        assert "uploaded halted.gcode" in proc.stdout.readline()
+        proc.stderr.readline()  # watching
+        status, _ = server.api("POST", "/api/printer/command",
+                               {"commands": ["!!DEBUG:trigger_fatal_error_marlin"]})
+        assert status == 204
+        out, err = proc.communicate(timeout=30)
+        assert proc.returncode == 1
+        last = err.splitlines()[-1]
+        assert last.startswith("frepslice: error: halted.gcode: failed"), err
+        assert "completed" not in out
+    finally:
+        proc.kill()
+        server.api("POST", "/api/connection", {"command": "connect", "port": "VIRTUAL",
+                                               "autoconnect": True})
+        server.wait_until_idle()
+
+
 def test_ctrl_c_on_a_terminal_asks_and_cancels_the_job_on_the_server(server, work):
     server.wait_until_idle()
     config = settings_file(work, server.url)
