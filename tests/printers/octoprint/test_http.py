@@ -4,53 +4,13 @@ from __future__ import annotations
 
 import http.server
 import json
-import shutil
-import ssl
-import subprocess
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 
 from printers.octoprint import Forbidden, Rejected, ServerSettings, Unreachable
 from printers.octoprint.http import Transport, summary
-
-
-class Scripted(http.server.BaseHTTPRequestHandler):
-    """Answers each request with the next (status, body) of the server's script."""
-
-    def do_GET(self) -> None:
-        self.server.seen.append((self.command, self.path, dict(self.headers)))
-        status, body = self.server.script.pop(0) if self.server.script else (200, b"{}")
-        self.send_response(status)
-        if status in (301, 302):
-            self.send_header("Location", "http://127.0.0.2:9/elsewhere")
-        self.send_header("Content-Length", str(len(body)))
-        self.end_headers()
-        self.wfile.write(body)
-
-    do_POST = do_GET
-
-    def log_message(self, *args: object) -> None:
-        pass  # quiet
-
-
-@contextmanager
-def scripted(script: list[tuple[int, bytes]], context: ssl.SSLContext | None = None
-             ) -> Iterator[http.server.HTTPServer]:
-    server = http.server.HTTPServer(("127.0.0.1", 0), Scripted)
-    server.script, server.seen = list(script), []
-    if context is not None:
-        server.socket = context.wrap_socket(server.socket, server_side=True)
-    thread = threading.Thread(target=server.serve_forever, args=(0.02,), daemon=True)
-    thread.start()
-    try:
-        yield server
-    finally:
-        server.shutdown()
-        server.server_close()
+from tests.helpers.http_servers import make_certificate, scripted, tls_context
 
 
 def transport(server: http.server.HTTPServer, scheme: str = "http", **kw: object
@@ -107,22 +67,11 @@ def test_summary_keeps_a_json_error_and_drops_html():
 
 @pytest.fixture(scope="module")
 def certificate(tmp_path_factory) -> Path:
-    """A self-signed certificate for 127.0.0.1 and its key, in one PEM file."""
-    if shutil.which("openssl") is None:
-        pytest.skip("needs the openssl command to make a certificate")
-    folder = tmp_path_factory.mktemp("tls")
-    pem = folder / "server.pem"
-    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2",
-                    "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1",
-                    "-keyout", str(folder / "key.pem"), "-out", str(pem)],
-                   check=True, capture_output=True)
-    return folder
+    return make_certificate(tmp_path_factory.mktemp("tls"))
 
 
 def test_https_refuses_an_untrusted_certificate_and_trusts_a_given_one(certificate):
-    context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
-    context.load_cert_chain(certificate / "server.pem", certificate / "key.pem")
-    with scripted([(200, b'{"server": "1"}')] * 2, context=context) as server:
+    with scripted([(200, b'{"server": "1"}')] * 2, context=tls_context(certificate)) as server:
         t, waits = transport(server, "https")
         with pytest.raises(Unreachable, match=r"certificate not trusted .* --cafile"):
             t.request("GET", "/api/version")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from printers.octoprint import OctoPrint, ServerSettings, UploadInterrupted, send
-from tests.printers.octoprint.test_http import Scripted, scripted
+from tests.helpers.http_servers import Scripted, scripted
 
 
 class BreaksUploads(Scripted):
@@ -16,8 +16,6 @@ class BreaksUploads(Scripted):
         self.rfile.read(100)
         self.close_connection = True
         self.connection.close()
-
-    do_DELETE = Scripted.do_GET
 
 
 NO, YES = (404, b"Not found"), (200, b"{}")
@@ -34,8 +32,7 @@ def test_a_broken_upload_is_cleaned_up_and_said(before, stored, said):
     # The version (the key checked), the file looked for before and after the upload, its
     # deletion when it is there and was not before.
     script = [(200, b'{"api": "0.1"}'), before, stored, (204, b"")]
-    with scripted(script) as server:
-        server.RequestHandlerClass = BreaksUploads
+    with scripted(script, handler=BreaksUploads) as server:
         client = OctoPrint(ServerSettings(f"http://127.0.0.1:{server.server_port}",
                                           api_key="k", retries=1, backoff=0.0))
         with pytest.raises(UploadInterrupted) as err:
