@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from printers.octoprint.errors import NotFound, Rejected
+from printers.octoprint.errors import ConfigError, NotFound, Rejected
 from printers.octoprint.http import Transport
 from printers.octoprint.multipart import encode
 from printers.octoprint.settings import ServerSettings
@@ -154,7 +154,10 @@ class OctoPrint:
         fields = {"select": _flag(select or start), "print": _flag(start)}
         if folder:
             fields["path"] = folder
-        body, content_type = encode("file", name, data, fields)
+        try:
+            body, content_type = encode("file", name, data, fields)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
         reply = self.transport.request("POST", "/api/files/local", body=body,
                                        content_type=content_type, retry_sent=not start)
         answer = reply.json() or {}

@@ -211,7 +211,7 @@ class _StatusLine:
 
     def __init__(self) -> None:
         self._tty = sys.stderr.isatty()
-        self._last: str | None = None
+        self._last: tuple[str, int | None] | None = None
         self._drawn = False
 
     def __call__(self, status: Status) -> None:
@@ -224,7 +224,7 @@ class _StatusLine:
             key = (status.job.state, status.layer)
             if key == self._last:
                 return
-            self._last = key  # type: ignore[assignment]
+            self._last = key
             sys.stderr.write(text + "\n")
         sys.stderr.flush()
 

@@ -59,6 +59,15 @@ def test_inputs_that_cannot_be_sent_are_one_line_errors(tmp_path, capsys):
     assert code == 1 and "print servers take G-code" in err and err.count("\n") == 1
 
 
+def test_a_name_that_cannot_be_sent_is_refused_before_uploading(capsys, part):
+    with scripted([(200, b'{"api": "0.1"}'), (404, b"")]) as server:
+        code, out, err = run(capsys, str(part), "--host", f"http://127.0.0.1:"
+                             f"{server.server_port}", "--name", 'a"b.gcode')
+    assert code == 1 and out == ""
+    assert err.startswith("frepslice: error: cannot send 'a\"b.gcode' in a form")
+    assert "POST" not in [m for m, _, _ in server.seen]
+
+
 def test_https_needs_the_servers_certificate_given(tmp_path, capsys, part):
     certificate = make_certificate(tmp_path)
     answers = [(200, b'{"api": "0.1"}'), (404, b""), (201, UPLOADED)]
