@@ -137,25 +137,33 @@ def start_server(base: Path) -> Server:
     venv = server_venv("octoprint")
     port = free_port()
     write_basedir(base, port)
-    out = (base / "serve.log").open("wb")
-    # The server refuses to run as root (as CI does) unless told.
-    process = subprocess.Popen(
-        [str(venv / "bin" / "octoprint"), "--basedir", str(base), "serve",
-         "--iknowwhatimdoing", "--host", "127.0.0.1", "--port", str(port)],
-        stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    with (base / "serve.log").open("wb") as out:  # the server keeps its own descriptor
+        # The server refuses to run as root (as CI does) unless told.
+        process = subprocess.Popen(
+            [str(venv / "bin" / "octoprint"), "--basedir", str(base), "serve",
+             "--iknowwhatimdoing", "--host", "127.0.0.1", "--port", str(port)],
+            stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     server = Server(f"http://127.0.0.1:{port}", base, process)
+    try:
+        _wait_until_operational(server)
+    except BaseException:  # a server that never came up is not left running
+        stop_server(server)
+        raise
+    return server
+
+
+def _wait_until_operational(server: Server) -> None:
     deadline = time.monotonic() + START_TIMEOUT
     while time.monotonic() < deadline:
-        if process.poll() is not None:
+        if server.process.poll() is not None:
             raise AssertionError(f"OctoPrint exited: {server.log_tail()}")
         try:
             status, data = server.api("GET", "/api/connection")
         except (OSError, http.client.HTTPException):  # still starting
             status, data = 0, None
         if status == 200 and data["current"]["state"] == "Operational":
-            return server
+            return
         time.sleep(0.25)
-    stop_server(server)
     raise AssertionError(f"OctoPrint did not start in {START_TIMEOUT:g} s: "
                          f"{server.log_tail()}")
 
