@@ -14,15 +14,14 @@ for sweeping", 1996; Dobkin et al., Algorithmica 10, 1993):
    that is a polygon edge contributes its ``h_i``; the sub-chain under a hull
    edge that is not a polygon edge (a *lid*) is a *pocket* and becomes a child
    node one level down.
-   The lid's own half-plane joins the node too, oriented like the hull's real
-   edges: it does not change the set inside the hull, but without it points
-   beyond a lid and outside the hull can take the wrong sign (the lid-free
-   formula fails, e.g., where two lids meet at a hull vertex). Lids are not
-   polygon edges, so they are never zero on the boundary; on the lid segment
-   the pocket term has the opposite sign and the field is nonzero.
+   A lid contributes nothing: a point just beyond a lid is on the pocket side
+   of every pocket edge that is not the lid, so the pocket's formula excludes
+   it, and a point inside the parent hull but outside the pocket's hull lies
+   beyond some pocket-hull edge and is included.
 3. Odd levels (the root is level 1) intersect their terms, even levels unite
    them, with R0 functions kept as :class:`~frep.expr.RFunc` nodes. Each edge's
-   half-plane is used exactly once.
+   half-plane is used exactly once and no other half-plane is used, so an
+   ``n``-gon's field has ``n`` linear terms and ``n - 1`` R-functions.
 
 Holes are subtracted: ``outer AND NOT hole``, with ``NOT f = -f``.
 """
@@ -37,13 +36,10 @@ from shapely.geometry import LinearRing
 from shapely.geometry import Polygon as ShapelyPolygon
 
 from frep.errors import FrepError
-from frep.expr import X, Y, Expr, RFunc, RKind, as_expr, unary, UnOp
+from frep.expr import Expr, RFunc, RKind, UnOp, X, Y, as_expr, unary
 from frep.shape import Shape
 
 __all__ = ["PolygonError", "PolygonField", "clean_ring", "polygon", "polygon_field"]
-
-#: Which lids get a half-plane: "needed" (where two lids meet) or "all".
-LIDS = "needed"
 
 #: Relative tolerance (of the polygon's size) for repeated and collinear vertices.
 TOLERANCE = 1e-9
@@ -169,25 +165,6 @@ class _Builder:
         top = max(nx * x + ny * y + c for x in (lo[0], hi[0]) for y in (lo[1], hi[1]))
         return float(nx) * X + float(ny) * Y + float(c), float(top)
 
-    @staticmethod
-    def _lid_needed(lid: list[bool], k: int, closed: bool) -> bool:
-        """Whether lid ``k`` needs its half-plane: when a neighbouring hull edge is a lid too.
-
-        Beyond a lid whose two neighbouring hull edges are real polygon edges,
-        the neighbours' half-planes exclude everything outside the hull that the
-        pocket's own formula does not. Where two lids meet (including the
-        pocket's own lid, which closes every open chain) that fails, and the
-        lid's half-plane is added, oriented like the hull's real edges: it leaves
-        the set unchanged inside the hull and is nonzero on the lid, where the
-        pocket term has the opposite sign.
-        """
-        n = len(lid)
-        if closed:
-            return lid[k - 1] or lid[(k + 1) % n]
-        prev_lid = lid[k - 1] if k > 0 else True
-        next_lid = lid[k + 1] if k + 1 < n else True
-        return prev_lid or next_lid
-
     def node(self, chain: list[int], level: int) -> tuple[Expr, float]:
         """The formula of ``chain`` (a closed ring at level 1, else an open pocket chain)."""
         pos = {v: k for k, v in enumerate(chain)}
@@ -196,16 +173,13 @@ class _Builder:
         closed = level == 1
         pairs = list(zip(hull, hull[1:] + ([hull[0]] if closed else []), strict=False))
         gaps = [(pos[w] - pos[u]) % len(chain) if closed else pos[w] - pos[u] for u, w in pairs]
-        lid = [g > 1 for g in gaps]
-        for k, ((u, w), gap) in enumerate(zip(pairs, gaps, strict=True)):
-            if gap == 1:
+        for (u, w), gap in zip(pairs, gaps, strict=True):
+            if gap == 1:  # a real hull edge
                 terms.append(self.half_plane(u, w))
                 continue
-            start = pos[u]
+            start = pos[u]  # a lid: its pocket, one level down, and no half-plane
             sub = [chain[(start + j) % len(chain)] for j in range(gap + 1)]
             terms.append(self.node(sub, level + 1))
-            if LIDS == "all" or self._lid_needed(lid, k, closed):
-                terms.append(self.half_plane(u, w))
         kind = RKind.INTERSECTION if level % 2 == 1 else RKind.UNION
         return _combine(kind, terms)
 

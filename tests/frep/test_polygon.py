@@ -10,6 +10,8 @@ from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from frep.errors import FrepError
+from frep.escher.outlines import BIRD, LIZARD
+from frep.expr import Expr, RFunc, RKind, Unary, UnOp
 from frep.polygon import PolygonError, clean_ring, polygon, polygon_field
 
 SQUARE = [(0, 0), (10, 0), (10, 10), (0, 10)]
@@ -46,11 +48,13 @@ def _check_polygon(ring, holes=(), n=161):  # type: ignore[no-untyped-def]
     assert np.all(np.abs(v[dist > 1e-6]) > 0)
     assert v.max() <= pf.top + 1e-9
     rng = np.random.default_rng(0)
+    on_edges = []
     for r in [np.asarray(ring, float)] + [np.asarray(h, float) for h in holes]:
         for a, b in zip(r, np.roll(r, -1, axis=0), strict=True):
             t = rng.uniform(0, 1, 7)
-            p = a + t[:, None] * (b - a)
-            assert np.abs(_values(pf.field, p[:, 0], p[:, 1])).max() < 1e-9
+            on_edges.append(a + t[:, None] * (b - a))
+    p = np.vstack(on_edges)
+    assert np.abs(_values(pf.field, p[:, 0], p[:, 1])).max() < 1e-9
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -116,11 +120,72 @@ def test_hole_outside_is_an_error() -> None:
         polygon(SQUARE, holes=[[(20, 20), (30, 20), (25, 30)]])
 
 
-def test_each_edge_used_once() -> None:
-    # Each edge is one linear term ``a x + b y + c``: count the distinct half-planes.
-    pf = polygon_field(HOOK)
-    tape = polygon(HOOK).tape
-    adds = [i for i in tape.instrs if i.op in ("r_union", "r_intersection")]
-    # n edges plus the lids, combined pairwise: terms - 1 R-functions.
-    assert len(adds) >= len(HOOK) - 1
-    assert pf.bounds == (0.0, 0.0, 10.0, 10.0)
+def _half_planes(expr: Expr) -> list[Expr]:
+    """The operands under the R-function tree (descending through negation): its half-planes."""
+    if isinstance(expr, RFunc):
+        return _half_planes(expr.a) + _half_planes(expr.b)
+    if isinstance(expr, Unary) and expr.op is UnOp.NEG:
+        return _half_planes(expr.a)
+    return [expr]
+
+
+def _spiral(turns: float = 3.0, n: int = 115) -> np.ndarray:
+    """A two-armed spiral strip of ``2 n`` vertices: pockets nested ``2 turns`` deep."""
+    t = np.linspace(0.0, 2 * np.pi * turns, n)
+    outer = np.c_[(2 + t) * np.cos(t), (2 + t) * np.sin(t)]
+    inner = np.c_[(1 + t) * np.cos(t), (1 + t) * np.sin(t)]
+    return np.vstack([outer, inner[::-1]])
+
+
+def _count_cases() -> dict[str, np.ndarray]:
+    cases = {"bird": np.asarray(BIRD), "lizard": np.asarray(LIZARD), "spiral": _spiral(),
+             **{k: np.asarray(v, float) for k, v in CASES.items()}}
+    for seed in range(12):
+        ring = _random_polygon(seed, 40, 0.1 + 0.03 * seed)
+        if ring is not None:
+            cases[f"random-{seed}"] = ring
+    return cases
+
+
+COUNT_CASES = _count_cases()
+
+
+@pytest.mark.parametrize("name", sorted(COUNT_CASES))
+def test_each_edge_half_plane_used_exactly_once(name: str) -> None:
+    ring = clean_ring(COUNT_CASES[name])
+    pf = polygon_field(ring)
+    planes = _half_planes(pf.field)
+    assert len(planes) == len(ring)
+    # Each operand is an edge's half-plane a x + b y + c, inward unit normal (a, b):
+    # the operands' coefficients are the edges' (collinear edges share a line, so
+    # compare the sorted lists).
+    got = [_values(plane, np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+           for plane in planes]
+    got_abc = sorted(np.round((v[1] - v[0], v[2] - v[0], v[0]), 9).tolist() for v in got)
+    d = np.roll(ring, -1, axis=0) - ring
+    normal = np.c_[-d[:, 1], d[:, 0]] / np.hypot(d[:, 0], d[:, 1])[:, None]
+    want = sorted(np.round(np.c_[normal, -(normal * ring).sum(axis=1)], 9).tolist())
+    np.testing.assert_allclose(np.array(got_abc), np.array(want), atol=2e-9)
+    _check_polygon(ring, n=201 if name in ("bird", "lizard") else 101)
+
+
+def test_spiral_nests_deep() -> None:
+    # The spiral's pockets nest, so the formula alternates AND and OR several levels deep.
+    def depth(e: Expr) -> int:
+        return 1 + max(depth(e.a), depth(e.b)) if isinstance(e, RFunc) else 0
+
+    kinds = set()
+
+    def walk(e: Expr) -> None:
+        if isinstance(e, RFunc):
+            kinds.add(e.kind)
+            walk(e.a)
+            walk(e.b)
+
+    field = polygon_field(_spiral()).field
+    walk(field)
+    assert kinds == {RKind.UNION, RKind.INTERSECTION} and depth(field) > 12
+
+
+def test_bounds() -> None:
+    assert polygon_field(HOOK).bounds == (0.0, 0.0, 10.0, 10.0)
