@@ -7,7 +7,7 @@ import math
 from frep._support import clamp
 from frep.box import Box
 from frep.escher.outlines import BIRD, SQUARE
-from frep.expr import X, Y, Z, BinOp, Expr, Remap, UnOp, binary, unary
+from frep.expr import BinOp, Expr, Remap, UnOp, X, Y, Z, binary, unary
 from frep.operations import extrude, morph
 from frep.polygon import polygon_field
 from frep.shape import Shape

@@ -12,7 +12,7 @@ from frep import gallery
 from frep.escher import day_and_night, day_and_night_solid, rind, sphere_spirals
 from frep.escher.outlines import BIRD, LIZARD, SQUARE
 from frep.escher.reptiles import BLOCK
-from frep.escher.rind import head
+from frep.escher.rind import head, skin
 from frep.shape import Shape
 from slicer.sample.layers import slice_layers
 
@@ -20,6 +20,8 @@ ESCHER = ["day-and-night", "day-and-night-solid", "reptile-relief", "sphere-spir
 BED = (250.0, 210.0, 210.0)
 #: Coarse in-plane pitch per model, to keep the slicing tests fast.
 PITCH = {"day-and-night": 0.5, "reptile-relief": 0.4}
+#: Programs that carry a symbolic gradient (the normalised morph) are longer.
+TAPE_LIMIT = {"day-and-night": 1500, "day-and-night-solid": 1500}
 
 
 def grid_volume(shape: Shape, pitch: float) -> float:
@@ -55,7 +57,7 @@ def test_model_is_documented_cheap_and_fits(name: str) -> None:
     entry = gallery.get(name)
     shape = entry.build()
     assert entry.description and entry.build.__doc__ and "Construction" in entry.build.__doc__
-    assert len(shape.tape) < 800
+    assert len(shape.tape) < TAPE_LIMIT.get(name, 800)
     assert shape.bbox is not None
     assert all(s <= b for s, b in zip(shape.bbox.size, BED, strict=True))
 
@@ -106,10 +108,10 @@ def test_sphere_spirals_volume_between_half_and_full_shell() -> None:
 def test_rind_is_a_partial_shell_of_the_head() -> None:
     h, r = head(), rind()
     assert 55.0 < h.bbox.size[2] < 65.0  # type: ignore[union-attr]
-    inner = Shape(h.field - 1.6, h.bbox)
-    skin = grid_volume(h, 0.6) - grid_volume(inner, 0.6)
+    shell = grid_volume(skin(), 0.6)
     vol = grid_volume(r, 0.6)
-    assert 0.35 * skin < vol < 0.8 * skin
+    assert 0.35 * shell < vol < 0.8 * shell
+    assert 0.8 * 1.6 * 5800 < shell < 1.2 * 1.6 * 5800  # 1.6 mm on the 5800 mm^2 surface
 
 
 @pytest.mark.parametrize("name", ESCHER)
