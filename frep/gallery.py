@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
+from importlib import resources
+from pathlib import Path
 
 from frep import escher
 from frep.primitives import box, sphere, torus
 from frep.shape import Shape
 
-__all__ = ["GalleryModel", "get", "names"]
+__all__ = ["HYPERFUN", "GalleryModel", "get", "hyperfun_path", "names"]
 
 
 @dataclass(frozen=True)
@@ -36,13 +39,13 @@ def _csg() -> Shape:
     return box((20.0, 20.0, 20.0)) - sphere(13.0)
 
 
-_MODELS = {
+_PYTHON = {
     m.name: m
     for m in (
         GalleryModel("sphere", "ball of radius 10 mm", _sphere),
         GalleryModel("torus", "torus, major radius 15 mm, tube radius 5 mm", _torus),
         GalleryModel("csg", "20 mm cube minus a ball of radius 13 mm", _csg),
-        GalleryModel("day-and-night", "Escher: 5 tiles, a bird morphing into a square",
+        GalleryModel("day-and-night", "Escher: 10 tiles (two rows of 5), a bird becoming a square",
                      escher.day_and_night),
         GalleryModel("day-and-night-solid", "Escher: one solid, bird at the bottom, "
                      "square at the top (40 mm)", escher.day_and_night_solid),
@@ -50,9 +53,33 @@ _MODELS = {
                      escher.reptile_relief),
         GalleryModel("sphere-spirals", "Escher: 40 mm spherical shell of four spiral bands",
                      escher.sphere_spirals),
-        GalleryModel("rind", "Escher: a 60 mm head as a helical ribbon of shell",
+        GalleryModel("rind", "Escher: a 60 mm head with eyes as a helical ribbon of 1.6 mm shell",
                      escher.rind),
     )
+}
+
+#: The Escher models also shipped as HyperFun files (``frep/escher/hf/NAME.hf``).
+HYPERFUN = ("day-and-night", "day-and-night-solid", "reptile-relief", "sphere-spirals", "rind")
+
+
+def hyperfun_path(name: str) -> Path:
+    """The packaged HyperFun file of gallery model ``name`` (one of :data:`HYPERFUN`)."""
+    if name not in HYPERFUN:
+        raise KeyError(name)
+    return Path(str(resources.files("frep.escher").joinpath("hf", f"{name}.hf")))
+
+
+def _hyperfun(name: str) -> Shape:
+    """The HyperFun file read by :mod:`frep.hyperfun`, in the Python model's box (hfp's -b)."""
+    from frep import hyperfun  # the reader is only imported when a file is loaded
+
+    return hyperfun.load(hyperfun_path(name), bbox=_PYTHON[name].build().bbox)
+
+
+_MODELS = {
+    **_PYTHON,
+    **{f"{n}.hf": GalleryModel(f"{n}.hf", f"HyperFun file of {n} (frep/escher/hf/{n}.hf)",
+                               partial(_hyperfun, n)) for n in HYPERFUN},
 }
 
 
