@@ -49,7 +49,7 @@ def day_and_night(steps: int = 10, thickness: float = 3.0, columns: int = 5) -> 
     |grad f|^2)`` (:func:`frep.operations.normalize`, ``L`` = :data:`NORMALISATION`
     = 8 mm): the signed distance to first order at the outline, saturating at
     ``+-L`` far from it. Over the paper's ten steps the area changed between
-    neighbouring tiles then runs from 33 to 57 mm^2 (84 to 92 mm^2 at the ends
+    neighbouring tiles then runs from 32 to 57 mm^2 (84 to 92 mm^2 at the ends
     and 24 in the middle without it).
 
     The tiles are one program: each point is folded into its tile's cell and
