@@ -114,7 +114,7 @@ def test_rind_is_a_partial_shell_of_the_head() -> None:
     assert 0.8 * 1.6 * 5800 < shell < 1.2 * 1.6 * 5800  # 1.6 mm on the 5800 mm^2 surface
 
 
-@pytest.mark.parametrize("name", ESCHER)
+@pytest.mark.parametrize("name", [*ESCHER, "sphere-spirals.hf"])
 def test_model_slices(name: str) -> None:
     shape = gallery.get(name).build()
     stack = slice_layers(shape, layer_height=0.4, pitch=PITCH.get(name, 0.3), bed=BED)
