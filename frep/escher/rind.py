@@ -47,9 +47,10 @@ def _ellipsoid(radii: tuple[float, float, float], centre: tuple[float, float, fl
     """``1 - |(p - c) / r|`` normalised by its gradient: ``k0 (1 - k0) / k1``.
 
     ``k0 = |(p - c) / r|``, ``k1 = |(p - c) / r^2|``. The norm is homogeneous of
-    degree one, so this first-order distance stays within a few per cent of the
-    true one through the wall (the quadratic ``1 - k0^2`` normalised the same
-    way made the wall 10-20 % thick); ``1e-12`` keeps the centre finite.
+    degree one, so this first-order distance stays close to the true one through
+    the wall: the Rind's 1.6 mm wall measures median 1.60 mm, thinnest 1% 1.44
+    (with the quadratic ``1 - k0^2`` normalised instead, 1.67 and 1.35). ``1e-12``
+    keeps the centre finite.
     """
     a, b, c = radii
     x, y, z = X - centre[0], Y - centre[1], Z - centre[2]
