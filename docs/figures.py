@@ -31,11 +31,11 @@ OUT = Path(__file__).resolve().parent / "images"
 ORANGE = (222, 110, 40)
 
 
-def _render(shape: Shape, name: str, view: str, width: int, height: int | None = None,
+def _render(shape: Shape, path: Path, view: str, width: int, height: int | None = None,
             plate: bool = True) -> None:
     bed = (250.0, 210.0) if plate else None
     image = render_shape(shape, width, height, view, bed=bed, plate=plate).image
-    image.save(OUT / name)
+    image.save(path)
 
 
 def _outline_pixels(ring: np.ndarray, size: tuple[int, int], pad: float) -> tuple:
@@ -48,13 +48,13 @@ def _outline_pixels(ring: np.ndarray, size: tuple[int, int], pad: float) -> tupl
     return px, lo, s
 
 
-def fig_1c() -> None:
+def fig_1c(out: Path) -> None:
     """The ten shapes from bird to square, in one row as in the paper (top view)."""
-    _render(day_and_night(steps=10, columns=10), "paper-1c-day-and-night.png", "top",
+    _render(day_and_night(steps=10, columns=10), out / "paper-1c-day-and-night.png", "top",
             1500, 190, plate=False)
 
 
-def fig_2c() -> None:
+def fig_2c(out: Path) -> None:
     """The lizard polygon: its edges and vertices."""
     ring = np.asarray(LIZARD)
     size = (640, 400)
@@ -65,10 +65,10 @@ def fig_2c() -> None:
     draw.polygon(pts, fill=(250, 226, 205), outline=ORANGE, width=2)
     for x, y in pts:
         draw.ellipse((x - 3, y - 3, x + 3, y + 3), fill=(60, 60, 60))
-    img.save(OUT / "paper-2c-lizard-polygon.png")
+    img.save(out / "paper-2c-lizard-polygon.png")
 
 
-def fig_2d() -> None:
+def fig_2d(out: Path) -> None:
     """The height field D = min(3, max(0, F)) of the lizard's function, as grey levels."""
     ring = np.asarray(LIZARD)
     size = (640, 400)
@@ -79,27 +79,27 @@ def fig_2d() -> None:
     d = Shape(height_field(LIZARD, scale=1.0, clamp=3.0).field).evaluate(
         np.c_[gx.ravel(), gy.ravel(), np.zeros(gx.size)]).reshape(gx.shape)
     grey = (40 + 215 * d / 3.0).astype(np.uint8)
-    Image.fromarray(grey, "L").save(OUT / "paper-2d-height-field.png")
+    Image.fromarray(grey, "L").save(out / "paper-2d-height-field.png")
 
 
-def fig_2e() -> None:
+def fig_2e(out: Path) -> None:
     """The relief: the height field added to the block's function."""
-    _render(reptile_relief(), "paper-2e-relief.png", "iso", 640, 400)
+    _render(reptile_relief(), out / "paper-2e-relief.png", "iso", 640, 400)
 
 
-def fig_3b() -> None:
+def fig_3b(out: Path) -> None:
     """The Sphere Spirals solid."""
-    _render(sphere_spirals(), "paper-3b-sphere-spirals.png", "iso", 400)
+    _render(sphere_spirals(), out / "paper-3b-sphere-spirals.png", "iso", 400)
 
 
-def fig_4() -> None:
+def fig_4(out: Path) -> None:
     """Rind from the front and from above at an angle."""
     shape = rind()
-    _render(shape, "paper-4-rind-front.png", "front", 400)
-    _render(shape, "paper-4-rind-iso.png", "iso", 400)
+    _render(shape, out / "paper-4-rind-front.png", "front", 400)
+    _render(shape, out / "paper-4-rind-iso.png", "iso", 400)
 
 
-FIGURES: dict[str, Callable[[], None]] = {"1c": fig_1c, "2c": fig_2c, "2d": fig_2d,
+FIGURES: dict[str, Callable[[Path], None]] = {"1c": fig_1c, "2c": fig_2c, "2d": fig_2d,
                                           "2e": fig_2e, "3b": fig_3b, "4": fig_4}
 
 
@@ -111,7 +111,7 @@ def main() -> None:
     for name in args.figures:
         start = resource.getrusage(resource.RUSAGE_SELF).ru_utime
         wall = time.monotonic()
-        FIGURES[name]()
+        FIGURES[name](OUT)
         cpu = resource.getrusage(resource.RUSAGE_SELF).ru_utime - start
         print(f"Fig. {name}: {cpu:.1f} s CPU, {time.monotonic() - wall:.1f} s")
 
