@@ -1,4 +1,4 @@
-"""Built-in models, addressed on the command line as ``gallery:NAME``."""
+"""Built-in models, addressed as ``gallery:NAME`` (``gallery:NAME.hf``: their HyperFun files)."""
 
 from __future__ import annotations
 
