@@ -33,7 +33,8 @@ def hf_number(value: float) -> str:
 class _Writer:
     gradient: bool
     lines: list[str] = field(default_factory=list)
-    count: int = 0
+    edges: int = 0
+    nodes: int = 0
 
     @staticmethod
     def _linear(e: Expr) -> tuple[float, float, float]:
@@ -46,25 +47,34 @@ class _Writer:
         if isinstance(e, Unary) and e.op is UnOp.NEG:
             v, gx, gy = self.emit(e.a)
             return f"(-{v})", f"(-{gx})", f"(-{gy})"
-        self.count += 1
-        k = self.count
         if isinstance(e, RFunc):
             if e.alpha != 0.0:
                 raise ValueError("only R0 formulas are written")
             (a, ax, ay), (b, bx, by) = self.emit(e.a), self.emit(e.b)
+            self.nodes += 1
+            k = self.nodes
             op = "&" if e.kind is RKind.INTERSECTION else "|"
-            self.lines.append(f"  f{k} = {a} {op} {b};")
+            self.lines.append(f"  n{k} = {a} {op} {b};")
             if self.gradient:
                 sign = "-" if e.kind is RKind.INTERSECTION else "+"
                 self.lines.append(f"  s{k} = sqrt({a}^2 + {b}^2);")
                 for axis, da, db in (("x", ax, bx), ("y", ay, by)):
-                    self.lines.append(f"  {axis}{k} = (1 {sign} {a} / s{k}) * {da}"
+                    self.lines.append(f"  d{axis}{k} = (1 {sign} {a} / s{k}) * {da}"
                                       f" + (1 {sign} {b} / s{k}) * {db};")
-            return f"f{k}", f"x{k}", f"y{k}"
+            return f"n{k}", f"dx{k}", f"dy{k}"
+        self.edges += 1
+        k = self.edges
         a, b, c = self._linear(e)
-        self.lines.append(f"  f{k} = {hf_number(a)} * x[1] + {hf_number(b)} * x[2]"
-                          f" + {hf_number(c)};")
-        return f"f{k}", f"({hf_number(a)})", f"({hf_number(b)})"
+        self.lines.append(f"  e{k} = {_term(a, 'x[1]', True)}{_term(b, 'x[2]')}{_term(c)};")
+        return f"e{k}", f"({hf_number(a)})", f"({hf_number(b)})"
+
+
+def _term(value: float, factor: str = "", first: bool = False) -> str:
+    """`` + v * factor`` or `` - |v| * factor`` (``v * factor`` first in a sum)."""
+    text = hf_number(abs(value)) + (f" * {factor}" if factor else "")
+    if first:
+        return f"-{text}" if value < 0 else text
+    return f" - {text}" if value < 0 else f" + {text}"
 
 
 def polygon_object(name: str, ring: Sequence[Sequence[float]],
@@ -81,6 +91,9 @@ def polygon_object(name: str, ring: Sequence[Sequence[float]],
     writer = _Writer(gradient=normalize is not None)
     value, gx, gy = writer.emit(polygon_field(ring).field)
     head = [f"-- {line}" if line else "--" for line in comment.splitlines()]
+    head.append("-- e1, e2, ...: the edges' half-planes (inward unit normals);")
+    head.append("-- n1, n2, ...: the formula's nodes"
+                + (", with their gradients dx, dy" if normalize is not None else ""))
     if normalize is None:
         result = f"  {name} = {value};"
     else:
