@@ -50,7 +50,9 @@ def day_and_night(steps: int = 10, thickness: float = 3.0, columns: int = 5) -> 
     = 8 mm): the signed distance to first order at the outline, saturating at
     ``+-L`` far from it. Over the paper's ten steps the area changed between
     neighbouring tiles then runs from 32 to 57 mm^2 (84 to 92 mm^2 at the ends
-    and 24 in the middle without it).
+    and 24 in the middle without it). The price is the gradient in the program:
+    1419 instructions for the ten tiles instead of 367, and slicing about 12
+    times the CPU of the raw morph.
 
     The tiles are one program: each point is folded into its tile's cell and
     ``t`` is computed from the cell's index, so the polygons appear once
