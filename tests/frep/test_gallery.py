@@ -19,7 +19,7 @@ from slicer.sample.layers import slice_layers
 ESCHER = ["day-and-night", "day-and-night-solid", "reptile-relief", "sphere-spirals", "rind"]
 BED = (250.0, 210.0, 210.0)
 #: Coarse in-plane pitch per model, to keep the slicing tests fast.
-PITCH = {"day-and-night": 0.5, "reptile-relief": 0.4}
+PITCH = {"day-and-night": 0.5, "day-and-night-solid": 0.5, "reptile-relief": 0.4}
 #: Programs that carry a symbolic gradient (the normalised morph) are longer.
 TAPE_LIMIT = {"day-and-night": 1500, "day-and-night-solid": 1500}
 
