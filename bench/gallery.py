@@ -35,7 +35,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-p", "--profile", default="prusa-mk3s")
     ap.add_argument("--arcs", action="store_true", help="also slice with arc fitting on")
-    ap.add_argument("models", nargs="*", default=gallery.names())
+    ap.add_argument("models", nargs="*", default=gallery.names(files=False))
     args = ap.parse_args()
     profile = load_profile(args.profile)
     print(f"profile {args.profile}")

@@ -44,7 +44,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-p", "--profile", default="prusa-mk3s")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    ap.add_argument("models", nargs="*", default=gallery.names())
+    ap.add_argument("models", nargs="*", default=gallery.names(files=False))
     args = ap.parse_args()
     sets = ["thumbnails=''", *args.set]
     print(f"profile {args.profile} {' '.join(args.set)}")

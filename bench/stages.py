@@ -173,7 +173,7 @@ def main() -> None:
     ap.add_argument("--skip-large", action="store_true", help="leave out the 400k wavy torus")
     ap.add_argument("--no-stl-route", action="store_true", help="leave out the STL route")
     ap.add_argument("--stl-pitch", type=float, default=0.05, metavar="MM")
-    ap.add_argument("models", nargs="*", default=gallery.names())
+    ap.add_argument("models", nargs="*", default=gallery.names(files=False))
     args = ap.parse_args()
     definitions = cura_definitions(args.cura_definitions)
     profile = apply_overrides(load_profile("prusa-mk3s"), FREPSLICE_SETTINGS)

@@ -83,9 +83,9 @@ _MODELS = {
 }
 
 
-def names() -> list[str]:
-    """Names of the built-in models, sorted."""
-    return sorted(_MODELS)
+def names(*, files: bool = True) -> list[str]:
+    """Names of the built-in models, sorted; ``files=False`` leaves out the ``NAME.hf`` copies."""
+    return sorted(n for n in _MODELS if files or not n.endswith(".hf"))
 
 
 def get(name: str) -> GalleryModel:
