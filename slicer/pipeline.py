@@ -14,11 +14,12 @@ from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
 from slicer.plan.flow import bead_spacing
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
+from slicer.sample.heights import AdaptiveLayers
 from slicer.sample.layers import Layer, LayerStack, format_ranges, slice_layers, stream_layers
-from slicer.settings.fdm import Profile, parse_sizes
+from slicer.settings.fdm import Process, Profile, parse_sizes
 
-__all__ = ["ProgramStream", "SliceResult", "slice_model", "slice_notes", "slice_warnings",
-           "stream_program"]
+__all__ = ["ProgramStream", "SliceResult", "adaptive_layers", "slice_model", "slice_notes",
+           "slice_warnings", "stream_program"]
 
 #: ``progress(stage, done, total)``; stage is "sampling", "toolpaths" or "gcode".
 StageProgress = Callable[[str, int, int], None]
@@ -54,7 +55,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     layers = slice_layers(shape, layer_height=profile.print.layer_height,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                           keep_position=keep_position, progress=stage("sampling"),
-                          first_layer_height=profile.print.first_layer_height)
+                          first_layer_height=profile.print.first_layer_height,
+                          adaptive=adaptive_layers(profile.print))
     toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
                             nozzle=m.nozzle_diameter)
     for first in toolpaths.layers[:1]:
@@ -112,7 +114,8 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
     stream = stream_layers(shape, layer_height=profile.print.layer_height,
                            pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                            keep_position=keep_position,
-                           first_layer_height=profile.print.first_layer_height)
+                           first_layer_height=profile.print.first_layer_height,
+                           adaptive=adaptive_layers(profile.print))
     seen: list[Layer] = []
     planned: list[LayerPlan] = []
 
@@ -136,6 +139,14 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
     blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent,
                           weights=weights)
     return ProgramStream(shape, blocks, seen, planned, profile.print.extrusion_width)
+
+
+def adaptive_layers(proc: Process) -> AdaptiveLayers | None:
+    """The bounds of adaptive layer heights in ``proc``, or None when layers are uniform."""
+    if not proc.adaptive_layers:
+        return None
+    return AdaptiveLayers(proc.layer_height_min, proc.layer_height_max, proc.cusp_height,
+                          proc.layer_height_ratio)
 
 
 def layer_weights(sizes: np.ndarray, profile: Profile) -> list[float]:

@@ -93,7 +93,11 @@ def cmd_slice(args: argparse.Namespace) -> int:
     for line in result.warnings:
         print(f"warning: {line}", file=sys.stderr)
     st = result.gcode.stats
-    print(f"{out}: {st.layers} layers, filament {st.filament_mm / 1000:.2f} m "
+    uniform = result.layers.uniform_count
+    counted = f"{st.layers} layers" + (f" (adaptive; {uniform} at a uniform "
+                                       f"{profile.print.layer_height:g} mm)"
+                                       if uniform is not None else "")
+    print(f"{out}: {counted}, filament {st.filament_mm / 1000:.2f} m "
           f"({st.filament_g:.1f} g), estimated print time {format_duration(st.time_s)}, "
           f"sliced in {time.monotonic() - started:.1f} s")
     return 0

@@ -173,13 +173,22 @@ def _header(profile: Profile, model_name: str) -> str:
         f"; printer: {profile.machine.name} (profile {profile.name})",
         f"; flavor = {profile.machine.flavor}",
         f"; layer_height = {pr.layer_height:g}",
+        *([f"; adaptive_layers = {pr.layer_height_min:g}-{pr.layer_height_max:g} mm, "
+           f"cusp {pr.cusp_height:g} mm"] if pr.adaptive_layers else []),
         f"; extrusion_width = {pr.extrusion_width:g}",
         f"; perimeters = {pr.perimeters}",
-        f"; fill_density = {pr.infill_density * 100:g}%",
+        f"; fill_density = {_density_text(pr.infill_density)}",
         f"; fill_pattern = {pr.infill_pattern}",
         f"; support_material = {pr.support_material}",
         f"; resolution = {pr.resolution:g}",
     ]) + "\n"
+
+
+def _density_text(density: object) -> str:
+    """``20%`` for a number, else the field's name (``surface:0.1,0.6,3``)."""
+    if isinstance(density, int | float):
+        return f"{density * 100:g}%"
+    return str(getattr(density, "spec", density))
 
 
 #: A start G-code that mentions these sets the bed (nozzle) temperature itself.

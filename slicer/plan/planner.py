@@ -27,7 +27,8 @@ from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
 from slicer.sample.layers import Layer, LayerStack, narrow_features
 from slicer.settings.fdm import Process
 
-__all__ = ["SOLID_DENSITY", "bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
+__all__ = ["SOLID_DENSITY", "bridge_direction", "iter_plans", "plan_layers", "skin_areas",
+           "solid_counts"]
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
@@ -81,6 +82,29 @@ def skin_areas(regions: list[BaseGeometry], i: int, top: int,
     solid = _areal(here.difference(_areal(above.intersection(below))))
     exposed = _areal(here.difference(regions[i + 1])) if i + 1 < n else here
     return exposed.intersection(solid) if top else _EMPTY, solid
+
+
+def solid_counts(tops: Sequence[float], heights: Sequence[float], i: int, top: float,
+                 bottom: float) -> tuple[int, int]:
+    """How many layers above and below layer ``i`` its top and bottom skins look at, when
+    the skins are ``top`` and ``bottom`` mm thick and layers vary in height.
+
+    Above: every layer whose bottom lies less than ``top`` above layer ``i``'s top;
+    below: every layer whose top lies less than ``bottom`` below layer ``i``'s bottom.
+    Counts run past the stack's ends where the thickness does (those layers are
+    empty, so the skin is solid there). Uniform layers give ``top / h`` and ``bottom / h``.
+    """
+    eps = 1e-6
+    up = 0
+    while up < 1 + math.ceil(top / max(min(heights), 1e-3)) and \
+            (tops[i + up] if i + up < len(tops) else math.inf) < tops[i] + top - eps:
+        up += 1
+    floor = tops[i] - heights[i]
+    down = 0
+    while i - down - 1 >= -1 and (tops[i - down - 1] if i - down - 1 >= 0 else 0.0) > \
+            floor - bottom + eps:  # layer -1 is the bed, its top z = 0
+        down += 1
+    return up, down
 
 
 def bridge_direction(area: BaseGeometry, anchors: BaseGeometry, spacing: float) -> float:
@@ -306,7 +330,8 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     supports = None
     if proc.support_material != "none" and count:
         pull(count - 1)
-        supports = iter_support(support_columns(regions, known[0].height, proc))
+        heights = [layer.height for layer in known] if proc.adaptive_layers else known[0].height
+        supports = iter_support(support_columns(regions, heights, proc))
     made: list[SupportLayer] = []
 
     def support(k: int) -> SupportLayer:
@@ -323,9 +348,12 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
         previous: np.ndarray | None = None
         for i in range(count):
             pull(i + max(1, proc.top_layers))
+            top, bottom = proc.top_layers, proc.bottom_layers
+            if proc.adaptive_layers:
+                top, bottom = _skin_counts(known, pull, i, proc)
             layer = known[i]
             w = proc.width_on(i)
-            exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
+            exposed, solid = skin_areas(regions, i, top, bottom)
             carried = None
             if i > 0:
                 sup = support(i - 1)
@@ -352,6 +380,21 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     finally:
         if supports is not None:
             supports.close()  # stops the processes making support ahead
+
+
+def _skin_counts(known: list[Layer], pull: Callable[[int], None], i: int,
+                 proc: Process) -> tuple[int, int]:
+    """:func:`solid_counts` for layer ``i``, with enough layers above it read first: the
+    skins are ``top_layers`` and ``bottom_layers`` times ``layer_height`` thick."""
+    thick = proc.top_layers * proc.layer_height
+    while known[-1].z < known[i].z + thick:
+        before = len(known)
+        pull(len(known))
+        if len(known) == before:
+            break  # the top of the stack
+    tops = [layer.z for layer in known]
+    heights = [layer.height for layer in known]
+    return solid_counts(tops, heights, i, thick, proc.bottom_layers * proc.layer_height)
 
 
 def _islands(layer: Layer, ctx: _LayerCtx, proc: Process, pos: tuple[float, float],

@@ -37,16 +37,19 @@ class SupportLayer:
     interface: BaseGeometry
 
 
-def overhangs(regions: list[BaseGeometry], height: float, angle: float) -> list[BaseGeometry]:
+def overhangs(regions: list[BaseGeometry], height: float | Sequence[float],
+              angle: float) -> list[BaseGeometry]:
     """The part of each layer that overhangs more than ``angle`` degrees from vertical.
 
     A point of layer ``i`` overhangs when it lies farther than ``height tan(angle)``
     outside layer ``i - 1``; the result is the part of layer ``i`` outside layer
     ``i - 1`` within that distance of such points. The first layer sits on the bed.
+    ``height`` is one height for all layers (mm) or each layer's own.
     """
-    reach = height * math.tan(math.radians(angle))
+    heights = [height] * len(regions) if isinstance(height, int | float) else list(height)
     out: list[BaseGeometry] = [_EMPTY]
-    for below, here in zip(regions[:-1], regions[1:], strict=True):
+    for h, below, here in zip(heights[1:], regions[:-1], regions[1:], strict=True):
+        reach = h * math.tan(math.radians(angle))
         steep = here.difference(below.buffer(reach)) if not here.is_empty else _EMPTY
         if steep.is_empty:
             out.append(_EMPTY)
@@ -105,7 +108,7 @@ class SupportColumns:
         return SupportLayer(body, interface)
 
 
-def support_columns(regions: Sequence[BaseGeometry], height: float,
+def support_columns(regions: Sequence[BaseGeometry], height: float | Sequence[float],
                     proc: Process) -> SupportColumns:
     """Support columns per layer, bottom up (empty when ``proc.support_material`` is ``none``).
 
@@ -113,10 +116,13 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
     it, and stop where they meet the model (``everywhere``); with ``build-plate``
     a column that would meet the model anywhere below is dropped. Support keeps
     ``support_xy_gap`` plus half a line from the model in every layer within the
-    z gap, so no support line overlaps the model.
+    z gap, so no support line overlaps the model. ``height`` is the layer height
+    (mm), or each layer's own when they vary: overhangs are judged by each
+    layer's, the gap counted in layers of the median height.
     """
     n = len(regions)
-    gap = round(proc.support_z_gap / height)
+    typical = height if isinstance(height, int | float) else float(np.median(height))
+    gap = round(proc.support_z_gap / typical)
     if proc.support_material == "none" or n == 0:
         return SupportColumns((_EMPTY,) * n, tuple(regions), gap, proc)
     w = proc.extrusion_width

@@ -24,6 +24,7 @@ from slicer.sample.extent import (
     footprint,
     section_bounds,
 )
+from slicer.sample.heights import AdaptiveLayers, adaptive_tops
 from slicer.sample.plane import Sampler, SelfSectioning
 from slicer.sample.section import Section, cut_section
 from slicer.sample.sizes import layer_sizes
@@ -65,6 +66,8 @@ class LayerStack:
     layers: tuple[Layer, ...]
     placement: Placement
     bounds: tuple[float, float, float, float]  # xmin, ymin, xmax, ymax on the bed
+    #: Layers the model would take at the uniform layer height (adaptive layers only).
+    uniform_count: int | None = None
 
     @property
     def height(self) -> float:
@@ -90,6 +93,8 @@ class LayerStream:
     shape: Shape
     bbox: Box
     zs: tuple[float, ...]
+    #: Layers the model would take at the uniform layer height (adaptive layers only).
+    uniform_count: int | None = None
 
     def sizes(self) -> np.ndarray | None:
         """Coarse area and outline length of every layer to come, (count, 2) mm^2 and mm
@@ -134,7 +139,8 @@ def format_ranges(indices: list[int]) -> str:
 def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
                   bed: tuple[float, float, float], keep_position: bool = False,
                   sampler: Sampler = "adaptive", workers: int | None = None,
-                  first_layer_height: float | None = None) -> LayerStream:
+                  first_layer_height: float | None = None,
+                  adaptive: AdaptiveLayers | None = None) -> LayerStream:
     """Sample ``shape`` layer by layer onto the bed, each layer as soon as it is made.
 
     The z range, the footprint and so the placement and the bed checks are
@@ -159,10 +165,13 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
         The result does not depend on it.
     first_layer_height : float, optional
         Thickness of layer 0 (mm); the others are ``layer_height``. Default: the same.
+    adaptive : AdaptiveLayers, optional
+        Choose the heights above layer 0 from the surface's slope instead
+        (:mod:`slicer.sample.heights`).
     """
     st = _stacking(shape, layer_height=layer_height, pitch=pitch, bed=bed,
                    keep_position=keep_position, sampler=sampler,
-                   first_layer_height=first_layer_height)
+                   first_layer_height=first_layer_height, adaptive=adaptive)
     fx0, fy0, fx1, fy1 = footprint(shape, pitch, layer_height, sampler)
     if keep_position:
         offset = (0.0, 0.0, -st.base)
@@ -183,14 +192,15 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
             sections.close()  # stops the sampling processes if the reader gives up
 
     return LayerStream(len(st.tops), Placement(offset), bounds, layers(), shape, st.bbox,
-                       tuple(st.zs))
+                       tuple(st.zs), st.uniform_count)
 
 
 def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
                  bed: tuple[float, float, float], keep_position: bool = False,
                  progress: Progress | None = None, sampler: Sampler = "adaptive",
                  workers: int | None = None,
-                 first_layer_height: float | None = None) -> LayerStack:
+                 first_layer_height: float | None = None,
+                 adaptive: AdaptiveLayers | None = None) -> LayerStack:
     """Every layer of :func:`stream_layers`, collected into a :class:`LayerStack`.
 
     Parameters are as for :func:`stream_layers`; ``progress(done, total)`` is
@@ -199,14 +209,14 @@ def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
     """
     stream = stream_layers(shape, layer_height=layer_height, pitch=pitch, bed=bed,
                            keep_position=keep_position, sampler=sampler, workers=workers,
-                           first_layer_height=first_layer_height)
+                           first_layer_height=first_layer_height, adaptive=adaptive)
     layers: list[Layer] = []
     for layer in stream.layers:
         layers.append(layer)
         if progress is not None:
             progress(len(layers), stream.count)
     bounds = section_bounds([p for layer in layers for p in layer.regions])
-    return LayerStack(tuple(layers), stream.placement, bounds)
+    return LayerStack(tuple(layers), stream.placement, bounds, stream.uniform_count)
 
 
 @dataclass(frozen=True)
@@ -219,11 +229,13 @@ class _Stacking:
     tops: list[float]
     heights: list[float]
     zs: list[float]
+    uniform_count: int | None = None
 
 
 def _stacking(shape: Shape, *, layer_height: float, pitch: float,
               bed: tuple[float, float, float], keep_position: bool, sampler: Sampler,
-              first_layer_height: float | None) -> _Stacking:
+              first_layer_height: float | None,
+              adaptive: AdaptiveLayers | None = None) -> _Stacking:
     """The z range and the layers of ``shape``, checked against the build height."""
     bbox = check_bbox(shape)
     check_size(shape, bbox, bed)
@@ -242,8 +254,12 @@ def _stacking(shape: Shape, *, layer_height: float, pitch: float,
         raise SlicingError(f"the model is {height:.2f} mm tall; the build volume is "
                            f"{bed[2]:g} mm high")
     tops, heights = layer_tops(height, layer_height, first_layer_height)
+    uniform = None
+    if adaptive is not None:
+        uniform = len(tops)
+        tops, heights = adaptive_tops(shape, bbox, base, zmax, adaptive, h0)
     zs = [base + top - h / 2 for top, h in zip(tops, heights, strict=True)]
-    return _Stacking(bbox, base, tops, heights, zs)
+    return _Stacking(bbox, base, tops, heights, zs, uniform)
 
 
 def layer_tops(height: float, layer_height: float,

@@ -7,7 +7,6 @@ import math
 import re
 import tomllib
 from collections.abc import Iterable
-from dataclasses import field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -27,16 +26,17 @@ class ProfileError(Exception):
 
 def setting(default: Any, doc: str, lo: float | None = None, hi: float | None = None,
             above: float | None = None, choices: tuple[str, ...] | None = None,
-            zero: bool = False, lines: bool = False) -> Any:
+            zero: bool = False, lines: bool = False, field: bool = False) -> Any:
     """A settings field: its default, what it means, and the range or choices it takes.
 
     ``lo`` and ``hi`` bound a number (``above`` excludes its bound); ``zero`` also
     allows 0 below ``lo``, for settings where 0 means "off" or "the default". A
-    string is one line of text unless ``lines`` (G-code scripts).
+    string is one line of text unless ``lines`` (G-code scripts). A number with
+    ``field`` also takes a named field as a string (:mod:`slicer.settings.density`).
     """
     meta = {"doc": doc, "min": lo, "max": hi, "above": above, "choices": choices, "zero": zero,
-            "lines": lines}
-    return field(default=default, metadata=meta)
+            "lines": lines, "field": field}
+    return dataclasses.field(default=default, metadata=meta)
 
 
 #: Line breaks and other control characters, refused in one-line strings.
@@ -86,6 +86,10 @@ def check_value(where: str, f: dataclasses.Field, value: Any, unit: str = "") ->
     # Annotations are strings here (postponed evaluation); every setting is one of four.
     kind = {"float": float, "int": int, "bool": bool, "str": str}[str(f.type)]
     m = f.metadata
+    if m.get("field") and isinstance(value, str):
+        from slicer.settings.density import check_field  # the named fields' syntax
+
+        return check_field(where, value)
     expected = f"expected {_range(m, unit)}"
     if kind is bool:
         if not isinstance(value, bool):

@@ -90,10 +90,19 @@ class Process:
     perimeters: int = setting(2, "number of perimeters", lo=0, hi=50)
     top_layers: int = setting(5, "solid layers at the top", lo=0, hi=100)
     bottom_layers: int = setting(4, "solid layers at the bottom", lo=0, hi=100)
-    infill_density: float = setting(0.2, "sparse infill density, 0 to 1", lo=0.01, hi=1,
-                                    zero=True)
+    infill_density: float = setting(0.2, "sparse infill density, 0 to 1; or a named field, "
+                                    "e.g. \"surface:0.1,0.6,3\" (slicer.settings.density)",
+                                    lo=0.01, hi=1, zero=True, field=True)
     infill_angle: float = setting(45.0, "infill direction in degrees; alternates by 90 per layer",
                              lo=-360, hi=360)
+    adaptive_layers: bool = setting(False, "choose each layer's height from the surface's "
+                                    "slope, between layer_height_min and layer_height_max")
+    layer_height_min: float = setting(0.07, "thinnest adaptive layer, mm", lo=0.01, hi=2.0)
+    layer_height_max: float = setting(0.3, "thickest adaptive layer, mm", lo=0.01, hi=2.0)
+    cusp_height: float = setting(0.03, "largest distance between the stepped print and the "
+                                 "true surface that adaptive layers allow, mm", lo=0.001, hi=1.0)
+    layer_height_ratio: float = setting(1.5, "largest ratio between the heights of neighbouring "
+                                        "adaptive layers", lo=1.05, hi=10)
     skirt_loops: int = setting(1, "skirt loops around the first layer", lo=0, hi=20)
     skirt_distance: float = setting(3.0, "distance of the skirt from the model, mm", lo=0, hi=100)
     external_perimeter_width: float = setting(0.0, "external perimeter width, mm "
@@ -282,6 +291,7 @@ def _validate_whole(source: str, p: Profile) -> Profile:
                            f"diameter ({p.machine.nozzle_diameter:g} mm)")
     if p.print.layer_height >= p.print.extrusion_width:
         raise ProfileError(f"{source} [print] layer_height: must be below extrusion_width")
+    _validate_adaptive(source, p)
     try:
         parse_sizes(p.gcode.thumbnails)
     except ValueError as exc:
@@ -300,6 +310,30 @@ def _validate_whole(source: str, p: Profile) -> Profile:
                                    f"{len(command)} characters; printers read at most "
                                    f"{MAX_GCODE_COMMAND}")
     return p
+
+
+#: Adaptive layers lie within these fractions of the nozzle diameter (PrusaSlicer's
+#: customary limits: thinner layers starve the flow, thicker ones do not bond).
+ADAPTIVE_NOZZLE_LIMITS = (0.1, 0.75)
+
+
+def _validate_adaptive(source: str, p: Profile) -> None:
+    pr, d = p.print, p.machine.nozzle_diameter
+    if pr.layer_height_min > pr.layer_height_max:
+        raise ProfileError(f"{source} [print] layer_height_min: must not exceed "
+                           f"layer_height_max ({pr.layer_height_max:g} mm; got "
+                           f"{pr.layer_height_min:g})")
+    if not pr.adaptive_layers:
+        return
+    lo, hi = (k * d for k in ADAPTIVE_NOZZLE_LIMITS)
+    if pr.layer_height_min < lo - 1e-12:
+        raise ProfileError(f"{source} [print] layer_height_min: must be at least "
+                           f"{ADAPTIVE_NOZZLE_LIMITS[0]:g} x the nozzle diameter ({lo:g} mm; "
+                           f"got {pr.layer_height_min:g})")
+    if pr.layer_height_max > hi + 1e-12 or pr.layer_height_max >= pr.extrusion_width:
+        raise ProfileError(f"{source} [print] layer_height_max: must be at most "
+                           f"{ADAPTIVE_NOZZLE_LIMITS[1]:g} x the nozzle diameter ({hi:g} mm) "
+                           f"and below extrusion_width (got {pr.layer_height_max:g})")
 
 
 #: Longest command of the start and end G-code, characters, comment removed (Marlin's

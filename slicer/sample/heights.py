@@ -1,0 +1,235 @@
+"""Adaptive layer heights: thin where the surface is shallow, thick where it is steep.
+
+Each layer is printed as its mid-height section with vertical sides, so where
+the surface has unit normal ``n`` the printed step stands off it by about
+``|n_z| h / 2`` (a layer ``h`` thick). Layers are chosen bottom up so that this
+*cusp* stays within ``cusp_height`` everywhere: a layer of height ``h`` may
+span a stretch of the model only if ``h |n_z| / 2 <= cusp_height`` for the
+steepest-lying (largest ``|n_z|``) surface point in it.
+
+How the slope is known (:func:`slope_profile`): the model's z range is probed
+at ``layer_height_min / 2`` steps. At each probe height the section is cut at a
+coarse pitch; its boundary vertices lie on the surface (crossings refined along
+the lattice edges), and the exact normal there comes from the field's symbolic
+gradient. Between two probes the sections' Hausdorff distance ``d`` bounds the
+slope from below (the surface must move ``d`` sideways within the step, so
+somewhere ``|n_z| >= d / sqrt(d^2 + step^2)``), which catches shallow features
+and ledges that lie between probes. Meshes use their facet normals instead:
+every facet crossing a step counts, except horizontal facets on the model's
+very top and bottom, which the first and last layers meet exactly.
+
+Heights then go through a top-down pass so neighbouring layers differ by at
+most ``layer_height_ratio`` (a thin layer ahead makes the ones below it thin in
+time) and are scaled so the last layer ends exactly at the model's top.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from frep.box import Box
+from frep.eval_array import evaluate_xyz
+from frep.gradient import gradient
+from frep.shape import Shape
+from frep.tape import Tape, compile_expr
+from slicer.sample.plane import SelfSectioning
+from slicer.sample.section import SIMPLIFY, section
+
+__all__ = ["AdaptiveLayers", "SlopeProfile", "adaptive_tops", "choose_heights", "slope_profile"]
+
+#: Heights are multiples of this fraction of ``layer_height_min`` before the final
+#: scaling (the top-down pass works on that grid).
+GRID_FRACTION = 0.1
+
+#: Probe pitch (mm) across each probe section: coarse, since its boundary vertices
+#: are refined onto the surface anyway.
+PROBE_PITCH = 0.2
+
+
+@dataclass(frozen=True)
+class AdaptiveLayers:
+    """What bounds adaptive layers: thinnest and thickest (mm), the allowed cusp (mm),
+    and the largest height ratio of neighbouring layers."""
+
+    min_height: float
+    max_height: float
+    cusp: float
+    ratio: float
+
+    def limit(self, nz: float) -> float:
+        """The thickest layer (mm) allowed over surface with normal ``|n_z| = nz``."""
+        if nz <= 0:
+            return self.max_height
+        return float(min(self.max_height, max(self.min_height, 2.0 * self.cusp / nz)))
+
+
+@dataclass(frozen=True)
+class SlopeProfile:
+    """The largest ``|n_z|`` of the surface in each step ``[z0 + k step, z0 + (k+1) step]``
+    (model coordinates, mm)."""
+
+    z0: float
+    step: float
+    nz: np.ndarray  # (n,) in 0..1
+
+    def max_over(self, lo: float, hi: float) -> float:
+        """The largest ``|n_z|`` between heights ``lo`` and ``hi``."""
+        k0 = max(0, int(math.floor((lo - self.z0) / self.step + 1e-9)))
+        k1 = min(len(self.nz), int(math.ceil((hi - self.z0) / self.step - 1e-9)))
+        return float(self.nz[k0:k1].max()) if k1 > k0 else 0.0
+
+
+def slope_profile(shape: Shape, bbox: Box, zmin: float, zmax: float, step: float) -> SlopeProfile:
+    """The surface's steepest-lying normal per ``step`` of height between ``zmin`` and ``zmax``
+    (model coordinates): facet normals for a mesh, the field's gradient otherwise."""
+    n = max(1, math.ceil((zmax - zmin) / step - 1e-9))
+    step = (zmax - zmin) / n
+    if isinstance(shape, SelfSectioning) and hasattr(shape, "mesh"):
+        return SlopeProfile(zmin, step, _mesh_nz(shape.mesh, zmin, zmax, n))
+    return SlopeProfile(zmin, step, _field_nz(shape, bbox, zmin, step, n))
+
+
+def _mesh_nz(mesh: object, zmin: float, zmax: float, n: int) -> np.ndarray:
+    """Per step, the largest ``|n_z|`` of the facets that cross it."""
+    tri = np.asarray(mesh.triangles, dtype=np.float64)  # type: ignore[attr-defined]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    ok = length > 0
+    nz = np.abs(normals[ok, 2]) / length[ok]
+    lo, hi = tri[ok, :, 2].min(axis=1), tri[ok, :, 2].max(axis=1)
+    flat = hi - lo < 1e-6
+    span = (zmax - zmin) * 1e-6
+    # The top and bottom faces are met by the first and last layers' ends.
+    ends = flat & ((lo <= zmin + span) | (hi >= zmax - span))
+    step = (zmax - zmin) / n
+    k0 = np.clip(np.floor((lo - zmin) / step + 1e-9).astype(np.int64), 0, n - 1)
+    k1 = np.clip(np.ceil((hi - zmin) / step - 1e-9).astype(np.int64) - 1, 0, n - 1)
+    k1 = np.maximum(k0, k1)
+    out = np.zeros(n)
+    keep = ~ends
+    for a, b, v in zip(k0[keep], k1[keep], nz[keep], strict=True):
+        if v > out[a:b + 1].max():
+            out[a:b + 1] = np.maximum(out[a:b + 1], v)
+    return out
+
+
+def _gradient_tapes(shape: Shape) -> tuple[Tape, Tape, Tape] | None:
+    try:
+        return tuple(compile_expr(g) for g in gradient(shape.field))  # type: ignore[return-value]
+    except TypeError:
+        return None  # a node without a derivative (Python code): finite differences
+
+
+def _normal_z(shape: Shape, tapes: tuple[Tape, Tape, Tape] | None, xy: np.ndarray,
+              z: float) -> np.ndarray:
+    """``|n_z|`` of the surface at points ``xy`` (k, 2) of the plane ``z``."""
+    x, y = xy[:, 0].copy(), xy[:, 1].copy()
+    zz = np.full(len(x), z)
+    if tapes is not None:
+        g = np.stack([evaluate_xyz(t, x, y, zz) for t in tapes])
+    else:
+        e = 1e-4
+        g = np.stack([(evaluate_xyz(shape.tape, x + dx, y + dy, zz + dz)
+                       - evaluate_xyz(shape.tape, x - dx, y - dy, zz - dz)) / (2 * e)
+                      for dx, dy, dz in ((e, 0, 0), (0, e, 0), (0, 0, e))])
+    norm = np.linalg.norm(g, axis=0)
+    ok = np.isfinite(norm) & (norm > 0)
+    return np.abs(g[2, ok]) / norm[ok]
+
+
+def _boundary(polys: list) -> tuple[BaseGeometry | None, np.ndarray]:
+    if not polys:
+        return None, np.zeros((0, 2))
+    lines = shapely.MultiLineString([np.asarray(r.coords)[:, :2] for p in polys
+                                     for r in (p.exterior, *p.interiors)])
+    return lines, shapely.get_coordinates(lines)
+
+
+def _field_nz(shape: Shape, bbox: Box, zmin: float, step: float, n: int) -> np.ndarray:
+    """Per step, the largest ``|n_z|`` from gradients at the probe sections' boundaries
+    and from the sideways shift of the boundary between neighbouring probes."""
+    tapes = _gradient_tapes(shape)
+    pitch = min(PROBE_PITCH, max(bbox.hi[0] - bbox.lo[0], bbox.hi[1] - bbox.lo[1]) / 16)
+    at_level = np.zeros(n + 1)
+    bounds: list[BaseGeometry | None] = []
+    for k in range(n + 1):
+        z = zmin + k * step
+        # The end probes sit just inside the model's extent, where there is a section.
+        z = min(max(z, zmin + 1e-3 * step), zmin + n * step - 1e-3 * step)
+        lines, pts = _boundary(section(shape, bbox, z, pitch))
+        bounds.append(lines)
+        if len(pts):
+            nz = _normal_z(shape, tapes, pts, z)
+            at_level[k] = float(nz.max()) if nz.size else 0.0
+    out = np.maximum(at_level[:-1], at_level[1:])
+    for k in range(n):
+        a, b = bounds[k], bounds[k + 1]
+        if a is None or b is None:
+            continue  # a cap: the gradients at its one probe say how it lies
+        # Less the sections' own error (thinning, refined crossings) on each side.
+        d = max(0.0, shapely.hausdorff_distance(a, b) - 2 * (SIMPLIFY + 0.01 * pitch))
+        out[k] = max(out[k], d / math.hypot(d, step))
+    return out
+
+
+def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, end: float,
+                   first: float) -> list[float]:
+    """Heights of the layers from ``start`` to ``end`` (model mm) that keep the cusp within
+    ``spec``, bottom up; ``first`` is the height of the layer just below ``start``.
+
+    A top-down pass on a grid of ``GRID_FRACTION * min_height`` finds, for every
+    height on the grid, the thickest layer that may start there and still leave
+    the layers above within ``spec.ratio`` of each other; the bottom-up pass then
+    takes the thickest allowed layer, at most ``ratio`` times the one below. The
+    heights are finally scaled down together so they end exactly at ``end``.
+    """
+    span = end - start
+    if span <= 1e-9:
+        return []
+    delta = GRID_FRACTION * spec.min_height
+    m = math.ceil(span / delta - 1e-9)
+    lo = max(1, round(spec.min_height / delta))
+    hi = max(lo, math.floor(spec.max_height / delta + 1e-9))
+    cap = np.zeros(m + hi + 1, dtype=np.int64)
+    cap[m:] = hi  # past the top: no constraint
+    for j in range(m - 1, -1, -1):
+        z = start + j * delta
+        best = lo
+        for c in range(hi, lo - 1, -1):
+            top = z + c * delta
+            if c * delta * profile.max_over(z, min(top, end)) / 2.0 > spec.cusp + 1e-12:
+                continue
+            if c <= spec.ratio * cap[min(j + c, m)] + 1e-9:
+                best = c
+                break
+        cap[j] = best
+    heights: list[float] = []
+    j, prev = 0, first
+    while j < m:
+        c = int(cap[j])
+        c = max(lo, min(c, math.floor(spec.ratio * prev / delta + 1e-9)))
+        heights.append(c * delta)
+        prev = c * delta
+        j += c
+    scale = span / sum(heights)
+    return [h * scale for h in heights]
+
+
+def adaptive_tops(shape: Shape, bbox: Box, zmin: float, zmax: float, spec: AdaptiveLayers,
+                  first: float) -> tuple[list[float], list[float]]:
+    """Top (above ``zmin``) and thickness of every layer of ``shape`` between ``zmin`` and
+    ``zmax`` (model mm): layer 0 is ``first`` thick, the rest adaptive."""
+    height = zmax - zmin
+    if height <= first + 1e-9:
+        return [first], [first]
+    profile = slope_profile(shape, bbox, zmin, zmax, spec.min_height / 2)
+    rest = choose_heights(profile, spec, zmin + first, zmax, first)
+    heights = [first, *rest]
+    tops = np.cumsum(heights)
+    tops[-1] = height  # exactly the top, without the sum's rounding
+    return [float(t) for t in tops], [float(h) for h in heights]
