@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
@@ -11,6 +12,7 @@ import shapely
 from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
+from slicer.plan.density import resolve_density
 from slicer.plan.flow import bead_spacing
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
@@ -18,7 +20,8 @@ from slicer.sample.heights import AdaptiveLayers
 from slicer.sample.layers import Layer, LayerStack, format_ranges, slice_layers, stream_layers
 from slicer.settings.fdm import Process, Profile, parse_sizes
 
-__all__ = ["ProgramStream", "SliceResult", "adaptive_layers", "slice_model", "slice_notes",
+__all__ = ["ProgramStream", "SliceResult", "adaptive_layers", "graded", "slice_model",
+           "slice_notes",
            "slice_warnings", "stream_program"]
 
 #: ``progress(stage, done, total)``; stage is "sampling", "toolpaths" or "gcode".
@@ -57,8 +60,8 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
                           keep_position=keep_position, progress=stage("sampling"),
                           first_layer_height=profile.print.first_layer_height,
                           adaptive=adaptive_layers(profile.print))
-    toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
-                            nozzle=m.nozzle_diameter)
+    proc = graded(profile.print, shape, layers.placement.offset)
+    toolpaths = plan_layers(layers, proc, progress=stage("toolpaths"), nozzle=m.nozzle_diameter)
     for first in toolpaths.layers[:1]:
         _check_skirt(first, m.bed_x, m.bed_y)
     thumbs, sizes = "", parse_sizes(profile.gcode.thumbnails)
@@ -133,7 +136,8 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
             planned.append(plan)
             yield plan
 
-    plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter))
+    proc = graded(profile.print, shape, stream.placement.offset)
+    plans = checked(iter_plans(sampled(), stream.count, proc, nozzle=m.nozzle_diameter))
     sizes = stream.sizes()
     weights = None if sizes is None else layer_weights(sizes, profile)
     blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent,
@@ -147,6 +151,15 @@ def adaptive_layers(proc: Process) -> AdaptiveLayers | None:
         return None
     return AdaptiveLayers(proc.layer_height_min, proc.layer_height_max, proc.cusp_height,
                           proc.layer_height_ratio)
+
+
+def graded(proc: Process, shape: Shape, offset: tuple[float, float, float]) -> Process:
+    """``proc`` with a density field (named, a shape or a function) made into the
+    :class:`~slicer.plan.density.BedField` the planner reads; a number stays as it is."""
+    if isinstance(proc.infill_density, int | float):
+        return proc
+    return dataclasses.replace(proc, infill_density=resolve_density(proc.infill_density, shape,
+                                                                    offset))
 
 
 def layer_weights(sizes: np.ndarray, profile: Profile) -> list[float]:
@@ -171,7 +184,9 @@ def layer_weights(sizes: np.ndarray, profile: Profile) -> list[float]:
     sparse = area - solid
     unit = bead_spacing(p.extrusion_width, p.layer_height)
     walls = outline * (1 / v.external_perimeter + max(p.perimeters - 1, 0) / v.perimeter)
-    time = walls + sparse / unit * p.infill_density / v.infill + solid / unit / v.solid_infill + 1.0
+    density = p.infill_density if isinstance(p.infill_density, int | float) else \
+        float(getattr(p.infill_density, "nominal", 0.5))
+    time = walls + sparse / unit * density / v.infill + solid / unit / v.solid_infill + 1.0
     time[0] = (walls[0] + area[0] / unit) / min(v.first_layer, v.perimeter) + 1.0
     return [float(t) for t in time]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import shapely
@@ -15,7 +16,8 @@ from frep.expr import BinOp, Expr, UnOp, X, Y, Z, binary, unary
 from frep.shape import Shape
 from slicer.plan.lines import segments_of
 
-__all__ = ["GYROID_SPACING", "concentric", "gyroid", "gyroid_field", "honeycomb", "order_loops"]
+__all__ = ["GYROID_SPACING", "concentric", "graded_gyroid", "gyroid", "gyroid_field", "honeycomb",
+           "order_loops"]
 
 #: Gyroid period per (width / density), measured: lines of width w cover about a
 #: fraction ``density`` of a section when the period is ``GYROID_SPACING * w / density``.
@@ -116,6 +118,52 @@ def gyroid(area: BaseGeometry, width: float, density: float, z: float) -> list[n
     ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     vals = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z)).reshape(gx.shape)
+    lines = []
+    for c in measure.find_contours(vals, 0.0):
+        pts = np.column_stack([xs[0] + c[:, 0] * pitch, ys[0] + c[:, 1] * pitch])
+        if len(pts) >= 2:
+            lines.append(pts)
+    if not lines:
+        return []
+    simplified = shapely.simplify([shapely.LineString(ln) for ln in lines], pitch / 10)
+    return segments_of(shapely.intersection(shapely.MultiLineString(list(simplified)), area))
+
+
+def _gyroid_values(x: np.ndarray, y: np.ndarray, z: float, period: float) -> np.ndarray:
+    k = 2.0 * math.pi / period
+    return (np.sin(k * x) * np.cos(k * y) + np.sin(k * y) * math.cos(k * z)
+            + math.sin(k * z) * np.cos(k * x))
+
+
+def graded_gyroid(area: BaseGeometry, width: float, density: Callable[[np.ndarray], np.ndarray],
+                  z: float, step: float = 0.05) -> list[np.ndarray]:
+    """A gyroid whose period follows ``density`` (of (n, 2) points, 0..1) continuously.
+
+    Where the density is ``d`` the field is the gyroid of period
+    ``GYROID_SPACING * width / d``; between the periods of densities ``step``
+    apart it blends the two linearly, so the curves run on unbroken as the
+    density changes. Sampled at a twentieth of the shortest period in ``area``.
+    """
+    x0, y0, x1, y1 = area.bounds
+    coarse = max(width, 0.5)
+    cx, cy = np.meshgrid(np.arange(x0, x1 + coarse, coarse), np.arange(y0, y1 + coarse, coarse),
+                         indexing="ij")
+    top = float(np.max(density(np.column_stack([cx.ravel(), cy.ravel()]))))
+    pitch = GYROID_SPACING * width / max(top, step) / 20.0
+    xs = (np.arange(math.floor(x0 / pitch) - 1, math.ceil(x1 / pitch) + 2)) * pitch
+    ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    d = np.maximum(density(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape), step)
+    level = np.floor(d / step - 1e-9).astype(np.int64)
+    frac = d / step - level
+    vals = np.zeros_like(gx)
+    for k in np.unique(np.concatenate([level, level + 1])):
+        near = (level == k) | (level + 1 == k)
+        if not near.any():
+            continue
+        g = _gyroid_values(gx, gy, z, GYROID_SPACING * width / max(k * step, step))
+        weight = np.where(level == k, 1.0 - frac, np.where(level + 1 == k, frac, 0.0))
+        vals += weight * g
     lines = []
     for c in measure.find_contours(vals, 0.0):
         pts = np.column_stack([xs[0] + c[:, 0] * pitch, ys[0] + c[:, 1] * pitch])

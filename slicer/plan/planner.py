@@ -12,9 +12,11 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
+from slicer.plan.density import BAND_STEP, BedField, density_bands
 from slicer.plan.flow import bead_spacing
-from slicer.plan.infill import fill_pattern, hatch, hatch_rows
+from slicer.plan.infill import fill_pattern, hatch, hatch_rows, order_lines
 from slicer.plan.overhangs import split_overhangs
+from slicer.plan.patterns import graded_gyroid
 from slicer.plan.skins import concentric_skin, split_narrow
 from slicer.plan.support import (
     SupportLayer,
@@ -193,7 +195,9 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
              if o > 0 else walls.inner
              for o in {proc.infill_overlap, proc.solid_infill_overlap}}
     fill = grown[max(grown)]
-    all_solid = proc.infill_density >= SOLID_DENSITY
+    density = proc.infill_density
+    graded = isinstance(density, BedField)
+    all_solid = not graded and density >= SOLID_DENSITY
     bridge, solid, top, sparse = _infill_areas(fill, ctx, w, all_solid,
                                                0.5 * proc.min_line_width
                                                if proc.narrow_skins == "concentric" else w / 2)
@@ -234,9 +238,32 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
         if lines:
             out.extend(lines)
             pos = (float(lines[-1].points[-1][0]), float(lines[-1].points[-1][1]))
-    if proc.infill_density > 0 and not sparse.is_empty:
-        out.extend(fill_pattern(sparse, proc.infill_pattern, proc.infill_density, w,
+    if graded and not sparse.is_empty:
+        out.extend(graded_fill(sparse, density, region, proc, ctx, pos, spacing))
+    elif not graded and density > 0 and not sparse.is_empty:
+        out.extend(fill_pattern(sparse, proc.infill_pattern, density, w,
                                 proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing))
+    return out
+
+
+def graded_fill(sparse: BaseGeometry, field: BedField, region: Polygon, proc: Process,
+                ctx: _LayerCtx, pos: tuple[float, float], spacing: float) -> list[Path]:
+    """Sparse infill of ``sparse`` at the densities ``field`` gives: the gyroid graded
+    continuously, other patterns band by band (:func:`~slicer.plan.density.density_bands`).
+    The field is read at the layer's mid-height; ``region`` is the island."""
+    w, mid = ctx.width, ctx.z - ctx.height / 2
+    if proc.infill_pattern == "gyroid":
+        lines = graded_gyroid(sparse, spacing, lambda xy: field.at(xy, mid, region), ctx.z,
+                              BAND_STEP)
+        return [Path(Feature.INTERNAL_INFILL, a, False, w) for a in order_lines(lines, pos)]
+    out: list[Path] = []
+    for d, band in density_bands(sparse, field, mid, region):
+        paths = fill_pattern(band, proc.infill_pattern, min(d, SOLID_DENSITY), w,
+                             proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing)
+        if paths:
+            out.extend(paths)
+            end = paths[-1].points[-1]
+            pos = (float(end[0]), float(end[1]))
     return out
 
 
