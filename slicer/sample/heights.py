@@ -13,14 +13,16 @@ coarse pitch; its boundary vertices lie on the surface (crossings refined along
 the lattice edges), and the exact normal there comes from the field's symbolic
 gradient. Between two probes the sections' Hausdorff distance ``d`` bounds the
 slope from below (the surface must move ``d`` sideways within the step, so
-somewhere ``|n_z| >= d / sqrt(d^2 + step^2)``), which catches shallow features
-and ledges that lie between probes. Meshes use their facet normals instead:
+somewhere ``|n_z| >= d / sqrt(d^2 + step^2)``), which catches ledges and
+shallow features whose edges no probe's boundary passes over: anything at
+least a step tall crosses a probe, so thin shelves are seen, though a feature
+lying wholly between two probes (thinner than ``layer_height_min / 2``) is not. Meshes use their facet normals instead:
 every facet crossing a step counts, except horizontal facets on the model's
 very top and bottom, which the first and last layers meet exactly.
 
 Heights then go through a top-down pass so neighbouring layers differ by at
 most ``layer_height_ratio`` (a thin layer ahead makes the ones below it thin in
-time) and are scaled so the last layer ends exactly at the model's top.
+time); the last layer ends exactly at the model's top.
 """
 
 from __future__ import annotations
@@ -159,8 +161,9 @@ def _field_nz(shape: Shape, bbox: Box, zmin: float, step: float, n: int) -> np.n
     bounds: list[BaseGeometry | None] = []
     for k in range(n + 1):
         z = zmin + k * step
-        # The end probes sit just inside the model's extent, where there is a section.
-        z = min(max(z, zmin + 1e-3 * step), zmin + n * step - 1e-3 * step)
+        # The end probes sit a quarter step inside the model's extent: there is a section,
+        # and its boundary is clear of the edges where a blended field's gradient turns.
+        z = min(max(z, zmin + 0.25 * step), zmin + n * step - 0.25 * step)
         lines, pts = _boundary(section(shape, bbox, z, pitch))
         bounds.append(lines)
         if len(pts):
@@ -186,7 +189,8 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
     height on the grid, the thickest layer that may start there and still leave
     the layers above within ``spec.ratio`` of each other; the bottom-up pass then
     takes the thickest allowed layer, at most ``ratio`` times the one below. The
-    heights are finally scaled down together so they end exactly at ``end``.
+    last layer ends exactly at ``end`` (what is left, split in two rather than
+    leave a layer thinner than ``min_height``; it alone may break the ratio).
     """
     span = end - start
     if span <= 1e-9:
@@ -213,11 +217,16 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
     while j < m:
         c = int(cap[j])
         c = max(lo, min(c, math.floor(spec.ratio * prev / delta + 1e-9)))
+        left = m - j
+        if left <= c:
+            c = left  # the last layer: it ends at the top
+        elif left - c < lo:
+            c = math.ceil(left / 2)  # no sliver at the top: the rest in two layers
         heights.append(c * delta)
         prev = c * delta
         j += c
-    scale = span / sum(heights)
-    return [h * scale for h in heights]
+    heights[-1] -= m * delta - span  # the grid's overshoot, under one grid step
+    return heights
 
 
 def adaptive_tops(shape: Shape, bbox: Box, zmin: float, zmax: float, spec: AdaptiveLayers,
