@@ -16,9 +16,10 @@ slope from below (the surface must move ``d`` sideways within the step, so
 somewhere ``|n_z| >= d / sqrt(d^2 + step^2)``), which catches ledges and
 shallow features whose edges no probe's boundary passes over: anything at
 least a step tall crosses a probe, so thin shelves are seen, though a feature
-lying wholly between two probes (thinner than ``layer_height_min / 2``) is not. Meshes use their facet normals instead:
-every facet crossing a step counts, except horizontal facets on the model's
-very top and bottom, which the first and last layers meet exactly.
+lying wholly between two probes (thinner than ``layer_height_min / 2``) is
+not. Meshes use their facet normals instead: every facet crossing a step
+counts, except horizontal facets on the model's very top and bottom, which the
+first and last layers meet exactly.
 
 Heights then go through a top-down pass so neighbouring layers differ by at
 most ``layer_height_ratio`` (a thin layer ahead makes the ones below it thin in
