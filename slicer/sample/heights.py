@@ -33,13 +33,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry.base import BaseGeometry
 
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.gradient import gradient
 from frep.shape import Shape
 from frep.tape import Tape, compile_expr
+from slicer.parallel import forked_map
 from slicer.sample.plane import SelfSectioning
 from slicer.sample.section import SIMPLIFY, section
 
@@ -145,31 +145,32 @@ def _normal_z(shape: Shape, tapes: tuple[Tape, Tape, Tape] | None, xy: np.ndarra
     return np.abs(g[2, ok]) / norm[ok]
 
 
-def _boundary(polys: list) -> tuple[BaseGeometry | None, np.ndarray]:
-    if not polys:
-        return None, np.zeros((0, 2))
-    lines = shapely.MultiLineString([np.asarray(r.coords)[:, :2] for p in polys
-                                     for r in (p.exterior, *p.interiors)])
-    return lines, shapely.get_coordinates(lines)
+def _probe(shape: Shape, bbox: Box, tapes: tuple[Tape, Tape, Tape] | None, z: float,
+           pitch: float) -> tuple[float, list[np.ndarray]]:
+    """The largest ``|n_z|`` on the boundary of the section at ``z``, and its rings."""
+    rings = [np.asarray(r.coords)[:, :2] for p in section(shape, bbox, z, pitch)
+             for r in (p.exterior, *p.interiors)]
+    if not rings:
+        return 0.0, []
+    nz = _normal_z(shape, tapes, np.concatenate(rings), z)
+    return (float(nz.max()) if nz.size else 0.0), rings
 
 
-def _field_nz(shape: Shape, bbox: Box, zmin: float, step: float, n: int) -> np.ndarray:
+def _field_nz(shape: Shape, bbox: Box, zmin: float, step: float, n: int,
+              workers: int | None = None) -> np.ndarray:
     """Per step, the largest ``|n_z|`` from gradients at the probe sections' boundaries
     and from the sideways shift of the boundary between neighbouring probes."""
     tapes = _gradient_tapes(shape)
+    _ = shape.tape  # compiled once, before the probes are forked
     pitch = min(PROBE_PITCH, max(bbox.hi[0] - bbox.lo[0], bbox.hi[1] - bbox.lo[1]) / 16)
-    at_level = np.zeros(n + 1)
-    bounds: list[BaseGeometry | None] = []
-    for k in range(n + 1):
-        z = zmin + k * step
-        # The end probes sit a quarter step inside the model's extent: there is a section,
-        # and its boundary is clear of the edges where a blended field's gradient turns.
-        z = min(max(z, zmin + 0.25 * step), zmin + n * step - 0.25 * step)
-        lines, pts = _boundary(section(shape, bbox, z, pitch))
-        bounds.append(lines)
-        if len(pts):
-            nz = _normal_z(shape, tapes, pts, z)
-            at_level[k] = float(nz.max()) if nz.size else 0.0
+    # The end probes sit a quarter step inside the model's extent: there is a section,
+    # and its boundary is clear of the edges where a blended field's gradient turns.
+    zs = [min(max(zmin + k * step, zmin + 0.25 * step), zmin + (n - 0.25) * step)
+          for k in range(n + 1)]
+    probes = list(forked_map(lambda z: _probe(shape, bbox, tapes, z, pitch), zs,
+                             workers=workers))
+    at_level = np.array([nz for nz, _ in probes])
+    bounds = [shapely.MultiLineString(rings) if rings else None for _, rings in probes]
     out = np.maximum(at_level[:-1], at_level[1:])
     for k in range(n):
         a, b = bounds[k], bounds[k + 1]
@@ -200,19 +201,14 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
     m = math.ceil(span / delta - 1e-9)
     lo = max(1, round(spec.min_height / delta))
     hi = max(lo, math.floor(spec.max_height / delta + 1e-9))
+    cusp_cap = _cusp_caps(profile, spec, start, end, delta, m, lo, hi)
     cap = np.zeros(m + hi + 1, dtype=np.int64)
     cap[m:] = hi  # past the top: no constraint
     for j in range(m - 1, -1, -1):
-        z = start + j * delta
-        best = lo
-        for c in range(hi, lo - 1, -1):
-            top = z + c * delta
-            if c * delta * profile.max_over(z, min(top, end)) / 2.0 > spec.cusp + 1e-12:
-                continue
-            if c <= spec.ratio * cap[min(j + c, m)] + 1e-9:
-                best = c
-                break
-        cap[j] = best
+        c = int(cusp_cap[j])
+        while c > lo and c > spec.ratio * cap[min(j + c, m)] + 1e-9:
+            c -= 1
+        cap[j] = c
     heights: list[float] = []
     j, prev = 0, first
     while j < m:
@@ -228,6 +224,30 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
         j += c
     heights[-1] -= m * delta - span  # the grid's overshoot, under one grid step
     return heights
+
+
+def _cusp_caps(profile: SlopeProfile, spec: AdaptiveLayers, start: float, end: float,
+               delta: float, m: int, lo: int, hi: int) -> np.ndarray:
+    """For each grid height ``start + j delta``, the thickest layer (in grid steps,
+    ``lo`` to ``hi``) starting there whose steepest-lying surface keeps the cusp."""
+    out = np.empty(m, dtype=np.int64)
+    nz, z0, step = profile.nz, profile.z0, profile.step
+    for j in range(m):
+        z = start + j * delta
+        k = max(0, int(math.floor((z - z0) / step + 1e-9)))
+        c, worst = hi, 0.0
+        # Bins are taken in order while the layer still reaches into them; each can
+        # only lower the cap.
+        while k < len(nz) and z0 + k * step < min(z + c * delta, end) - 1e-12:
+            worst = max(worst, float(nz[k]))
+            if worst > 0:
+                c = min(c, math.floor(2.0 * spec.cusp / (worst * delta) + 1e-9))
+            if c <= lo:
+                c = lo
+                break
+            k += 1
+        out[j] = max(lo, c)
+    return out
 
 
 def adaptive_tops(shape: Shape, bbox: Box, zmin: float, zmax: float, spec: AdaptiveLayers,
