@@ -284,7 +284,8 @@ def read_moves(text: str | Iterable[str]) -> list[Move]:
 @dataclass(frozen=True)
 class Extrusions:
     """One layer's moves: segments (n, 4) as x0, y0, x1, y1 mm, with width (n,) mm,
-    category (n,) str, and travel segments (m, 4)."""
+    category (n,) str, and travel segments (m, 4); ``height`` is the layer's thickness
+    (mm, from ``;HEIGHT:``; 0 when the program does not say)."""
 
     index: int
     z: float
@@ -292,11 +293,12 @@ class Extrusions:
     widths: np.ndarray
     categories: tuple[str, ...]
     travels: np.ndarray
+    height: float = 0.0
 
 
 class _Acc:
     def __init__(self, index: int) -> None:
-        self.index, self.z = index, 0.0
+        self.index, self.z, self.height = index, 0.0, 0.0
         self.seg: list[tuple[float, float, float, float]] = []
         self.wid: list[float] = []
         self.cat: list[str] = []
@@ -304,7 +306,8 @@ class _Acc:
 
     def done(self) -> Extrusions:
         return Extrusions(self.index, self.z, np.array(self.seg).reshape(-1, 4),
-                          np.array(self.wid), tuple(self.cat), np.array(self.trav).reshape(-1, 4))
+                          np.array(self.wid), tuple(self.cat), np.array(self.trav).reshape(-1, 4),
+                          self.height)
 
 
 def read_extrusions(text: str | Iterable[str], filament_diameter: float = 1.75,
@@ -355,6 +358,7 @@ def _add_moves(cur: _Acc, pts: list[tuple[float, float]], z: float, de: float,
     if de > 0:
         if not cur.seg:
             cur.z = z  # the height it prints at, not where the end block parks
+            cur.height = height or 0.0
         h = height or 0.2
         wd = width or min(width_for_spacing(de * fil_area / length / h, h), MAX_BEAD)
         for seg in segs:

@@ -208,7 +208,8 @@ def draw_layer(layer: Extrusions, bounds: Sequence[float], size: int = 800,
             r = lw / 2
             for cx, cy in (px(a, b), px(c, e)):
                 d.ellipse([cx - r, cy - r, cx + r, cy + r], fill=colour)
-    d.text((8, 6), f"layer {layer.index}   z = {layer.z:.2f} mm", fill=(0, 0, 0))
+    thick = f"   h = {layer.height:.3f} mm" if layer.height > 0 else ""
+    d.text((8, 6), f"layer {layer.index}   z = {layer.z:.2f} mm{thick}", fill=(0, 0, 0))
     bar = _nice_length(span)
     bx, by = margin, size - 12
     d.line([(bx, by), (bx + bar * scale, by)], fill=(0, 0, 0), width=3)
@@ -303,5 +304,5 @@ def extrusions_of(plan: LayerPlan) -> Extrusions:
         cats.extend([name] * len(seg))
     segments = np.vstack(segs) if segs else np.zeros((0, 4))
     return Extrusions(plan.index, plan.z, segments, np.array(widths), tuple(cats),
-                      np.zeros((0, 4)))
+                      np.zeros((0, 4)), plan.height)
 

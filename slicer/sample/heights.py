@@ -191,8 +191,9 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
     height on the grid, the thickest layer that may start there and still leave
     the layers above within ``spec.ratio`` of each other; the bottom-up pass then
     takes the thickest allowed layer, at most ``ratio`` times the one below. The
-    last layer ends exactly at ``end`` (what is left, split in two rather than
-    leave a layer thinner than ``min_height``; it alone may break the ratio).
+    last layer ends exactly at ``end``: what is left is split in two rather than
+    leave a sliver, so the top two layers may be down to half ``min_height``
+    thick, and the last alone may break the ratio.
     """
     span = end - start
     if span <= 1e-9:
@@ -218,7 +219,9 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
         if left <= c:
             c = left  # the last layer: it ends at the top
         elif left - c < lo:
-            c = math.ceil(left / 2)  # no sliver at the top: the rest in two layers
+            # No sliver at the top: the rest in two even layers, each within the cap
+            # (they may be as thin as half the thinnest layer).
+            c = math.ceil(left / 2)
         heights.append(c * delta)
         prev = c * delta
         j += c
