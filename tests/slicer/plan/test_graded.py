@@ -77,12 +77,14 @@ def graded_box():
                       "bottom_layers=2", "resolution=0.1")
 
 
-def _measured(result, prof, lo: float, hi: float) -> float:
-    """Sparse infill density between depths ``lo`` and ``hi`` below the box's sides, from
-    the G-code's infill lines of the middle layers (length times bead spacing per area)."""
+def _measured(result, prof, lo: float, hi: float, half: float = 20.0) -> float:
+    """Sparse infill density between depths ``lo`` and ``hi`` below the sides of a box
+    ``2 half`` wide, from the G-code's infill lines of the middle layers (length times
+    bead spacing per area)."""
     cx, cy = bed_centre(prof)
-    outer = shapely.box(cx - 20 + lo, cy - 20 + lo, cx + 20 - lo, cy + 20 - lo)
-    ring = outer.difference(shapely.box(cx - 20 + hi, cy - 20 + hi, cx + 20 - hi, cy + 20 - hi))
+    outer = shapely.box(cx - half + lo, cy - half + lo, cx + half - lo, cy + half - lo)
+    ring = outer.difference(shapely.box(cx - half + hi, cy - half + hi, cx + half - hi,
+                                        cy + half - hi))
     moves = [m for m in read_moves(result.gcode.text()) if m.feature == "Internal infill"
              and m.de > 0]
     layers = sorted({m.layer for m in moves})
@@ -147,3 +149,31 @@ def test_bad_adaptive_and_field_settings_name_the_key(sets, message):
         apply_overrides(load_profile("prusa-mk3s"), sets)
     assert str(err.value).startswith(message)
     assert "\n" not in str(err.value)
+
+
+def test_graded_gyroid_is_denser_near_the_surface():
+    """The gyroid's period follows the field: its line length per area (inverse spacing)
+    near the sides against deep inside is near the densities' ratio there."""
+    prof, result = slice_with(frep.box((36, 36, 1.6)), 'infill_density="surface:0.1,0.5,8"',
+                              "infill_pattern=gyroid", "perimeters=1", "top_layers=1",
+                              "bottom_layers=1", "resolution=0.1")
+    near = _measured(result, prof, 1.0, 3.0, 18.0)  # field 0.45 to 0.35 there
+    deep = _measured(result, prof, 10.0, 18.0, 18.0)  # field 0.1
+    assert near == pytest.approx(0.4, abs=0.07)
+    assert near / deep == pytest.approx(0.4 / 0.1, rel=0.25)
+    assert deep == pytest.approx(0.1, abs=0.05)
+
+
+def test_streamed_adaptive_graded_gcode_equals_the_whole_program():
+    from slicer.pipeline import slice_model, stream_program
+
+    prof = apply_overrides(load_profile("prusa-mk3s"), ["thumbnails=''", *ADAPTIVE,
+                                                        'infill_density="surface:0.1,0.4,2"'])
+    shape = frep.sphere(3.0)
+    whole = slice_model(shape, prof).gcode.text()
+    streamed = "".join(stream_program(shape, prof))
+
+    def no_m73(text):
+        return [line for line in text.splitlines() if not line.startswith("M73")]
+
+    assert no_m73(streamed) == no_m73(whole)
