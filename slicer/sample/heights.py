@@ -51,7 +51,7 @@ GRID_FRACTION = 0.1
 
 #: Probe pitch (mm) across each probe section: coarse, since its boundary vertices
 #: are refined onto the surface anyway.
-PROBE_PITCH = 0.2
+PROBE_PITCH = 0.4
 
 
 @dataclass(frozen=True)
@@ -133,13 +133,24 @@ def _normal_z(shape: Shape, tapes: tuple[Tape, Tape, Tape] | None, xy: np.ndarra
     """``|n_z|`` of the surface at points ``xy`` (k, 2) of the plane ``z``."""
     x, y = xy[:, 0].copy(), xy[:, 1].copy()
     zz = np.full(len(x), z)
-    if tapes is not None:
-        g = np.stack([evaluate_xyz(t, x, y, zz) for t in tapes])
-    else:
+
+    def grad(x: np.ndarray, y: np.ndarray, zz: np.ndarray) -> np.ndarray:
+        if tapes is not None:
+            return np.stack([evaluate_xyz(t, x, y, zz) for t in tapes])
         e = 1e-4
-        g = np.stack([(evaluate_xyz(shape.tape, x + dx, y + dy, zz + dz)
-                       - evaluate_xyz(shape.tape, x - dx, y - dy, zz - dz)) / (2 * e)
-                      for dx, dy, dz in ((e, 0, 0), (0, e, 0), (0, 0, e))])
+        return np.stack([(evaluate_xyz(shape.tape, x + dx, y + dy, zz + dz)
+                          - evaluate_xyz(shape.tape, x - dx, y - dy, zz - dz)) / (2 * e)
+                         for dx, dy, dz in ((e, 0, 0), (0, e, 0), (0, 0, e))])
+
+    # One Newton step onto the surface in the plane: the crossings are refined to a
+    # hundredth of the pitch, and next to an edge of a blended field the gradient
+    # turns within that.
+    g = grad(x, y, zz)
+    f = evaluate_xyz(shape.tape, x, y, zz)
+    flat = g[0] ** 2 + g[1] ** 2
+    ok = np.isfinite(f) & (flat > 0)
+    k = np.where(ok, f / np.where(ok, flat, 1.0), 0.0)
+    g = grad(x - k * g[0], y - k * g[1], zz)
     norm = np.linalg.norm(g, axis=0)
     ok = np.isfinite(norm) & (norm > 0)
     return np.abs(g[2, ok]) / norm[ok]
@@ -163,9 +174,9 @@ def _field_nz(shape: Shape, bbox: Box, zmin: float, step: float, n: int,
     tapes = _gradient_tapes(shape)
     _ = shape.tape  # compiled once, before the probes are forked
     pitch = min(PROBE_PITCH, max(bbox.hi[0] - bbox.lo[0], bbox.hi[1] - bbox.lo[1]) / 16)
-    # The end probes sit a quarter step inside the model's extent: there is a section,
+    # The end probes sit half a step inside the model's extent: there is a section,
     # and its boundary is clear of the edges where a blended field's gradient turns.
-    zs = [min(max(zmin + k * step, zmin + 0.25 * step), zmin + (n - 0.25) * step)
+    zs = [min(max(zmin + k * step, zmin + 0.5 * step), zmin + (n - 0.5) * step)
           for k in range(n + 1)]
     probes = list(forked_map(lambda z: _probe(shape, bbox, tapes, z, pitch), zs,
                              workers=workers))
