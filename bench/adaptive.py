@@ -1,8 +1,9 @@
 """Adaptive layer heights against uniform ones and a peer's: run by hand (python bench/adaptive.py).
 
 For the ball, the Rind and the sphere-spirals: layer count, estimated print
-time and largest cusp (above the first layer, 0.2 mm in every run) at uniform 0.1 mm, uniform 0.2 mm and adaptive 0.1-0.3 mm
-(``cusp_height`` 0.03 mm, the default), and the CPU seconds each slice took
+time and largest cusp (above the first layer, 0.2 mm in every run) at uniform
+0.1 mm, uniform 0.2 mm and adaptive 0.1-0.3 mm (``cusp_height`` 0.03 mm, the
+default), and the CPU seconds each slice took
 (children included) with its ratio to the uniform 0.2 mm slice run in the same
 process. The cusp of a layer ``h`` thick is ``h / 2`` times the largest ``|n_z|``
 of the surface within it, from the model's exact normals (probed every 0.05
