@@ -101,19 +101,19 @@ def cura_layers(stl: Path, folder: Path, definitions: Path) -> tuple[np.ndarray,
     if r.returncode != 0 or not out.is_file():
         return None
     text = out.read_text()
-    zs, z, seen = [], 0.0, False
+    zs, z, first = [], 0.0, None  # each layer's height: that of its first extrusion
     for line in text.splitlines():
         if line.startswith(";LAYER:"):
-            if seen:
-                zs.append(z)
-            seen = False
+            if first is not None:
+                zs.append(first)
+            first = None
         m = re.match(r"G[01] .*Z([-\d.]+)", line)
         if m:
             z = float(m.group(1))
-        if re.match(r"G1 .*E", line) and not line.startswith("G1 F"):
-            seen = True
-    if seen:
-        zs.append(z)
+        if first is None and re.match(r"G1 .*X.*E[\d.]", line):
+            first = z
+    if first is not None:
+        zs.append(first)
     time_m = re.search(r";TIME:(\d+)", text)
     return np.array(sorted(set(zs))), float(time_m.group(1)) if time_m else float("nan")
 
