@@ -20,11 +20,16 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
+from frep.eval_array import evaluate_xyz
 from frep.shape import Shape
 from slicer.errors import SlicingError
+from slicer.plan.infill import fill_pattern, order_lines
+from slicer.plan.patterns import graded_gyroid
+from slicer.plan.toolpaths import Feature, Path
 from slicer.settings.density import FieldSpec
 
-__all__ = ["BAND_PITCH", "BAND_STEP", "BedField", "density_bands", "resolve_density"]
+__all__ = ["BAND_PITCH", "BAND_STEP", "BedField", "density_bands", "graded_fill",
+           "resolve_density"]
 
 #: Line patterns change density in steps of this much (5 %).
 BAND_STEP = 0.05
@@ -81,8 +86,6 @@ def _shape_field(shape: Shape) -> Field:
     tape = shape.tape
 
     def f(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
-        from frep.eval_array import evaluate_xyz
-
         return evaluate_xyz(tape, x, y, z)
 
     return f
@@ -190,4 +193,27 @@ def _surface_bands(area: BaseGeometry, surface: tuple[float, float, float],
         outer = inner
         if outer.is_empty:
             break
+    return out
+
+
+def graded_fill(sparse: BaseGeometry, field: BedField, region: BaseGeometry, pattern: str,
+                angle: float, index: int, z: float, height: float, width: float,
+                pos: tuple[float, float], spacing: float) -> list[Path]:
+    """Sparse infill of ``sparse`` (layer ``index``, top ``z``, ``height`` thick) at the
+    densities ``field`` gives: the gyroid graded continuously, other patterns band by
+    band (:func:`density_bands`). The field is read at the layer's mid-height;
+    ``region`` is the island, lines are ``width`` wide and fill bands ``spacing`` wide."""
+    mid = z - height / 2
+    if pattern == "gyroid":
+        lines = graded_gyroid(sparse, spacing, lambda xy: field.at(xy, mid, region), z,
+                              BAND_STEP)
+        return [Path(Feature.INTERNAL_INFILL, a, False, width) for a in order_lines(lines, pos)]
+    out: list[Path] = []
+    for d, band in density_bands(sparse, field, mid, region):
+        paths = fill_pattern(band, pattern, min(d, 1.0), width, angle, index, z, pos,
+                             spacing=spacing)
+        if paths:
+            out.extend(paths)
+            end = paths[-1].points[-1]
+            pos = (float(end[0]), float(end[1]))
     return out

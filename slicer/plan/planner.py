@@ -12,12 +12,12 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
-from slicer.plan.density import BAND_STEP, BedField, density_bands
+from slicer.plan.density import BedField, graded_fill
 from slicer.plan.flow import bead_spacing
-from slicer.plan.infill import fill_pattern, hatch, hatch_rows, order_lines
+from slicer.plan.infill import fill_pattern, hatch, hatch_rows
 from slicer.plan.overhangs import split_overhangs
-from slicer.plan.patterns import graded_gyroid
 from slicer.plan.skins import concentric_skin, split_narrow
+from slicer.plan.solid import solid_counts
 from slicer.plan.support import (
     SupportLayer,
     iter_support,
@@ -84,29 +84,6 @@ def skin_areas(regions: list[BaseGeometry], i: int, top: int,
     solid = _areal(here.difference(_areal(above.intersection(below))))
     exposed = _areal(here.difference(regions[i + 1])) if i + 1 < n else here
     return exposed.intersection(solid) if top else _EMPTY, solid
-
-
-def solid_counts(tops: Sequence[float], heights: Sequence[float], i: int, top: float,
-                 bottom: float) -> tuple[int, int]:
-    """How many layers above and below layer ``i`` its top and bottom skins look at, when
-    the skins are ``top`` and ``bottom`` mm thick and layers vary in height.
-
-    Above: every layer whose bottom lies less than ``top`` above layer ``i``'s top;
-    below: every layer whose top lies less than ``bottom`` below layer ``i``'s bottom.
-    Counts run past the stack's ends where the thickness does (those layers are
-    empty, so the skin is solid there). Uniform layers give ``top / h`` and ``bottom / h``.
-    """
-    eps = 1e-6
-    up = 0
-    while up < 1 + math.ceil(top / max(min(heights), 1e-3)) and \
-            (tops[i + up] if i + up < len(tops) else math.inf) < tops[i] + top - eps:
-        up += 1
-    floor = tops[i] - heights[i]
-    down = 0
-    while i - down - 1 >= -1 and (tops[i - down - 1] if i - down - 1 >= 0 else 0.0) > \
-            floor - bottom + eps:  # layer -1 is the bed, its top z = 0
-        down += 1
-    return up, down
 
 
 def bridge_direction(area: BaseGeometry, anchors: BaseGeometry, spacing: float) -> float:
@@ -239,31 +216,11 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
             out.extend(lines)
             pos = (float(lines[-1].points[-1][0]), float(lines[-1].points[-1][1]))
     if graded and not sparse.is_empty:
-        out.extend(graded_fill(sparse, density, region, proc, ctx, pos, spacing))
+        out.extend(graded_fill(sparse, density, region, proc.infill_pattern, proc.infill_angle,
+                               ctx.index, ctx.z, ctx.height, w, pos, spacing))
     elif not graded and density > 0 and not sparse.is_empty:
         out.extend(fill_pattern(sparse, proc.infill_pattern, density, w,
                                 proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing))
-    return out
-
-
-def graded_fill(sparse: BaseGeometry, field: BedField, region: Polygon, proc: Process,
-                ctx: _LayerCtx, pos: tuple[float, float], spacing: float) -> list[Path]:
-    """Sparse infill of ``sparse`` at the densities ``field`` gives: the gyroid graded
-    continuously, other patterns band by band (:func:`~slicer.plan.density.density_bands`).
-    The field is read at the layer's mid-height; ``region`` is the island."""
-    w, mid = ctx.width, ctx.z - ctx.height / 2
-    if proc.infill_pattern == "gyroid":
-        lines = graded_gyroid(sparse, spacing, lambda xy: field.at(xy, mid, region), ctx.z,
-                              BAND_STEP)
-        return [Path(Feature.INTERNAL_INFILL, a, False, w) for a in order_lines(lines, pos)]
-    out: list[Path] = []
-    for d, band in density_bands(sparse, field, mid, region):
-        paths = fill_pattern(band, proc.infill_pattern, min(d, SOLID_DENSITY), w,
-                             proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing)
-        if paths:
-            out.extend(paths)
-            end = paths[-1].points[-1]
-            pos = (float(end[0]), float(end[1]))
     return out
 
 
@@ -342,6 +299,9 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     depend on them); with support, all layers are read first, because a column
     hangs from any overhang above. The plans equal :func:`plan_layers`'s.
     """
+    if not isinstance(proc.infill_density, int | float | BedField):
+        raise TypeError("infill_density is a field: make it a BedField first "
+                        "(slicer.pipeline.graded)")
     source = iter(layers)
     known: list[Layer] = []
     regions: list[BaseGeometry] = []

@@ -9,7 +9,7 @@ import shapely
 import frep
 from slicer.gcode.read import read_moves
 from slicer.plan.flow import bead_spacing
-from slicer.plan.planner import solid_counts
+from slicer.plan.solid import solid_counts
 from slicer.settings.base import ProfileError
 from slicer.settings.fdm import apply_overrides, load_profile
 from tests.helpers.gcode import assert_flow

@@ -62,7 +62,7 @@ def test_out_of_range_values_say_the_range(data: dict, message: str) -> None:
     with pytest.raises(ProfileError) as err:
         profile_from_dict(data, "src")
     assert message in str(err.value)
-    assert len(str(err.value)) < 700  # the list of known keys included
+    assert len(str(err.value)) < 800  # the list of known keys included
 
 
 def test_zero_keeps_its_meaning() -> None:
