@@ -128,7 +128,7 @@ def bench(name: str, definitions: Path | None) -> None:
     profile = slope_profile(shape, shape.bbox, z0, z0 + top, PROBE)
     print(f"\n{name} ({top:.1f} mm tall)")
     print(f"{'':24}{'layers':>8}{'print time':>14}{'largest cusp':>14}{'CPU s':>9}{'ratio':>7}")
-    rows, ref = {}, None
+    rows = []
     for label, sets in RUNS.items():
         prof = apply_overrides(base_prof, sets)
         c0 = cpu()
@@ -136,13 +136,13 @@ def bench(name: str, definitions: Path | None) -> None:
         dt = cpu() - c0
         tops = np.array([p.z for p in result.toolpaths.layers])
         heights = np.array([p.height for p in result.toolpaths.layers])
-        cusp = largest_cusp(profile, z0, tops, heights)
         exact = f" ({sphere_cusp(tops, heights):.3f})" if name == "sphere" else ""
-        rows[label] = dt
-        ref = rows.get("uniform 0.2", ref)
-        print(f"{label:24}{len(tops):>8}{format_duration(result.gcode.stats.time_s):>14}"
-              f"{cusp:>9.3f}{exact:>5}{dt:>9.1f}"
-              f"{(dt / ref if ref else float('nan')):>7.2f}")
+        rows.append((label, len(tops), result.gcode.stats.time_s,
+                     largest_cusp(profile, z0, tops, heights), exact, dt))
+    ref = next(r[5] for r in rows if r[0] == "uniform 0.2")
+    for label, count, time_s, cusp, exact, dt in rows:
+        print(f"{label:24}{count:>8}{format_duration(time_s):>14}{cusp:>9.3f}{exact:>5}"
+              f"{dt:>9.1f}{dt / ref:>7.2f}")
     if definitions is None:
         return
     with tempfile.TemporaryDirectory() as tmp:
