@@ -45,8 +45,8 @@ from slicer.sample.section import SIMPLIFY, section
 
 __all__ = ["AdaptiveLayers", "SlopeProfile", "adaptive_tops", "choose_heights", "slope_profile"]
 
-#: Heights are multiples of this fraction of ``layer_height_min`` before the final
-#: scaling (the top-down pass works on that grid).
+#: Heights are multiples of at most this fraction of ``layer_height_min`` (the top-down
+#: pass works on that grid; see :func:`_grid_step`).
 GRID_FRACTION = 0.1
 
 #: Probe pitch (mm) across each probe section: coarse, since its boundary vertices
@@ -193,12 +193,24 @@ def _field_nz(shape: Shape, bbox: Box, zmin: float, step: float, n: int,
     return out
 
 
+def _grid_step(spec: AdaptiveLayers) -> float:
+    """The grid step (mm) heights are multiples of: ``min_height / k`` for the least ``k``
+    from ``1 / GRID_FRACTION`` up to 10 times that which makes ``max_height`` a multiple
+    too (0.005 mm for 0.07 and 0.3), else ``GRID_FRACTION * min_height``."""
+    k0 = round(1 / GRID_FRACTION)
+    for k in range(k0, 10 * k0 + 1):
+        steps = spec.max_height * k / spec.min_height
+        if abs(steps - round(steps)) < 1e-6:
+            return spec.min_height / k
+    return GRID_FRACTION * spec.min_height
+
+
 def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, end: float,
                    first: float) -> list[float]:
     """Heights of the layers from ``start`` to ``end`` (model mm) that keep the cusp within
     ``spec``, bottom up; ``first`` is the height of the layer just below ``start``.
 
-    A top-down pass on a grid of ``GRID_FRACTION * min_height`` finds, for every
+    A top-down pass on a grid of at most ``GRID_FRACTION * min_height`` finds, for every
     height on the grid, the thickest layer that may start there and still leave
     the layers above within ``spec.ratio`` of each other; the bottom-up pass then
     takes the thickest allowed layer, at most ``ratio`` times the one below. The
@@ -209,7 +221,7 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
     span = end - start
     if span <= 1e-9:
         return []
-    delta = GRID_FRACTION * spec.min_height
+    delta = _grid_step(spec)
     m = math.ceil(span / delta - 1e-9)
     lo = max(1, round(spec.min_height / delta))
     hi = max(lo, math.floor(spec.max_height / delta + 1e-9))
