@@ -5,7 +5,7 @@ the surface has unit normal ``n`` the printed step stands off it by about
 ``|n_z| h / 2`` (a layer ``h`` thick). Layers are chosen bottom up so that this
 *cusp* stays within ``cusp_height`` everywhere: a layer of height ``h`` may
 span a stretch of the model only if ``h |n_z| / 2 <= cusp_height`` for the
-steepest-lying (largest ``|n_z|``) surface point in it.
+flattest-lying (largest ``|n_z|``) surface point in it.
 
 How the slope is known (:func:`slope_profile`): the model's z range is probed
 at ``layer_height_min / 2`` steps. At each probe height the section is cut at a
@@ -64,12 +64,6 @@ class AdaptiveLayers:
     cusp: float
     ratio: float
 
-    def limit(self, nz: float) -> float:
-        """The thickest layer (mm) allowed over surface with normal ``|n_z| = nz``."""
-        if nz <= 0:
-            return self.max_height
-        return float(min(self.max_height, max(self.min_height, 2.0 * self.cusp / nz)))
-
 
 @dataclass(frozen=True)
 class SlopeProfile:
@@ -88,8 +82,8 @@ class SlopeProfile:
 
 
 def slope_profile(shape: Shape, bbox: Box, zmin: float, zmax: float, step: float) -> SlopeProfile:
-    """The surface's steepest-lying normal per ``step`` of height between ``zmin`` and ``zmax``
-    (model coordinates): facet normals for a mesh, the field's gradient otherwise."""
+    """The largest ``|n_z|`` of the surface per ``step`` of height between ``zmin`` and
+    ``zmax`` (model coordinates): facet normals for a mesh, the field's gradient otherwise."""
     n = max(1, math.ceil((zmax - zmin) / step - 1e-9))
     step = (zmax - zmin) / n
     if isinstance(shape, SelfSectioning) and hasattr(shape, "mesh"):
@@ -112,12 +106,12 @@ def _mesh_nz(mesh: object, zmin: float, zmax: float, n: int) -> np.ndarray:
     step = (zmax - zmin) / n
     k0 = np.clip(np.floor((lo - zmin) / step + 1e-9).astype(np.int64), 0, n - 1)
     k1 = np.clip(np.ceil((hi - zmin) / step - 1e-9).astype(np.int64) - 1, 0, n - 1)
-    k1 = np.maximum(k0, k1)
+    k0, k1, nz = k0[~ends], np.maximum(k0, k1)[~ends], nz[~ends]
+    counts = k1 - k0 + 1  # the steps each facet crosses, one entry per step
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    steps = np.repeat(k0, counts) + np.arange(int(counts.sum())) - first
     out = np.zeros(n)
-    keep = ~ends
-    for a, b, v in zip(k0[keep], k1[keep], nz[keep], strict=True):
-        if v > out[a:b + 1].max():
-            out[a:b + 1] = np.maximum(out[a:b + 1], v)
+    np.maximum.at(out, steps, np.repeat(nz, counts))
     return out
 
 
@@ -255,7 +249,7 @@ def choose_heights(profile: SlopeProfile, spec: AdaptiveLayers, start: float, en
 def _cusp_caps(profile: SlopeProfile, spec: AdaptiveLayers, start: float, end: float,
                delta: float, m: int, lo: int, hi: int) -> np.ndarray:
     """For each grid height ``start + j delta``, the thickest layer (in grid steps,
-    ``lo`` to ``hi``) starting there whose steepest-lying surface keeps the cusp."""
+    ``lo`` to ``hi``) starting there whose flattest-lying surface keeps the cusp."""
     out = np.empty(m, dtype=np.int64)
     nz, z0, step = profile.nz, profile.z0, profile.step
     for j in range(m):
