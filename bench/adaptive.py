@@ -114,8 +114,9 @@ def cura_layers(stl: Path, folder: Path, definitions: Path) -> tuple[np.ndarray,
             first = z
     if first is not None:
         zs.append(first)
-    time_m = re.search(r";TIME:(\d+)", text)
-    return np.array(sorted(set(zs))), float(time_m.group(1)) if time_m else float("nan")
+    # The header's ;TIME: is written before the print is known; the last elapsed mark is it.
+    elapsed = [float(v) for v in re.findall(r";TIME_ELAPSED:([\d.]+)", text)]
+    return np.array(sorted(set(zs))), max(elapsed) if elapsed else float("nan")
 
 
 def bench(name: str, definitions: Path | None) -> None:
