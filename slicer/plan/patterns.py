@@ -7,6 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 import shapely
+from scipy.interpolate import RegularGridInterpolator
 from shapely.geometry.base import BaseGeometry
 from skimage import measure
 
@@ -145,15 +146,19 @@ def graded_gyroid(area: BaseGeometry, width: float, density: Callable[[np.ndarra
     density changes. Sampled at a twentieth of the shortest period in ``area``.
     """
     x0, y0, x1, y1 = area.bounds
-    coarse = max(width, 0.5)
-    cx, cy = np.meshgrid(np.arange(x0, x1 + coarse, coarse), np.arange(y0, y1 + coarse, coarse),
-                         indexing="ij")
-    top = float(np.max(density(np.column_stack([cx.ravel(), cy.ravel()]))))
-    pitch = GYROID_SPACING * width / max(top, step) / 20.0
+    # The density is read on a coarse lattice and interpolated: it changes over
+    # millimetres, the curves are sampled at a twentieth of a period.
+    coarse = 0.5
+    cxs = np.arange(x0 - coarse, x1 + 2 * coarse, coarse)
+    cys = np.arange(y0 - coarse, y1 + 2 * coarse, coarse)
+    cx, cy = np.meshgrid(cxs, cys, indexing="ij")
+    dc = density(np.column_stack([cx.ravel(), cy.ravel()])).reshape(cx.shape)
+    pitch = GYROID_SPACING * width / max(float(dc.max()), step) / 20.0
     xs = (np.arange(math.floor(x0 / pitch) - 1, math.ceil(x1 / pitch) + 2)) * pitch
     ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    d = np.maximum(density(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape), step)
+    fine = RegularGridInterpolator((cxs, cys), dc, bounds_error=False, fill_value=None)
+    d = np.maximum(fine(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape), step)
     level = np.floor(d / step - 1e-9).astype(np.int64)
     frac = d / step - level
     vals = np.zeros_like(gx)

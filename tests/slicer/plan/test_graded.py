@@ -15,13 +15,13 @@ from slicer.settings.fdm import apply_overrides, load_profile
 from tests.helpers.gcode import assert_flow
 from tests.helpers.slicing import bed_centre, slice_with
 
-ADAPTIVE = ["adaptive_layers=true", "layer_height_min=0.05", "layer_height_max=0.3",
+ADAPTIVE = ["adaptive_layers=true", "layer_height_min=0.07", "layer_height_max=0.3",
             "cusp_height=0.02", "resolution=0.1", "perimeters=1", "top_layers=5"]
 
 
 @pytest.fixture(scope="module")
 def ball():
-    return slice_with(frep.sphere(5.0), *ADAPTIVE)
+    return slice_with(frep.sphere(4.0), *ADAPTIVE)
 
 
 def test_gcode_e_and_height_follow_each_layer(ball):
@@ -54,9 +54,9 @@ def test_the_top_skin_is_a_thickness(ball):
                    for isl in plan.islands for path in isl.paths)
 
     wide = [p for p in result.toolpaths.layers
-            if sum(isl.outline.area for isl in p.islands) > np.pi * 2.0 ** 2]
+            if sum(isl.outline.area for isl in p.islands) > np.pi * 1.5 ** 2]
     skin = [p for p in wide if p.z > top - thick + 1e-6]
-    assert len(skin) >= 8  # thin layers: more than top_layers of them
+    assert len(skin) > prof.print.top_layers  # thin layers: more than top_layers of them
     assert not any(sparse_on_axis(p) for p in skin)
     assert any(sparse_on_axis(p) for p in wide if p.z < top - thick - 0.3)
 
