@@ -8,7 +8,7 @@ span a stretch of the model only if ``h |n_z| / 2 <= cusp_height`` for the
 flattest-lying (largest ``|n_z|``) surface point in it.
 
 How the slope is known (:func:`slope_profile`): the model's z range is probed
-at ``layer_height_min / 2`` steps. At each probe height the section is cut at a
+at ``layer_height_min`` steps. At each probe height the section is cut at a
 coarse pitch; its boundary vertices lie on the surface (crossings refined along
 the lattice edges), and the exact normal there comes from the field's symbolic
 gradient. Between two probes the sections' Hausdorff distance ``d`` bounds the
@@ -16,7 +16,7 @@ slope from below (the surface must move ``d`` sideways within the step, so
 somewhere ``|n_z| >= d / sqrt(d^2 + step^2)``), which catches ledges and
 shallow features whose edges no probe's boundary passes over: anything at
 least a step tall crosses a probe, so thin shelves are seen, though a feature
-lying wholly between two probes (thinner than ``layer_height_min / 2``) is
+lying wholly between two probes (thinner than ``layer_height_min``) is
 not. Meshes use their facet normals instead: every facet crossing a step
 counts, except horizontal facets on the model's very top and bottom, which the
 first and last layers meet exactly.
@@ -277,7 +277,7 @@ def adaptive_tops(shape: Shape, bbox: Box, zmin: float, zmax: float, spec: Adapt
     height = zmax - zmin
     if height <= first + 1e-9:
         return [first], [first]
-    profile = slope_profile(shape, bbox, zmin, zmax, spec.min_height / 2)
+    profile = slope_profile(shape, bbox, zmin, zmax, spec.min_height)
     rest = choose_heights(profile, spec, zmin + first, zmax, first)
     heights = [first, *rest]
     tops = np.cumsum(heights)

@@ -89,12 +89,12 @@ def test_a_box_ends_at_its_exact_top():
 
 
 def test_a_thin_shelf_is_seen():
-    """A plate with a shelf half the thinnest layer thick (a step of the probes, so it
+    """A plate with a shelf as thick as the thinnest layer (a step of the probes, so it
     crosses one), 3 mm wide, sticking out sideways: its flat top and bottom make the
     layers there thin."""
     z = 1.0171
     base = frep.box((8, 8, 2), center=(0, 0, 1))
-    shelf = frep.box((3, 8, SPEC.min_height / 2), center=(5.5, 0, z))
+    shelf = frep.box((3, 8, SPEC.min_height), center=(5.5, 0, z))
     shape = (base | shelf).bounded(((-5, -5, -1), (8, 5, 3)))
     tops, heights = adaptive_tops(shape, shape.bbox, 0.0, 2.0, SPEC, 0.2)
     near = [h for t, h in zip(tops, heights, strict=True) if t > z and t - h < z]
