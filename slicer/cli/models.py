@@ -63,11 +63,13 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
         return _load_python(path), path.name
     if path.suffix.lower() == ".hf":
         return _load_hyperfun(path, hf), path.name
+    if path.suffix.lower() == ".vm":
+        return _load_vm(path, hf), path.name
     if path.suffix.lower() in MESH_FORMATS:
         from frep.mesh import load_mesh  # trimesh is imported only for meshes
 
         return load_mesh(path), path.name
-    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py, .hf or a mesh: "
+    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py, .hf, .vm or a mesh: "
                      f"{', '.join(MESH_FORMATS)})")
 
 
@@ -115,6 +117,24 @@ def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
         raise ModelError(f"--bbox: {exc}") from None
     shape = hyperfun.load(str(path), object=opts.object,
                           a=list(opts.params) if opts.params is not None else None, bbox=bbox)
+    if opts.units != 1.0:
+        try:
+            shape = shape.scale(opts.units)
+        except ValueError as exc:
+            raise ModelError(f"--units {opts.units:g}: {exc}") from None
+    return shape
+
+
+def _load_vm(path: Path, opts: HyperFunOptions) -> Shape:
+    """A Fidget / libfive ``.vm`` file; ``--bbox`` and ``--units`` as for HyperFun files."""
+    from frep import vm
+    from frep.box import Box
+
+    try:
+        bbox = None if opts.bbox is None else Box.of(opts.bbox[:3], opts.bbox[3:])
+    except ValueError as exc:
+        raise ModelError(f"--bbox: {exc}") from None
+    shape = vm.load(path, bbox=bbox)
     if opts.units != 1.0:
         try:
             shape = shape.scale(opts.units)
