@@ -33,7 +33,8 @@ from frep.interval_ops import (  # the kernels, one per op
 from frep.tape import Tape
 from frep.values import OUTSIDE
 
-__all__ = ["Interval", "IntervalProgram", "evaluate_interval", "interval_sign", "prepare"]
+__all__ = ["Interval", "IntervalProgram", "evaluate_interval", "finish_bounds", "interval_sign",
+           "prepare", "step"]
 
 _FINITE_ON_FINITE = frozenset({"const", "var", "copy", "neg", "abs", "square", "sqrt", "add",
                                "sub", "mul", "min", "max", "floor", "ceil", "r_union",
@@ -123,6 +124,11 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr
         if fast is not None:
             return fast[0].reshape(n), fast[1].reshape(n)
     lo, hi, nan = _run(tape, *cols)
+    return finish_bounds(lo, hi, nan, n)
+
+
+def finish_bounds(lo: Arr, hi: Arr, nan: Arr | None, n: tuple[int, ...]) -> tuple[Arr, Arr]:
+    """The output interval as consumers read it (see :func:`evaluate_interval`)."""
     lo = np.broadcast_to(lo, n).astype(np.float64)
     hi = np.broadcast_to(hi, n).astype(np.float64)
     none = (lo == INF) | (hi == -INF)  # every point +inf, or every point -inf
@@ -169,7 +175,7 @@ def _run(prog: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, z
     slots: list[Interval | None] = [None] * len(tape.instrs)
     with np.errstate(all="ignore"):
         for i, ins in enumerate(tape.instrs):
-            slots[i] = _step(ins, i, slots, coords, expo, unb)
+            slots[i] = step(ins, i, slots, coords, expo, unb)
             for a in ins.args:
                 if last[a] == i:
                     slots[a] = None
@@ -178,8 +184,9 @@ def _run(prog: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, z
     return out
 
 
-def _step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[no-untyped-def]
+def step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[no-untyped-def]
           unb: tuple[bool, ...]) -> Interval:
+    """Interval of instruction ``ins`` (slot ``i``) from its arguments' in ``slots``."""
     op, args = ins.op, ins.args
     if op == "const":
         v = np.float64(ins.value)

@@ -18,7 +18,8 @@ import numpy as np
 
 from frep.tape import Tape
 
-__all__ = ["AVAILABLE", "MIN_LENGTH", "applies", "enabled", "evaluate_boxes", "evaluate_points",
+__all__ = ["AVAILABLE", "MIN_LENGTH", "applies", "enabled", "evaluate_boxes", "evaluate_boxes_choices",
+           "evaluate_points",
            "needs_compiling", "prepare", "use"]
 
 #: Whether numba is installed.
@@ -124,6 +125,17 @@ def evaluate_boxes(tape: Tape, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     Returns (lo, hi), each (n,), by the rules of :mod:`frep.eval_interval`; None
     if ``tape`` has externs or is shorter than the kernels are used for.
     """
+    fast = evaluate_boxes_choices(tape, box, False)
+    return None if fast is None else (fast[0], fast[1])
+
+
+def evaluate_boxes_choices(tape: Tape, box: np.ndarray, record: bool = True,
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """:func:`evaluate_boxes` and, with ``record``, the choice of every tape slot.
+
+    Returns (lo, hi, choice): choice is (len(tape), n) int8, the codes of
+    :mod:`frep.simplify` (0 for slots that are no choice); (0, 0) without ``record``.
+    """
     if len(tape) < _state["min_length"]:
         return None
     from frep.jit.encode import encode
@@ -135,6 +147,11 @@ def evaluate_boxes(tape: Tape, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
     n = box.shape[1]
     lo, hi = np.empty(n), np.empty(n)
+    rows = np.zeros((prog.code.shape[0] if record else 0, n if record else 0), dtype=np.int8)
     run_interval(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
-                 box, lo, hi)
-    return lo, hi
+                 box, lo, hi, rows)
+    if not record:
+        return lo, hi, rows
+    choice = np.zeros((len(tape), n), dtype=np.int8)
+    choice[prog.slot] = rows
+    return lo, hi, choice

@@ -42,6 +42,7 @@ class Program:
     const_val: np.ndarray  # (c,) float64
     nregs: int
     out: int
+    slot: np.ndarray  # (k,) int64: the tape slot each code row computes
 
 
 def _const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int, float] | None:
@@ -66,7 +67,8 @@ def _const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int
     return None
 
 
-@lru_cache(maxsize=64)
+# Shortened programs (frep.simplify) are many and short-lived: room for a layer's worth.
+@lru_cache(maxsize=4096)
 def encode(tape: Tape) -> Program | None:
     """The register program of ``tape``, or None if it holds ``extern`` instructions.
 
@@ -110,7 +112,7 @@ def encode(tape: Tape) -> Program | None:
         nregs += 1
         return nregs - 1
 
-    code, value = [], []
+    code, value, slots = [], [], []
     for k, (op, args, val) in enumerate(plan):
         if op == 0:
             if needs_reg[k] or k == n - 1:
@@ -127,10 +129,11 @@ def encode(tape: Tape) -> Program | None:
         regs = [reg[a] for a in args] + [0] * (3 - len(args))
         code.append((op, reg[k], *regs))
         value.append(val)
+        slots.append(k)
         for a in set(args):
             if last[a] == k and instrs[a].op != "const":
                 free.append(reg[a])
     return Program(np.asarray(code, dtype=np.int64).reshape(-1, 5),
                    np.asarray(value, dtype=np.float64),
                    np.asarray(const_reg, dtype=np.int64), np.asarray(const_val, dtype=np.float64),
-                   max(nregs, 1), reg[n - 1])
+                   max(nregs, 1), reg[n - 1], np.asarray(slots, dtype=np.int64))

@@ -12,6 +12,7 @@ from frep.jit.opcodes import (ABS, ACOS, ADD, ADDC, ASIN, ATAN, ATAN2, CEIL, COP
                                DIVC, EQ, EXP, FLOOR, GE, GT, LE, LOG, LT, MAX, MIN, MOD, MUL,
                                MULC, NE, NEG, POW, POWC, R_INTER, R_UNION, RDIVC, RSUBC, SELECT,
                                SIGN, SIN, SQRT, SQUARE, SUB, SUBC, TAN, VAR)
+from frep.jit.opcodes import KEEP_A, KEEP_B, SIGN_A, SIGN_B
 
 __all__ = ["run_interval"]
 
@@ -213,16 +214,56 @@ def _compare(op: int, al: float, ah: float, bl: float, bh: float) -> tuple[float
     return (1.0 if yes else 0.0), (0.0 if no else 1.0)
 
 
+@njit(cache=True, inline="always")
+def _minmax_choice(is_min: bool, al: float, ah: float, an: bool, bl: float, bh: float,
+                   bn: bool) -> int:
+    """Which side min (max) equals on the whole box: the other may not be NaN."""
+    if is_min:
+        if ah < bl and not bn:
+            return KEEP_A
+        if bh < al and not an:
+            return KEEP_B
+    else:
+        if al > bh and not bn:
+            return KEEP_A
+        if bl > ah and not an:
+            return KEEP_B
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _rfunc_choice(union: bool, al: float, ah: float, an: bool, bl: float, bh: float,
+                  bn: bool) -> int:
+    """Which side decides an R-function's sign on the box: the other is of one strict
+    sign (negative for a union, positive for an intersection), finite, never NaN."""
+    b_ok = not bn and math.isfinite(bl) and math.isfinite(bh)
+    a_ok = not an and math.isfinite(al) and math.isfinite(ah)
+    if union:
+        if b_ok and bh < 0:
+            return SIGN_A
+        if a_ok and ah < 0:
+            return SIGN_B
+    else:
+        if b_ok and bl > 0:
+            return SIGN_A
+        if a_ok and al > 0:
+            return SIGN_B
+    return 0
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                  const_val: np.ndarray, nregs: int, out_reg: int, box: np.ndarray,
-                 lo_out: np.ndarray, hi_out: np.ndarray) -> None:
+                 lo_out: np.ndarray, hi_out: np.ndarray, choice: np.ndarray) -> None:
     """Bounds of the program over boxes ``box[:, k] = (xlo, xhi, ylo, yhi, zlo, zhi)``.
 
     ``box`` is (6, n); results go to ``lo_out``, ``hi_out`` (n,), with the final
     rule of :func:`frep.eval_interval.evaluate_interval`: where a point may give
-    NaN or an infinity, ``lo`` is at most -1.
+    NaN or an infinity, ``lo`` is at most -1. ``choice`` is (k, n) int8 for the
+    ``k`` code rows, or (0, 0) to skip: which argument of a min, max, R-function or
+    select decides it over each box (the codes of :mod:`frep.simplify`).
     """
+    record = choice.shape[0] > 0
     n = box.shape[1]
     L = np.empty((nregs, BLK))
     H = np.empty((nregs, BLK))
@@ -290,6 +331,13 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                         dl[i] = r0 - _REL * (abs(x0) + abs(y0)) if math.isfinite(r0) else r0
                         dh[i] = r1 + _REL * (abs(x1) + abs(y1)) if math.isfinite(r1) else r1
                     dn[i] = an[i] or bn[i] or _unb(x0, x1) or _unb(y0, y1)
+                    if record and -1.0 < v <= 1.0:
+                        if v == 1.0:
+                            choice[k, start + i] = _minmax_choice(not union, x0, x1, an[i],
+                                                                  y0, y1, bn[i])
+                        else:
+                            choice[k, start + i] = _rfunc_choice(union, x0, x1, an[i],
+                                                                 y0, y1, bn[i])
             elif op == MIN or op == MAX:
                 for i in range(m):
                     if op == MIN:
@@ -297,6 +345,9 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                     else:
                         dl[i], dh[i] = fmax(al[i], bl[i]), fmax(ah[i], bh[i])
                     dn[i] = an[i] or bn[i]
+                    if record:
+                        choice[k, start + i] = _minmax_choice(op == MIN, al[i], ah[i], an[i],
+                                                              bl[i], bh[i], bn[i])
             elif op == SQUARE or op == ABS or op == NEG or op == COPY:
                 for i in range(m):
                     x0, x1 = al[i], ah[i]
@@ -345,6 +396,8 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                     else:
                         dl[i], dh[i] = fmin(bl[i], el[i]), fmax(bh[i], eh[i])
                     dn[i] = bn[i] or en[i]
+                    if record:
+                        choice[k, start + i] = KEEP_A if take_a else (KEEP_B if take_b else 0)
             elif op == LT or op == LE or op == GT or op == GE or op == EQ or op == NE:
                 for i in range(m):
                     if an[i] or bn[i]:  # NaN compares false (ne: true): anything in [0, 1]

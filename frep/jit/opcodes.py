@@ -10,3 +10,6 @@ LT, LE, GT, GE, EQ, NE = range(30, 36)
 SELECT, R_UNION, R_INTER = 40, 41, 42
 # One operand is a constant (in ``value``): no register, no per-point load.
 ADDC, SUBC, RSUBC, MULC, DIVC, RDIVC, POWC = range(50, 57)
+# Choice codes recorded by the interval kernels (see frep.simplify): the value equals
+# its first (second) argument over the box; or only its sign does (R-functions).
+KEEP_A, KEEP_B, SIGN_A, SIGN_B = 1, 2, 3, 4

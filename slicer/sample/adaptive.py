@@ -11,10 +11,11 @@ from skimage import measure
 
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import IntervalProgram, interval_sign, prepare
+from frep.simplify import Mode, group, interval_choices, worth_it
 from frep.tape import Tape
 from frep.values import finite_field
 
-__all__ = ["LEAF", "ROOT", "GridSpec", "PlaneSample", "link_rings", "plane_occupied",
+__all__ = ["LEAF", "ROOT", "GridSpec", "Leaves", "PlaneSample", "link_rings", "plane_occupied",
            "refine_crossings", "sample_adaptive"]
 
 #: Root tile edge, in cells; tiles of this size are tested first.
@@ -233,82 +234,148 @@ def link_rings(start: np.ndarray, end: np.ndarray, pos: np.ndarray) -> list[np.n
     return rings
 
 
-def _settle(prog: IntervalProgram, grid: GridSpec) -> tuple[np.ndarray, np.ndarray, bool, bool]:
-    """Quadtree over the cells.
+@dataclass(frozen=True)
+class Leaves:
+    """Undecided leaf tiles and the (shortened) program each is evaluated with."""
+
+    ti: np.ndarray  # (n,) int: cell origins
+    tj: np.ndarray
+    group: np.ndarray  # (n,) int: index into ``tapes``
+    tapes: tuple[Tape, ...]
+
+    def groups(self) -> list[tuple[Tape, np.ndarray]]:
+        """(tape, indices of its leaves) for every tape in use."""
+        order = np.argsort(self.group, kind="stable")
+        cuts = np.flatnonzero(np.diff(self.group[order])) + 1
+        return [(self.tapes[int(self.group[part[0]])], part)
+                for part in np.split(order, cuts) if part.size]
+
+
+def _start_size(grid: GridSpec, shorten: bool) -> int:
+    """Root tile edge: ROOT, or with shortening one tile over the whole lattice, so the
+    first programs are shortened where they are longest."""
+    size = ROOT
+    while shorten and size < max(grid.nx - 1, grid.ny - 1):
+        size *= 2
+    return size
+
+
+def _test_tiles(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray, size: int,
+                mode: Mode | None) -> tuple[np.ndarray, list[Tape], np.ndarray]:
+    """Sign of each tile (1, -1, 0) and the tape index each undecided tile continues with."""
+    ncx, ncy = grid.nx - 1, grid.ny - 1
+    i1, j1 = np.minimum(ti + size, ncx), np.minimum(tj + size, ncy)
+    box = (grid.x(ti), grid.x(i1), grid.y(tj), grid.y(j1), grid.z, grid.z)
+    if mode is None or not worth_it(tape):
+        return interval_sign(tape, *box), [tape], np.zeros(ti.size, dtype=np.int64)
+    lo, hi, choice = interval_choices(tape, *box)
+    sign = np.where(lo >= 0, 1, np.where(hi < 0, -1, 0)).astype(np.int8)
+    tapes, index = group(tape, choice, mode)
+    return sign, tapes, index
+
+
+def _settle(tape: Tape, grid: GridSpec, mode: Mode | None = None,
+            ) -> tuple[Leaves, bool, bool, list[tuple[np.ndarray, np.ndarray, int, np.ndarray]]]:
+    """Quadtree over the cells; with ``mode``, each tile's program shortened by its intervals.
 
     Returns
     -------
-    ti, tj : (n,) int
-        Cell origins of the undecided leaves.
+    leaves : Leaves
+        The undecided leaves, cell origins and programs.
     border_inside, any_inside : bool
         Whether a tile proven inside touches the lattice's border, or exists at all.
+    decided : list of (ti, tj, size, sign)
+        The tiles intervals decided, level by level.
     """
     ncx, ncy = grid.nx - 1, grid.ny - 1
-    ti, tj = np.meshgrid(np.arange(0, ncx, ROOT), np.arange(0, ncy, ROOT))
+    shorten = mode is not None and worth_it(tape)
+    size = _start_size(grid, shorten)
+    ti, tj = np.meshgrid(np.arange(0, ncx, size), np.arange(0, ncy, size))
     ti, tj = ti.ravel(), tj.ravel()
-    size = ROOT
+    gid = np.zeros(ti.size, dtype=np.int64)
+    tapes: tuple[Tape, ...] = (tape,)
     border_inside = any_inside = False
+    decided = []
     while True:
+        sign = np.zeros(ti.size, dtype=np.int8)
+        new_gid = np.zeros(ti.size, dtype=np.int64)
+        new_tapes: list[Tape] = []
+        for t, part in Leaves(ti, tj, gid, tapes).groups():
+            sg, sub, index = _test_tiles(t, grid, ti[part], tj[part], size,
+                                         mode if shorten else None)
+            sign[part] = sg
+            new_gid[part] = len(new_tapes) + index
+            new_tapes.extend(sub)
         i1, j1 = np.minimum(ti + size, ncx), np.minimum(tj + size, ncy)
-        sign = interval_sign(prog, grid.x(ti), grid.x(i1), grid.y(tj), grid.y(j1),
-                             grid.z, grid.z)
         at_border = (ti == 0) | (tj == 0) | (i1 == ncx) | (j1 == ncy)
         border_inside |= bool(np.any((sign == 1) & at_border))
         any_inside |= bool(np.any(sign == 1))
+        decided.append((ti[sign != 0], tj[sign != 0], size, sign[sign != 0]))
         und = sign == 0
-        ti, tj = ti[und], tj[und]
+        ti, tj, gid, tapes = ti[und], tj[und], new_gid[und], tuple(new_tapes)
         if size <= LEAF or ti.size == 0:
-            return ti, tj, border_inside, any_inside
+            return Leaves(ti, tj, gid, tapes), border_inside, any_inside, decided
         size //= 2
         ti = np.concatenate((ti, ti + size, ti, ti + size))
         tj = np.concatenate((tj, tj, tj + size, tj + size))
+        gid = np.tile(gid, 4)
         keep = (ti < ncx) & (tj < ncy)
-        ti, tj = ti[keep], tj[keep]
+        ti, tj, gid = ti[keep], tj[keep], gid[keep]
 
 
-def _leaf_samples(tape: Tape, grid: GridSpec, ti: np.ndarray,
-                  tj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Field at every sample of the leaves at cell origins ``(ti, tj)``.
+def _leaf_samples(leaves: Leaves, grid: GridSpec,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Field at every sample of the leaves, each leaf with its own program.
 
     Returns
     -------
     vals, si, sj : (n, LEAF + 1, LEAF + 1)
         Values (non-finite read as -1, outside) and sample indices, ``[leaf, row, col]``.
     """
+    ti, tj = leaves.ti, leaves.tj
     n, side = ti.size, LEAF + 1
     off = np.arange(side)
     si = np.broadcast_to(ti[:, None, None] + off[None, None, :], (n, side, side))
     sj = np.broadcast_to(tj[:, None, None] + off[None, :, None], (n, side, side))
-    vals = evaluate_xyz(tape, grid.x(si).ravel(), grid.y(sj).ravel(),
-                        np.full(si.size, grid.z)).reshape(n, side, side)
+    vals = np.empty((n, side, side))
+    for tape, part in leaves.groups():
+        vals[part] = evaluate_xyz(tape, grid.x(si[part]).ravel(), grid.y(sj[part]).ravel(),
+                                  np.full(part.size * side * side, grid.z)
+                                  ).reshape(part.size, side, side)
     return finite_field(vals), si, sj
 
 
-def plane_occupied(tape: Tape, grid: GridSpec) -> bool:
-    """Whether any lattice sample of the plane is inside; intervals settle most tiles."""
-    ti, tj, _, any_inside = _settle(prepare(tape), grid)
+def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool:
+    """Whether any lattice sample of the plane is inside; intervals settle most tiles.
+
+    With ``mode``, tiles are evaluated with programs shortened by their intervals
+    (:mod:`frep.simplify`); the answer is the same.
+    """
+    leaves, _, any_inside, _ = _settle(tape, grid, mode)
     if any_inside:
         return True
-    if ti.size == 0:
+    if leaves.ti.size == 0:
         return False
-    vals, si, sj = _leaf_samples(tape, grid, ti, tj)
+    vals, si, sj = _leaf_samples(leaves, grid)
     return bool(np.any((vals >= 0) & (si < grid.nx) & (sj < grid.ny)))
 
 
 def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
-                    subpitch: bool = True) -> PlaneSample:
+                    subpitch: bool = True, shorten: bool = True) -> PlaneSample:
     """Contours of one plane, sampling only where intervals cannot settle the sign.
 
     ``rings`` equal marching squares over the full lattice
     (``fully_connected="high"``), with crossings refined by :func:`refine_crossings`.
     With ``subpitch``, leaves whose samples all agree but whose interval does not
     are searched below the pitch, and what is found goes to ``add`` / ``cut``.
+    With ``shorten``, long programs are shortened per tile where intervals decide
+    a min, max or select (:mod:`frep.simplify`, value-exact): the same rings.
     """
-    prog = prepare(tape)
-    ti, tj, border_inside, any_inside = _settle(prog, grid)
+    leaves, border_inside, any_inside, _ = _settle(tape, grid, "exact" if shorten else None)
+    ti, tj = leaves.ti, leaves.tj
     if ti.size == 0:
         return PlaneSample([], 0, border_inside, any_inside)
-    vals, si, sj = _leaf_samples(tape, grid, ti, tj)
+    vals, si, sj = _leaf_samples(leaves, grid)
     real = (si < grid.nx) & (sj < grid.ny)
     inside = (vals >= 0) & real
     on_border = real & ((si == 0) | (sj == 0) | (si == grid.nx - 1) | (sj == grid.ny - 1))
@@ -345,7 +412,12 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     # Every crossing edge starts a segment: refine each once, from its first cell.
     uniq, first = np.unique(start, return_index=True)
     at = np.concatenate(where)[first]
-    pts = refine_crossings(tape, grid, uniq, e_v0.ravel()[at], e_v1.ravel()[at], tol)
+    pts = np.empty((uniq.size, 2))
+    owner = leaves.group[leaf[at // 4]]  # the program of each crossing's leaf
+    sub = Leaves(uniq, uniq, owner, leaves.tapes)
+    for t, part in sub.groups():
+        pts[part] = refine_crossings(t, grid, uniq[part], e_v0.ravel()[at[part]],
+                                     e_v1.ravel()[at[part]], tol)
     pos = pts[np.searchsorted(uniq, start)]
     rings = link_rings(start, end, pos)
     add: list[Polygon] = []
@@ -357,12 +429,13 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
         uniform_out = ~real_in.any(axis=1)
         uniform_in = ~real_out.any(axis=1)
         for want, sign, pieces in ((uniform_out, -1, add), (uniform_in, 1, cut)):
-            sel = np.flatnonzero(want)
-            if sel.size:
-                found, count = _subpitch_leaves(prog, grid, ti[sel], tj[sel], sign)
-                extra += count
-                pieces.extend(_fine_pieces(tape, grid, ti[sel][found], tj[sel][found],
-                                           negate=sign > 0))
+            for t, part in leaves.groups():
+                sel = part[want[part]]
+                if sel.size:
+                    found, count = _subpitch_leaves(prepare(t), grid, ti[sel], tj[sel], sign)
+                    extra += count
+                    pieces.extend(_fine_pieces(t, grid, ti[sel][found], tj[sel][found],
+                                               negate=sign > 0))
     return PlaneSample(rings, int(vals.size) + extra, border_inside, any_inside | bool(add),
                        tuple(add), tuple(cut))
 

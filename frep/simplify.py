@@ -1,0 +1,235 @@
+"""Shortened programs: a tape with the choices that intervals decide over a region taken.
+
+Over a box where an interval proves ``a < b``, ``min(a, b)`` is ``a`` at every
+point: the program for that box (and every box inside it) computes ``a`` there
+and drops what only ``b`` used. Choices are min, max, R-functions of alpha 1 and
+selects whose condition is decided (value-exact: mode ``"exact"``); in mode
+``"sign"`` also R-functions of other alphas whose dropped side has one strict
+sign over the box (a union with a negative side, an intersection with a
+positive one), where their value reaches the output only through
+sign-preserving ops (neg, min, max, R-functions, select branches): there the
+strict sign of the output is unchanged in exact arithmetic.
+
+Choice codes (per tape slot and box, int8): 0 undecided, 1 (2) the value is the
+first (second) value argument, 3 (4) only its sign is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Literal
+
+import numpy as np
+
+from frep import jit
+from frep.eval_interval import finish_bounds, prepare, step
+from frep.jit.opcodes import KEEP_A, KEEP_B, SIGN_A, SIGN_B
+from frep.tape import Instr, Tape
+
+__all__ = ["MIN_LENGTH", "Mode", "group", "interval_choices", "shorten", "worth_it"]
+
+Mode = Literal["exact", "sign"]
+#: Tapes shorter than this are evaluated whole: shortening costs more than it saves.
+MIN_LENGTH = 64
+
+_CHOICE = frozenset({"min", "max", "r_union", "r_intersection", "select"})
+# Ops through which the strict sign (-, 0, +) of the output depends only on the
+# strict signs of these arguments (select: its branches, not its condition).
+_TRANSPARENT = frozenset({"neg", "copy", "min", "max", "r_union", "r_intersection", "select"})
+Arr = np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _Analysis:
+    choice_slots: np.ndarray  # (c,) int64, ascending
+    sign_safe: np.ndarray  # (c,) bool: the slot's value reaches the output only by its sign
+
+
+@lru_cache(maxsize=4096)
+def _analyse(tape: Tape) -> _Analysis:
+    instrs = tape.instrs
+    n = len(instrs)
+    safe = [False] * n
+    reached = [False] * n  # read by a sign-preserving op whose own sign is what counts
+    blocked = [False] * n  # read by some op that needs its value
+    for i in range(n - 1, -1, -1):  # every reader of slot i comes after it
+        safe[i] = i == tape.output or (reached[i] and not blocked[i])
+        ins = instrs[i]
+        for pos, a in enumerate(ins.args):
+            if safe[i] and ins.op in _TRANSPARENT and not (ins.op == "select" and pos == 0):
+                reached[a] = True
+            else:
+                blocked[a] = True
+    slots = np.array([i for i, ins in enumerate(instrs) if ins.op in _CHOICE], dtype=np.int64)
+    return _Analysis(slots, np.array([safe[i] for i in slots.tolist()], dtype=bool))
+
+
+def worth_it(tape: Tape) -> bool:
+    """Whether ``tape`` is long enough and has choices to shorten."""
+    return len(tape) >= MIN_LENGTH and _analyse(tape).choice_slots.size > 0
+
+
+def _minmax(is_min: bool, al: Arr, ah: Arr, an: Arr | None, bl: Arr, bh: Arr,
+            bn: Arr | None) -> Arr:
+    a_wins = (ah < bl) if is_min else (al > bh)
+    b_wins = (bh < al) if is_min else (bl > ah)
+    if bn is not None:
+        a_wins = a_wins & ~bn
+    if an is not None:
+        b_wins = b_wins & ~an
+    return np.where(a_wins, KEEP_A, np.where(b_wins, KEEP_B, 0))
+
+
+def _rfunc(union: bool, al: Arr, ah: Arr, an: Arr | None, bl: Arr, bh: Arr,
+           bn: Arr | None) -> Arr:
+    a_ok = np.isfinite(al) & np.isfinite(ah)
+    b_ok = np.isfinite(bl) & np.isfinite(bh)
+    if an is not None:
+        a_ok = a_ok & ~an
+    if bn is not None:
+        b_ok = b_ok & ~bn
+    keep_a = b_ok & ((bh < 0) if union else (bl > 0))
+    keep_b = a_ok & ((ah < 0) if union else (al > 0))
+    return np.where(keep_a, SIGN_A, np.where(keep_b, SIGN_B, 0))
+
+
+def _choice(ins: Instr, slots: list) -> Arr:
+    """Choice codes of one choice instruction from its arguments' intervals."""
+    if ins.op == "select":
+        (cl, ch, cn) = slots[ins.args[0]]
+        take_a = (cl > 0) | (ch < 0)
+        take_b = (cl == 0) & (ch == 0)
+        if cn is not None:
+            take_b = take_b & ~cn
+        return np.where(take_a, KEEP_A, np.where(take_b, KEEP_B, 0))
+    (al, ah, an), (bl, bh, bn) = slots[ins.args[0]], slots[ins.args[1]]
+    if ins.op in ("min", "max"):
+        return _minmax(ins.op == "min", al, ah, an, bl, bh, bn)
+    union = ins.op == "r_union"
+    if ins.value == 1.0:
+        return _minmax(not union, al, ah, an, bl, bh, bn)
+    if -1.0 < ins.value < 1.0:
+        return _rfunc(union, al, ah, an, bl, bh, bn)
+    return np.zeros(np.broadcast(al, bl).shape, dtype=np.int8)
+
+
+def _record_numpy(tape: Tape, cols: list[Arr], n: int) -> tuple[Arr, Arr, Arr]:
+    prog = prepare(tape)
+    coords = ((cols[0], cols[1]), (cols[2], cols[3]), (cols[4], cols[5]))
+    slots: list = [None] * len(tape)
+    choice = np.zeros((len(tape), n), dtype=np.int8)
+    with np.errstate(all="ignore"):
+        for i, ins in enumerate(tape.instrs):
+            slots[i] = step(ins, i, slots, coords, prog.expo, prog.unbounded)
+            if ins.op in _CHOICE:
+                choice[i] = np.broadcast_to(_choice(ins, slots), (n,))
+            for a in ins.args:
+                if prog.last[a] == i:
+                    slots[a] = None
+    lo, hi, nan = slots[tape.output]
+    lo, hi = finish_bounds(lo, hi, nan, (n,))
+    return lo, hi, choice
+
+
+def interval_choices(tape: Tape, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, zlo: Arr,
+                     zhi: Arr) -> tuple[Arr, Arr, Arr]:
+    """Bounds of ``tape`` over boxes and the choices they decide.
+
+    Parameters
+    ----------
+    xlo, xhi, ylo, yhi, zlo, zhi : (n,) float
+        Box corners, mm; scalars broadcast.
+
+    Returns
+    -------
+    lo, hi : (n,) float64
+        As :func:`frep.eval_interval.evaluate_interval`.
+    choice : (len(tape), n) int8
+        Choice codes (module docstring) of every slot; 0 for slots that are no choice.
+    """
+    cols = [np.asarray(v, dtype=np.float64) for v in (xlo, xhi, ylo, yhi, zlo, zhi)]
+    n = int(np.broadcast(*cols).size)
+    if jit.enabled():
+        box = np.empty((6, n))
+        for k, c in enumerate(cols):
+            box[k] = np.broadcast_to(c, (n,))
+        fast = jit.evaluate_boxes_choices(tape, box)
+        if fast is not None:
+            return fast
+    return _record_numpy(tape, [np.broadcast_to(c, (n,)) for c in cols], n)
+
+
+def group(tape: Tape, choice: Arr, mode: Mode) -> tuple[list[Tape], Arr]:
+    """The shortened tapes of boxes by their pattern of choices.
+
+    Parameters
+    ----------
+    choice : (len(tape), n) int8
+        From :func:`interval_choices`.
+
+    Returns
+    -------
+    tapes : list of Tape
+        One per distinct pattern (``tape`` itself where nothing is decided).
+    index : (n,) int
+        Which of ``tapes`` each box takes.
+    """
+    an = _analyse(tape)
+    n = choice.shape[1]
+    if an.choice_slots.size == 0 or n == 0:
+        return [tape], np.zeros(n, dtype=np.int64)
+    rows = np.ascontiguousarray(choice[an.choice_slots].T)  # (n, c)
+    sign_only = rows >= SIGN_A
+    if mode == "sign":
+        rows = np.where(sign_only & ~an.sign_safe[None, :], 0, rows)
+        rows = np.where(rows >= SIGN_A, rows - (SIGN_A - KEEP_A), rows).astype(np.int8)
+    else:
+        rows = np.where(sign_only, 0, rows).astype(np.int8)
+    keys = rows.view(np.dtype((np.void, rows.shape[1]))).ravel()
+    uniq, index = np.unique(keys, return_inverse=True)
+    tapes = [shorten(tape, np.frombuffer(k.tobytes(), dtype=np.int8)) for k in uniq]
+    return tapes, index.reshape(-1).astype(np.int64)
+
+
+def shorten(tape: Tape, codes: Arr) -> Tape:
+    """``tape`` with the choices ``codes`` ((c,) int8, one per choice slot, 1 or 2 for the
+    argument taken, 0 to keep the choice) taken and what no longer reaches the output
+    dropped. The same arguments give the same tape object (cached)."""
+    codes = np.asarray(codes, dtype=np.int8)
+    if not codes.any():
+        return tape
+    return _shorten(tape, codes.tobytes())
+
+
+@lru_cache(maxsize=8192)
+def _shorten(tape: Tape, key: bytes) -> Tape:
+    instrs = tape.instrs
+    n = len(instrs)
+    rep = list(range(n))
+    slots = _analyse(tape).choice_slots.tolist()
+    for s, c in zip(slots, key, strict=True):
+        if c:
+            ins = instrs[s]
+            arg = ins.args[c] if ins.op == "select" else ins.args[c - 1]
+            rep[s] = rep[arg]
+    live = [False] * n
+    live[rep[tape.output]] = True
+    for i in range(n - 1, -1, -1):
+        if live[i]:
+            for a in instrs[i].args:
+                live[rep[a]] = True
+    new: dict[int, int] = {}
+    out: list[Instr] = []
+    for i in range(n):
+        if live[i]:
+            ins = instrs[i]
+            if ins.args:
+                ins = Instr(ins.op, tuple(new[rep[a]] for a in ins.args), ins.value, ins.fn)
+            new[i] = len(out)
+            out.append(ins)
+    last = new[rep[tape.output]]
+    if last != len(out) - 1:
+        out.append(Instr("copy", (last,)))
+    return Tape(tuple(out))
+
