@@ -30,8 +30,12 @@ from frep.tape import Instr, Tape
 __all__ = ["MIN_LENGTH", "Mode", "group", "interval_choices", "shorten", "worth_it"]
 
 Mode = Literal["exact", "sign"]
-#: Tapes shorter than this are evaluated whole: shortening costs more than it saves.
-MIN_LENGTH = 64
+#: Tapes shorter than this are evaluated whole: shortening costs more than it saves
+#: (measured: the 652-instruction bear.vm samples a 0.05 mm layer in 0.19 s whole, 0.43 s
+#: shortened, the overhead being a kernel call per distinct program).
+MIN_LENGTH = 1024
+#: A shortened program is used only if at most this fraction of its parent's length.
+KEEP_RATIO = 0.75
 
 _CHOICE = frozenset({"min", "max", "r_union", "r_intersection", "select"})
 # Ops through which the strict sign (-, 0, +) of the output depends only on the
@@ -189,6 +193,8 @@ def group(tape: Tape, choice: Arr, mode: Mode) -> tuple[list[Tape], Arr]:
     keys = rows.view(np.dtype((np.void, rows.shape[1]))).ravel()
     uniq, index = np.unique(keys, return_inverse=True)
     tapes = [shorten(tape, np.frombuffer(k.tobytes(), dtype=np.int8)) for k in uniq]
+    # A program barely shorter is not worth a group of its own (a call per group).
+    tapes = [t if len(t) <= KEEP_RATIO * len(tape) else tape for t in tapes]
     return tapes, index.reshape(-1).astype(np.int64)
 
 
@@ -231,5 +237,5 @@ def _shorten(tape: Tape, key: bytes) -> Tape:
     last = new[rep[tape.output]]
     if last != len(out) - 1:
         out.append(Instr("copy", (last,)))
-    return Tape(tuple(out))
+    return Tape(tuple(out), tape.dispatch_length)
 

@@ -59,6 +59,10 @@ class Tape:
     """
 
     instrs: tuple[Instr, ...]
+    #: Length of the program this one was shortened from (:mod:`frep.simplify`), 0 if
+    #: none: evaluators choose their back end by it, so shortening never switches
+    #: between back ends (whose libm calls may round differently).
+    origin_length: int = 0
 
     @property
     def output(self) -> int:
@@ -67,6 +71,11 @@ class Tape:
 
     def __len__(self) -> int:
         return len(self.instrs)
+
+    @property
+    def dispatch_length(self) -> int:
+        """The length by which evaluators choose a back end."""
+        return max(len(self.instrs), self.origin_length)
 
 
 def _children(node: Expr) -> tuple[Expr, ...]:

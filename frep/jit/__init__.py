@@ -60,7 +60,7 @@ def use(flag: bool) -> Iterator[None]:
 
 def applies(tape: Tape) -> bool:
     """Whether the kernels evaluate ``tape``: on, long enough (or forced), and no externs."""
-    if not _state["on"] or len(tape) < _state["min_length"]:
+    if not _state["on"] or tape.dispatch_length < _state["min_length"]:
         return False
     from frep.jit.encode import encode
 
@@ -104,7 +104,7 @@ def prepare() -> None:
 def evaluate_points(tape: Tape, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray | None:
     """Field at points; three contiguous (n,) float64 arrays. None if ``tape`` has externs
     or is shorter than the kernels are used for (:data:`MIN_LENGTH`)."""
-    if len(tape) < _state["min_length"]:
+    if tape.dispatch_length < _state["min_length"]:
         return None
     from frep.jit.encode import encode
 
@@ -136,7 +136,7 @@ def evaluate_boxes_choices(tape: Tape, box: np.ndarray, record: bool = True,
     Returns (lo, hi, choice): choice is (len(tape), n) int8, the codes of
     :mod:`frep.simplify` (0 for slots that are no choice); (0, 0) without ``record``.
     """
-    if len(tape) < _state["min_length"]:
+    if tape.dispatch_length < _state["min_length"]:
         return None
     from frep.jit.encode import encode
 

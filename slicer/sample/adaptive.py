@@ -312,7 +312,12 @@ def _settle(tape: Tape, grid: GridSpec, mode: Mode | None = None,
         any_inside |= bool(np.any(sign == 1))
         decided.append((ti[sign != 0], tj[sign != 0], size, sign[sign != 0]))
         und = sign == 0
-        ti, tj, gid, tapes = ti[und], tj[und], new_gid[und], tuple(new_tapes)
+        # One group per distinct program (patterns that shorten alike, or not at all).
+        first: dict[int, int] = {}
+        remap = np.array([first.setdefault(id(t), len(first)) for t in new_tapes],
+                         dtype=np.int64)
+        tapes = tuple({id(t): t for t in new_tapes}.values())
+        ti, tj, gid = ti[und], tj[und], remap[new_gid[und]] if remap.size else new_gid[und]
         if size <= LEAF or ti.size == 0:
             return Leaves(ti, tj, gid, tapes), border_inside, any_inside, decided
         size //= 2

@@ -1,0 +1,120 @@
+"""Prospero challenge and .vm models: frepslice's sampler against the reference (run by hand).
+
+    python bench/prospero.py [--size N] [--layers]
+
+Renders prospero.vm's N x N sign image on the +-1 square (pixel centres) with the
+interval quadtree and shortened programs, and with the challenge's reference
+algorithm (numpy, one array per clause) on the same pixels in the same run; prints
+CPU seconds, the ratio and the pixels that differ. ``--layers`` adds per-layer
+CPU times of the 3D .vm models and the gallery with and without shortening.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+from pathlib import Path
+
+import numpy as np
+
+from frep import gallery, vm
+from frep.box import Box
+from slicer.sample.adaptive import GridSpec, sample_adaptive
+from slicer.sample.plane import lattice
+from slicer.sample.signs import sign_image
+
+MODELS = Path(__file__).resolve().parents[2] / "shared" / "models" / "fidget"
+
+
+def cpu() -> float:
+    """CPU seconds of this process and its children."""
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+def reference(text: str, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """The challenge's algorithm: one numpy array per clause; True where the value < 0."""
+    x, y = np.meshgrid(xs, ys)
+    v: dict[str, np.ndarray] = {}
+    out = ""
+    for line in text.splitlines():
+        if not line.strip() or line.startswith("#"):
+            continue
+        out, op, *args = line.split()
+        a = [v[n] for n in args] if op != "const" else []
+        match op:
+            case "var-x": v[out] = x
+            case "var-y": v[out] = y
+            case "const": v[out] = np.float64(args[0])
+            case "add": v[out] = a[0] + a[1]
+            case "sub": v[out] = a[0] - a[1]
+            case "mul": v[out] = a[0] * a[1]
+            case "max": v[out] = np.maximum(a[0], a[1])
+            case "min": v[out] = np.minimum(a[0], a[1])
+            case "neg": v[out] = -a[0]
+            case "square": v[out] = a[0] * a[0]
+            case "sqrt": v[out] = np.sqrt(a[0])
+            case _: raise ValueError(f"op {op!r} is not in the challenge")
+    return v[out] < 0
+
+
+def frepslice_image(path: Path, size: int, mode: str | None) -> np.ndarray:
+    """prospero's sign image by the quadtree: lattice point k p is pixel centre k p + p / 2."""
+    p = 2.0 / size
+    shape = vm.load(path).translate(-p / 2, -p / 2)
+    grid = GridSpec(-size // 2, -size // 2, size, size, p, 0.0)
+    # frepslice's inside is field >= 0, i.e. the .vm value <= 0.
+    return sign_image(shape.tape, grid, mode)  # type: ignore[arg-type]
+
+
+def prospero(size: int) -> None:
+    path = MODELS / "prospero.vm"
+    p = 2.0 / size
+    centres = -1.0 + (np.arange(size) + 0.5) * p
+    frepslice_image(path, size, "exact")  # numba kernels loaded, tape compiled
+    t = cpu()
+    ref = reference(path.read_text(), centres, centres)
+    t_ref = cpu() - t
+    for mode in ("exact", None):
+        times = []
+        for _ in range(3):
+            t = cpu()
+            img = frepslice_image(path, size, mode)
+            times.append(cpu() - t)
+        diff = int(np.count_nonzero(img != ref))
+        print(f"prospero {size}^2 shortening={mode}: reference {t_ref:.2f} s CPU, frepslice "
+              f"{min(times) * 1e3:.1f} ms CPU (best of 3): x{t_ref / min(times):.0f}, "
+              f"{diff} pixels differ")
+
+
+def layers() -> None:
+    box = Box.of((-1.2, -1.2, -1.2), (1.2, 1.2, 1.2))
+    shapes = {f"{n}.vm": vm.load(MODELS / f"{n}.vm", bbox=box).scale(40.0)
+              for n in ("bear", "colonnade", "tanglecube")}
+    shapes.update({n: gallery.get(n).build() for n in gallery.names()})
+    print(f"{'model':<22} {'tape':>6} {'whole ms':>9} {'shortened ms':>13}  (0.05 mm, CPU)")
+    for name, shape in shapes.items():
+        bb = shape.bbox
+        row = []
+        for sh in (False, True):
+            zs = np.linspace(bb.lo[2] + 0.3, bb.hi[2] - 0.3, 5)
+            sample_adaptive(shape.tape, lattice(bb, float(zs[0]), 0.05), shorten=sh)
+            t = cpu()
+            for z in zs:
+                sample_adaptive(shape.tape, lattice(bb, float(z), 0.05), shorten=sh)
+            row.append((cpu() - t) / zs.size * 1e3)
+        print(f"{name:<22} {len(shape.tape):>6} {row[0]:>9.1f} {row[1]:>13.1f}", flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--layers", action="store_true")
+    args = ap.parse_args()
+    prospero(args.size)
+    if args.layers:
+        layers()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,35 @@
+"""The inside/outside image of one plane by the interval quadtree (bitmaps, benchmarks)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from frep.simplify import Mode
+from frep.tape import Tape
+from slicer.sample.adaptive import GridSpec, _leaf_samples, _settle
+
+__all__ = ["sign_image"]
+
+
+def sign_image(tape: Tape, grid: GridSpec, mode: Mode | None = "sign") -> np.ndarray:
+    """Which lattice samples are inside (field >= 0), as a dense evaluation would say.
+
+    Tiles that intervals decide are filled; undecided leaves are sampled, each
+    with its program shortened by its intervals (``mode``, :mod:`frep.simplify`;
+    None: the whole program everywhere).
+
+    Returns
+    -------
+    (ny, nx) bool
+        ``[j, i]`` is sample ``(i, j)`` of ``grid``.
+    """
+    out = np.zeros((grid.ny, grid.nx), dtype=bool)
+    leaves, _, _, decided = _settle(tape, grid, mode)
+    for ti, tj, size, sign in decided:
+        for i, j in zip(ti[sign > 0].tolist(), tj[sign > 0].tolist(), strict=True):
+            out[j:j + size + 1, i:i + size + 1] = True
+    if leaves.ti.size:
+        vals, si, sj = _leaf_samples(leaves, grid)
+        real = (si < grid.nx) & (sj < grid.ny)
+        out[sj[real], si[real]] = vals[real] >= 0
+    return out
