@@ -14,7 +14,7 @@ from pathlib import Path
 
 from frep.box import Box
 from frep.errors import ModelFileError
-from frep.expr import (BinOp, Const, Expr, Select, UnOp, X, Y, Z, as_expr, binary, unary)
+from frep.expr import BinOp, Const, Expr, Select, UnOp, X, Y, Z, as_expr, binary, unary
 from frep.shape import Shape
 
 __all__ = ["DEFAULT_BOX", "VmError", "load", "loads"]

@@ -18,9 +18,8 @@ import numpy as np
 
 from frep.tape import Tape
 
-__all__ = ["AVAILABLE", "MIN_LENGTH", "applies", "enabled", "evaluate_boxes", "evaluate_boxes_choices",
-           "evaluate_points",
-           "needs_compiling", "prepare", "use"]
+__all__ = ["AVAILABLE", "MIN_LENGTH", "applies", "enabled", "evaluate_boxes",
+           "evaluate_boxes_choices", "evaluate_points", "needs_compiling", "prepare", "use"]
 
 #: Whether numba is installed.
 AVAILABLE = importlib.util.find_spec("numba") is not None

@@ -69,8 +69,8 @@ def load_model(spec: str, hf: HyperFunOptions = HyperFunOptions()) -> tuple[Shap
         from frep.mesh import load_mesh  # trimesh is imported only for meshes
 
         return load_mesh(path), path.name
-    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py, .hf, .vm or a mesh: "
-                     f"{', '.join(MESH_FORMATS)})")
+    raise ModelError(f"{spec}: unknown model type {path.suffix!r} (expected .py, .hf, .vm or "
+                     f"a mesh: {', '.join(MESH_FORMATS)})")
 
 
 #: The longest exception message of a model file repeated in an error, characters.
