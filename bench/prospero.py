@@ -33,15 +33,22 @@ def cpu() -> float:
 
 
 def reference(text: str, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-    """The challenge's algorithm: one numpy array per clause; True where the value < 0."""
+    """The challenge's algorithm: one numpy array per clause; True where the value < 0.
+
+    Arrays are dropped after their last use (all of them at 1024^2 would be ~40 GB).
+    """
     x, y = np.meshgrid(xs, ys)
     v: dict[str, np.ndarray] = {}
     out = ""
-    for line in text.splitlines():
-        if not line.strip() or line.startswith("#"):
-            continue
-        out, op, *args = line.split()
+    clauses = [line.split() for line in text.splitlines()
+               if line.strip() and not line.startswith("#")]
+    last = {name: k for k, (_, op, *args) in enumerate(clauses) if op != "const"
+            for name in args}
+    for k, (out, op, *args) in enumerate(clauses):
         a = [v[n] for n in args] if op != "const" else []
+        for n in args if op != "const" else []:
+            if last[n] == k and n != out:
+                del v[n]
         match op:
             case "var-x": v[out] = x
             case "var-y": v[out] = y
@@ -58,33 +65,45 @@ def reference(text: str, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     return v[out] < 0
 
 
-def frepslice_image(path: Path, size: int, mode: str | None) -> np.ndarray:
-    """prospero's sign image by the quadtree: lattice point k p is pixel centre k p + p / 2."""
+def prospero_shape(path: Path, size: int):
+    """prospero.vm moved so that lattice point k p is the pixel centre k p + p / 2."""
     p = 2.0 / size
-    shape = vm.load(path).translate(-p / 2, -p / 2)
-    grid = GridSpec(-size // 2, -size // 2, size, size, p, 0.0)
-    # frepslice's inside is field >= 0, i.e. the .vm value <= 0.
+    return vm.load(path).translate(-p / 2, -p / 2)
+
+
+def frepslice_image(shape, size: int, mode: str | None) -> np.ndarray:
+    """The sign image of ``shape`` (:func:`prospero_shape`) by frepslice's sampler.
+
+    frepslice's inside is field >= 0, i.e. the .vm value <= 0: the same pixels as the
+    reference's value < 0 except where the value is exactly 0.
+    """
+    grid = GridSpec(-size // 2, -size // 2, size, size, 2.0 / size, 0.0)
     return sign_image(shape.tape, grid, mode)  # type: ignore[arg-type]
 
 
 def prospero(size: int) -> None:
     path = MODELS / "prospero.vm"
-    p = 2.0 / size
-    centres = -1.0 + (np.arange(size) + 0.5) * p
-    frepslice_image(path, size, "exact")  # numba kernels loaded, tape compiled
+    centres = -1.0 + (np.arange(size) + 0.5) * (2.0 / size)
+    frepslice_image(prospero_shape(path, size), size, "exact")  # kernels loaded
     t = cpu()
     ref = reference(path.read_text(), centres, centres)
     t_ref = cpu() - t
+    t = cpu()
+    shape = prospero_shape(path, size)
+    _ = shape.tape
+    t_load = cpu() - t
+    print(f"prospero {size}^2: reference {t_ref:.2f} s CPU; frepslice reads and compiles "
+          f"the model in {t_load:.2f} s CPU")
     for mode in ("exact", None):
         times = []
         for _ in range(3):
             t = cpu()
-            img = frepslice_image(path, size, mode)
+            img = frepslice_image(shape, size, mode)
             times.append(cpu() - t)
         diff = int(np.count_nonzero(img != ref))
-        print(f"prospero {size}^2 shortening={mode}: reference {t_ref:.2f} s CPU, frepslice "
-              f"{min(times) * 1e3:.1f} ms CPU (best of 3): x{t_ref / min(times):.0f}, "
-              f"{diff} pixels differ")
+        print(f"  shortening={mode}: {min(times) * 1e3:.1f} ms CPU (best of 3), "
+              f"x{t_ref / min(times):.0f} the reference; with reading x"
+              f"{t_ref / (min(times) + t_load):.0f}; {diff} pixels differ", flush=True)
 
 
 def layers() -> None:

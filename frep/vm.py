@@ -148,11 +148,15 @@ def loads(text: str, path: str = "<string>", *, bbox: Box | None = None) -> Shap
     """The solid of ``.vm`` text: the field is minus its last clause.
 
     ``bbox`` (model units) defaults to :data:`DEFAULT_BOX`; a 2D file (no
-    ``var-z``) is a prism over the box's z range.
+    ``var-z``) is a prism over the box's z range, cut by flat caps there.
     """
-    value, _ = parse(text, path)
+    value, uses_z = parse(text, path)
+    box = DEFAULT_BOX if bbox is None else bbox
     field = unary(UnOp.NEG, as_expr(value))
-    return Shape(field, DEFAULT_BOX if bbox is None else bbox)
+    if not uses_z:  # a prism: cut to the box's z range by flat caps
+        slab = binary(BinOp.MIN, binary(BinOp.SUB, Z, box.lo[2]), binary(BinOp.SUB, box.hi[2], Z))
+        field = binary(BinOp.MIN, field, slab)
+    return Shape(field, box)
 
 
 def load(path: str | Path, *, bbox: Box | None = None) -> Shape:

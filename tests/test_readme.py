@@ -34,6 +34,9 @@ HF_MODEL = """my_model(x[3], a[1])
 }
 """
 
+VM_DISC = "# a disc of radius 1\nx var-x\ny var-y\nx2 square x\ny2 square y\n" \
+          "r2 add x2 y2\nr sqrt r2\none const 1\nd sub r one\n"
+
 
 def blocks(kind: str) -> list[str]:
     """The README's fenced code blocks of one kind (``sh``, ``python``), in order."""
@@ -63,6 +66,7 @@ def workspace(tmp_path_factory):
         if first.startswith("# ") and first.endswith(".py"):
             (folder / first[2:]).write_text(block, encoding="utf-8")
     (folder / "model.hf").write_text(HF_MODEL, encoding="ascii")
+    (folder / "disc.vm").write_text(VM_DISC, encoding="ascii")
     (folder / "small.py").write_text(SMALL_PART, encoding="ascii")
     sim = subprocess.Popen([sys.executable, "-m", "slicer", "simulate", "--baud", "1000000",
                             "--time-scale", "1000"], cwd=folder, stdout=subprocess.PIPE,

@@ -95,11 +95,12 @@ def run_dense(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray, const_
               out: np.ndarray) -> None:
     """Evaluate the program at points ``(x[i], y[i], z[i])`` into ``out`` (all (n,) float64)."""
     n = x.shape[0]
-    buf = np.empty((nregs, BLK))
+    blk = max(1, min(BLK, n))  # few points (a quadtree's leaf): short rows
+    buf = np.empty((nregs, blk))
     for k in range(const_reg.shape[0]):
         buf[const_reg[k], :] = const_val[k]
-    for start in range(0, n, BLK):
-        m = min(BLK, n - start)
+    for start in range(0, n, blk):
+        m = min(blk, n - start)
         for k in range(code.shape[0]):
             op = code[k, 0]
             d = buf[code[k, 1]]

@@ -308,14 +308,15 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
     """
     record = choice.shape[0] > 0
     n = box.shape[1]
-    L = np.empty((nregs, BLK))
-    H = np.empty((nregs, BLK))
-    N = np.zeros((nregs, BLK), dtype=np.bool_)
+    blk = max(1, min(BLK, n))  # few boxes (a quadtree's children): short rows
+    L = np.empty((nregs, blk))
+    H = np.empty((nregs, blk))
+    N = np.zeros((nregs, blk), dtype=np.bool_)
     for k in range(const_reg.shape[0]):
         L[const_reg[k], :] = const_val[k]
         H[const_reg[k], :] = const_val[k]
-    for start in range(0, n, BLK):
-        m = min(BLK, n - start)
+    for start in range(0, n, blk):
+        m = min(blk, n - start)
         for k in range(code.shape[0]):
             op = code[k, 0]
             dl, dh, dn = L[code[k, 1]], H[code[k, 1]], N[code[k, 1]]

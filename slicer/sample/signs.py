@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from frep import jit
 from frep.simplify import Mode
 from frep.tape import Tape
 from slicer.sample.adaptive import GridSpec, _leaf_samples, _settle
@@ -16,13 +17,23 @@ def sign_image(tape: Tape, grid: GridSpec, mode: Mode | None = "sign") -> np.nda
 
     Tiles that intervals decide are filled; undecided leaves are sampled, each
     with its program shortened by its intervals (``mode``, :mod:`frep.simplify`;
-    None: the whole program everywhere).
+    None: the whole program everywhere). Where the compiled kernels apply, the
+    quadtree runs compiled, shortening each tile's program as it descends
+    (:mod:`frep.jit.render`); otherwise tiles are tested level by level.
 
     Returns
     -------
     (ny, nx) bool
         ``[j, i]`` is sample ``(i, j)`` of ``grid``.
     """
+    if mode is not None and jit.enabled() and jit.applies(tape):
+        from frep.jit.render import render_signs
+        from frep.jit.ssa import encode_ssa
+
+        prog = encode_ssa(tape)
+        if prog is not None:
+            return render_signs(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z,
+                                mode == "sign")
     out = np.zeros((grid.ny, grid.nx), dtype=bool)
     leaves, _, _, decided = _settle(tape, grid, mode)
     for ti, tj, size, sign in decided:

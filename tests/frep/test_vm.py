@@ -36,7 +36,8 @@ def test_prospero_256_equals_reference_at_every_pixel() -> None:
     size = 256
     centres = -1.0 + (np.arange(size) + 0.5) * (2.0 / size)
     ref = bench.reference((MODELS / "prospero.vm").read_text(), centres, centres)
-    img = bench.frepslice_image(MODELS / "prospero.vm", size, "exact")
+    shape = bench.prospero_shape(MODELS / "prospero.vm", size)
+    img = bench.frepslice_image(shape, size, "exact")
     assert ref.any() and not ref.all()
     assert np.array_equal(img, ref)
 

@@ -1,0 +1,188 @@
+"""Compiled tile tree over one plane: each tile's program shortened by its intervals (numba).
+
+A tile's four children are bounded in one interval call that also records which
+side of each min, max, R-function and select decides them; an undecided child
+continues with its program shortened (:func:`shorten`), down to leaves sampled
+point by point. The choice codes are those of :mod:`frep.simplify`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from frep.jit.dense import run_dense
+from frep.jit.interval import run_interval
+from frep.jit.opcodes import (ADDC, COPY, KEEP_A, MAX, MIN, NEG, POWC, R_INTER, R_UNION, SELECT,
+                              SIGN, SIGN_A, VAR)
+
+__all__ = ["LEAF", "SPLIT", "render_signs", "shorten"]
+
+#: Leaf tile edge in samples, sampled point by point, and children per tile edge:
+#: prospero.vm at 1024^2 took 35 ms CPU with 16 and 4, 45 ms with 16 and 2, 47 ms with
+#: 8 and 4, 58 ms with 8 and 8 (the interval kernel's cost per instruction and call
+#: against the dense kernel's per point).
+LEAF = 16
+SPLIT = 4
+
+
+@njit(cache=True, inline="always")
+def _arity(op: int) -> int:
+    if op == VAR:
+        return 0
+    if op == SELECT:
+        return 3
+    if op == COPY or NEG <= op <= SIGN or ADDC <= op <= POWC:
+        return 1
+    return 2
+
+
+@njit(cache=True)
+def _sign_safe(code: np.ndarray, nregs: int, out: int) -> np.ndarray:
+    """Registers whose value reaches the output only through sign-preserving ops."""
+    reached = np.zeros(nregs, dtype=np.bool_)
+    blocked = np.zeros(nregs, dtype=np.bool_)
+    safe = np.zeros(nregs, dtype=np.bool_)
+    for r in range(code.shape[0] - 1, -1, -1):  # every reader of a register comes after it
+        op, d = code[r, 0], code[r, 1]
+        s = d == out or (reached[d] and not blocked[d])
+        safe[d] = s
+        for q in range(_arity(op)):
+            a = code[r, 2 + q]
+            through = op == NEG or op == COPY or op == MIN or op == MAX or op == R_UNION \
+                or op == R_INTER or (op == SELECT and q > 0)
+            if s and through:
+                reached[a] = True
+            else:
+                blocked[a] = True
+    return safe
+
+
+@njit(cache=True)
+def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: int, out: int,
+            choice: np.ndarray, col: int, sign_mode: bool):
+    """The single-assignment program with the choices ``choice[:, col]`` taken and dead rows
+    and constants dropped, renumbered: (code, value, const_reg, const_val, nregs, out)."""
+    k, nc = code.shape[0], const_val.shape[0]
+    rep = np.arange(nregs)
+    safe = _sign_safe(code, nregs, out) if sign_mode else np.zeros(0, dtype=np.bool_)
+    for r in range(k):
+        c = choice[r, col]
+        if c >= SIGN_A:
+            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[code[r, 1]] else 0
+        if c == 0:
+            continue
+        src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
+        rep[code[r, 1]] = rep[src]
+    live = np.zeros(nregs, dtype=np.bool_)
+    live[rep[out]] = True
+    keep = np.zeros(k, dtype=np.bool_)
+    for r in range(k - 1, -1, -1):
+        d = code[r, 1]
+        if live[d] and rep[d] == d:
+            keep[r] = True
+            for q in range(_arity(code[r, 0])):
+                live[rep[code[r, 2 + q]]] = True
+    newreg = np.full(nregs, -1, dtype=np.int64)
+    nc2 = 0
+    for g in range(nc):
+        if live[g]:
+            newreg[g] = nc2
+            nc2 += 1
+    k2 = int(keep.sum())
+    code2 = np.zeros((k2, 5), dtype=np.int64)
+    value2 = np.empty(k2)
+    cval2 = np.empty(nc2)
+    for g in range(nc):
+        if live[g]:
+            cval2[newreg[g]] = const_val[g]
+    j = 0
+    for r in range(k):
+        if keep[r]:
+            newreg[code[r, 1]] = nc2 + j
+            code2[j, 0] = code[r, 0]
+            code2[j, 1] = nc2 + j
+            for q in range(_arity(code[r, 0])):
+                code2[j, 2 + q] = newreg[rep[code[r, 2 + q]]]
+            value2[j] = value[r]
+            j += 1
+    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[rep[out]]
+
+
+@njit(cache=True)
+def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img):
+    m = (i1 - i0) * (j1 - j0)
+    x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
+    p = 0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            x[p], y[p] = (gi0 + i) * pitch, (gj0 + j) * pitch
+            p += 1
+    run_dense(code, value, creg, cval, nregs, out, x, y, zz, v)
+    p = 0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            img[j, i] = v[p] >= 0 and v[p] < math.inf  # NaN and infinities: outside
+            p += 1
+
+
+@njit(cache=True)
+def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
+          sign_mode, leaf, split):
+    ny, nx = img.shape
+    if size <= leaf:
+        _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
+              min(j0 + size, ny), gi0, gj0, pitch, z, img)
+        return 0
+    half = size // split
+    ci = np.empty(split * split, dtype=np.int64)
+    cj = np.empty(split * split, dtype=np.int64)
+    n = 0
+    for dj in range(0, size, half):
+        for di in range(0, size, half):
+            if i0 + di < nx and j0 + dj < ny:
+                ci[n], cj[n] = i0 + di, j0 + dj
+                n += 1
+    box = np.empty((6, n))
+    for c in range(n):
+        box[0, c] = (gi0 + ci[c]) * pitch
+        box[1, c] = (gi0 + min(ci[c] + half, nx) - 1) * pitch
+        box[2, c] = (gj0 + cj[c]) * pitch
+        box[3, c] = (gj0 + min(cj[c] + half, ny) - 1) * pitch
+        box[4, c] = z
+        box[5, c] = z
+    lo, hi = np.empty(n), np.empty(n)
+    choice = np.zeros((code.shape[0], n), dtype=np.int8)
+    run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    for c in range(n):
+        if lo[c] >= 0:
+            img[cj[c]:min(cj[c] + half, ny), ci[c]:min(ci[c] + half, nx)] = True
+        elif hi[c] >= 0:
+            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
+                                                                choice, c, sign_mode)
+            _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0, gj0,
+                  pitch, z, img, sign_mode, leaf, split)
+    return 0
+
+
+def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+                 sign_mode: bool, leaf: int = LEAF, split: int = SPLIT) -> np.ndarray:
+    """Inside (field >= 0) of lattice samples ``((gi0 + i) pitch, (gj0 + j) pitch, z)``.
+
+    Tiles of ``leaf * split**k`` samples are split in ``split`` x ``split`` children.
+
+    ``prog`` is a single-assignment program (:func:`frep.jit.ssa.encode_ssa`).
+
+    Returns
+    -------
+    (ny, nx) bool
+    """
+    img = np.zeros((ny, nx), dtype=np.bool_)
+    size = leaf
+    while size < max(nx, ny):
+        size *= split
+    _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
+          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split)
+    return img
