@@ -15,8 +15,21 @@ from numba import njit
 
 from frep.jit.dense import run_dense
 from frep.jit.interval import run_interval
-from frep.jit.opcodes import (ADDC, COPY, KEEP_A, MAX, MIN, NEG, POWC, R_INTER, R_UNION, SELECT,
-                              SIGN, SIGN_A, VAR)
+from frep.jit.opcodes import (
+    ADDC,
+    COPY,
+    KEEP_A,
+    MAX,
+    MIN,
+    NEG,
+    POWC,
+    R_INTER,
+    R_UNION,
+    SELECT,
+    SIGN,
+    SIGN_A,
+    VAR,
+)
 
 __all__ = ["LEAF", "SPLIT", "render_signs", "shorten"]
 
