@@ -76,7 +76,7 @@ _BINARY: dict[str, Callable[[_Arr, _Arr], _Arr]] = {
 }
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=4096)
 def _last_use(tape: Tape) -> tuple[int, ...]:
     """For each slot, the index of the last instruction reading it (to free arrays early)."""
     last = list(range(len(tape.instrs)))

@@ -55,8 +55,9 @@ class IntervalProgram:
     unbounded: tuple[bool, ...]
 
 
+@lru_cache(maxsize=4096)
 def prepare(tape: Tape) -> IntervalProgram:
-    """Analyse ``tape`` once for :func:`evaluate_interval`."""
+    """Analyse ``tape`` once for :func:`evaluate_interval` (cached per tape)."""
     last, expo = _plan(tape)
     unb: list[bool] = []
     for i, ins in enumerate(tape.instrs):
@@ -140,7 +141,8 @@ def finish_bounds(lo: Arr, hi: Arr, nan: Arr | None, n: tuple[int, ...]) -> tupl
     return np.where(none, OUTSIDE, lo), np.where(none, OUTSIDE, hi)
 
 
-@lru_cache(maxsize=64)
+# Shortened programs (frep.simplify) are many: room for a layer's worth.
+@lru_cache(maxsize=4096)
 def _constant(tape: Tape) -> float | None:
     """The field's value if it depends on no coordinate (no var or extern reaches the output)."""
     dep = [False] * len(tape.instrs)

@@ -208,34 +208,56 @@ def shorten(tape: Tape, codes: Arr) -> Tape:
     return _shorten(tape, codes.tobytes())
 
 
+@lru_cache(maxsize=256)
+def _arrays(tape: Tape) -> tuple[np.ndarray, np.ndarray]:
+    """Arguments of every slot, (n, 3) int64 padded with -1, and which slot each choice
+    slot's code 1 and 2 take: (c, 2) int64."""
+    args = np.full((len(tape), 3), -1, dtype=np.int64)
+    for i, ins in enumerate(tape.instrs):
+        args[i, :len(ins.args)] = ins.args
+    slots = _analyse(tape).choice_slots
+    sel = np.array([tape.instrs[s].op == "select" for s in slots.tolist()], dtype=bool)
+    take = np.where(sel[:, None], args[slots][:, 1:3], args[slots][:, 0:2])
+    return args, take.reshape(-1, 2)
+
+
 @lru_cache(maxsize=8192)
 def _shorten(tape: Tape, key: bytes) -> Tape:
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
     instrs = tape.instrs
     n = len(instrs)
-    rep = list(range(n))
-    slots = _analyse(tape).choice_slots.tolist()
-    for s, c in zip(slots, key, strict=True):
-        if c:
-            ins = instrs[s]
-            arg = ins.args[c] if ins.op == "select" else ins.args[c - 1]
-            rep[s] = rep[arg]
-    live = [False] * n
-    live[rep[tape.output]] = True
-    for i in range(n - 1, -1, -1):
-        if live[i]:
-            for a in instrs[i].args:
-                live[rep[a]] = True
-    new: dict[int, int] = {}
+    args, take = _arrays(tape)
+    codes = np.frombuffer(key, dtype=np.int8)
+    slots = _analyse(tape).choice_slots
+    rep = np.arange(n)
+    on = codes > 0
+    rep[slots[on]] = take[on, codes[on] - 1]
+    while True:  # follow chains of taken choices to their end (pointer jumping)
+        nxt = rep[rep]
+        if np.array_equal(nxt, rep):
+            break
+        rep = nxt
+    # Clauses reachable from the output through arguments, the taken choices skipped.
+    own = np.flatnonzero(rep == np.arange(n))
+    src = np.repeat(own, 3)
+    dst = args[own].ravel()
+    ok = dst >= 0
+    graph = csr_matrix((np.ones(int(ok.sum()), dtype=np.int8), (src[ok], rep[dst[ok]])),
+                       shape=(n, n))
+    root = int(rep[tape.output])
+    kept = np.sort(breadth_first_order(graph, root, directed=True, return_predecessors=False))
+    new = np.full(n, -1, dtype=np.int64)
+    new[kept] = np.arange(kept.size)
+    mapped = np.where(args[kept] >= 0, new[rep[np.maximum(args[kept], 0)]], -1).tolist()
     out: list[Instr] = []
-    for i in range(n):
-        if live[i]:
-            ins = instrs[i]
-            if ins.args:
-                ins = Instr(ins.op, tuple(new[rep[a]] for a in ins.args), ins.value, ins.fn)
-            new[i] = len(out)
-            out.append(ins)
-    last = new[rep[tape.output]]
+    for k, row in zip(kept.tolist(), mapped, strict=True):
+        ins = instrs[k]
+        if ins.args:
+            ins = Instr(ins.op, tuple(row[:len(ins.args)]), ins.value, ins.fn)
+        out.append(ins)
+    last = int(new[root])
     if last != len(out) - 1:
         out.append(Instr("copy", (last,)))
     return Tape(tuple(out), tape.dispatch_length)
-

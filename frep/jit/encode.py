@@ -53,7 +53,7 @@ from frep.jit.opcodes import (
 )
 from frep.tape import Tape
 
-__all__ = ["OPCODES", "Program", "encode"]
+__all__ = ["OPCODES", "Program", "const_operand", "encode"]
 
 OPCODES: dict[str, int] = {
     "var": VAR, "copy": COPY, "neg": NEG, "abs": ABS, "sqrt": SQRT, "square": SQUARE,
@@ -85,7 +85,7 @@ class Program:
     slot: np.ndarray  # (k,) int64: the tape slot each code row computes
 
 
-def _const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int, float] | None:
+def const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int, float] | None:
     """(opcode, register-operand slot, constant) when a binary op has a constant side."""
     ins = tape.instrs
     a, b = args
@@ -126,7 +126,7 @@ def encode(tape: Tape) -> Program | None:
             plan.append((VAR, (), ins.value))
         elif ins.op in ("r_union", "r_intersection"):
             plan.append((OPCODES[ins.op], ins.args, ins.value))
-        elif len(ins.args) == 2 and (c := _const_operand(tape, ins.op, ins.args)) is not None:
+        elif len(ins.args) == 2 and (c := const_operand(tape, ins.op, ins.args)) is not None:
             plan.append((c[0], (c[1],), c[2]))
         elif ins.op in OPCODES:
             plan.append((OPCODES[ins.op], ins.args, 0.0))

@@ -6,7 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from frep.jit.encode import OPCODES, Program, _const_operand
+from frep.jit.encode import OPCODES, Program, const_operand
 from frep.jit.opcodes import VAR
 from frep.tape import Tape
 
@@ -33,7 +33,7 @@ def encode_ssa(tape: Tape) -> Program | None:
             rows.append((VAR, (), ins.value, k))
         elif ins.op in ("r_union", "r_intersection"):
             rows.append((OPCODES[ins.op], ins.args, ins.value, k))
-        elif len(ins.args) == 2 and (c := _const_operand(tape, ins.op, ins.args)) is not None:
+        elif len(ins.args) == 2 and (c := const_operand(tape, ins.op, ins.args)) is not None:
             rows.append((c[0], (c[1],), c[2], k))
         elif ins.op in OPCODES:
             rows.append((OPCODES[ins.op], ins.args, 0.0, k))

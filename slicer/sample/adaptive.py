@@ -15,8 +15,8 @@ from frep.simplify import Mode, group, interval_choices, worth_it
 from frep.tape import Tape
 from frep.values import finite_field
 
-__all__ = ["LEAF", "ROOT", "GridSpec", "Leaves", "PlaneSample", "link_rings", "plane_occupied",
-           "refine_crossings", "sample_adaptive"]
+__all__ = ["LEAF", "ROOT", "GridSpec", "Leaves", "PlaneSample", "leaf_samples", "link_rings",
+           "plane_occupied", "refine_crossings", "sample_adaptive", "settle"]
 
 #: Root tile edge, in cells; tiles of this size are tested first.
 ROOT = 64
@@ -29,6 +29,8 @@ REFINE_ITER = 40
 #: Sub-pitch search: boxes are split down to pitch / SUB before point tests, and
 #: features found are contoured on a lattice SUB times finer than the pitch.
 SUB = 4
+#: Smallest tile edge (cells) whose program is shortened; smaller tiles keep their parent's.
+SHORTEN_MIN_SIZE = 8
 #: Most sub-pitch boxes searched per leaf sample (see :func:`_subpitch_leaves`).
 SUBPITCH_BUDGET = 2
 
@@ -274,7 +276,7 @@ def _test_tiles(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray, size
     return sign, tapes, index
 
 
-def _settle(tape: Tape, grid: GridSpec, mode: Mode | None = None,
+def settle(tape: Tape, grid: GridSpec, mode: Mode | None = None,
             ) -> tuple[Leaves, bool, bool, list[tuple[np.ndarray, np.ndarray, int, np.ndarray]]]:
     """Quadtree over the cells; with ``mode``, each tile's program shortened by its intervals.
 
@@ -302,7 +304,7 @@ def _settle(tape: Tape, grid: GridSpec, mode: Mode | None = None,
         new_tapes: list[Tape] = []
         for t, part in Leaves(ti, tj, gid, tapes).groups():
             sg, sub, index = _test_tiles(t, grid, ti[part], tj[part], size,
-                                         mode if shorten else None)
+                                         mode if shorten and size >= SHORTEN_MIN_SIZE else None)
             sign[part] = sg
             new_gid[part] = len(new_tapes) + index
             new_tapes.extend(sub)
@@ -328,7 +330,7 @@ def _settle(tape: Tape, grid: GridSpec, mode: Mode | None = None,
         ti, tj, gid = ti[keep], tj[keep], gid[keep]
 
 
-def _leaf_samples(leaves: Leaves, grid: GridSpec,
+def leaf_samples(leaves: Leaves, grid: GridSpec,
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Field at every sample of the leaves, each leaf with its own program.
 
@@ -356,12 +358,12 @@ def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool
     With ``mode``, tiles are evaluated with programs shortened by their intervals
     (:mod:`frep.simplify`); the answer is the same.
     """
-    leaves, _, any_inside, _ = _settle(tape, grid, mode)
+    leaves, _, any_inside, _ = settle(tape, grid, mode)
     if any_inside:
         return True
     if leaves.ti.size == 0:
         return False
-    vals, si, sj = _leaf_samples(leaves, grid)
+    vals, si, sj = leaf_samples(leaves, grid)
     return bool(np.any((vals >= 0) & (si < grid.nx) & (sj < grid.ny)))
 
 
@@ -376,11 +378,11 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     With ``shorten``, long programs are shortened per tile where intervals decide
     a min, max or select (:mod:`frep.simplify`, value-exact): the same rings.
     """
-    leaves, border_inside, any_inside, _ = _settle(tape, grid, "exact" if shorten else None)
+    leaves, border_inside, any_inside, _ = settle(tape, grid, "exact" if shorten else None)
     ti, tj = leaves.ti, leaves.tj
     if ti.size == 0:
         return PlaneSample([], 0, border_inside, any_inside)
-    vals, si, sj = _leaf_samples(leaves, grid)
+    vals, si, sj = leaf_samples(leaves, grid)
     real = (si < grid.nx) & (sj < grid.ny)
     inside = (vals >= 0) & real
     on_border = real & ((si == 0) | (sj == 0) | (si == grid.nx - 1) | (sj == grid.ny - 1))

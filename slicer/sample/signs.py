@@ -7,7 +7,7 @@ import numpy as np
 from frep import jit
 from frep.simplify import Mode
 from frep.tape import Tape
-from slicer.sample.adaptive import GridSpec, _leaf_samples, _settle
+from slicer.sample.adaptive import GridSpec, leaf_samples, settle
 
 __all__ = ["sign_image"]
 
@@ -35,12 +35,12 @@ def sign_image(tape: Tape, grid: GridSpec, mode: Mode | None = "sign") -> np.nda
             return render_signs(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z,
                                 mode == "sign")
     out = np.zeros((grid.ny, grid.nx), dtype=bool)
-    leaves, _, _, decided = _settle(tape, grid, mode)
+    leaves, _, _, decided = settle(tape, grid, mode)
     for ti, tj, size, sign in decided:
         for i, j in zip(ti[sign > 0].tolist(), tj[sign > 0].tolist(), strict=True):
             out[j:j + size + 1, i:i + size + 1] = True
     if leaves.ti.size:
-        vals, si, sj = _leaf_samples(leaves, grid)
+        vals, si, sj = leaf_samples(leaves, grid)
         real = (si < grid.nx) & (sj < grid.ny)
         out[sj[real], si[real]] = vals[real] >= 0
     return out

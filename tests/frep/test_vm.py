@@ -102,3 +102,18 @@ def test_ops_match_their_definitions() -> None:
     got = -s.evaluate(pts)
     assert np.allclose(got[:2], want[:2])
 
+
+
+@needs_models
+def test_shortened_sampling_gives_the_same_contours() -> None:
+    from slicer.sample.adaptive import sample_adaptive
+    from slicer.sample.section import _canonical
+
+    shape = vm.load(MODELS / "prospero.vm", bbox=Box.of((-1, -1, 0), (1, 1, 0.1))).scale(10.0)
+    grid = lattice(shape.bbox, 0.5, 0.1)
+    whole = sample_adaptive(shape.tape, grid, shorten=False)
+    short = sample_adaptive(shape.tape, grid, shorten=True)
+    assert len(whole.rings) > 20
+    key = sorted(map(lambda r: _canonical(r).tobytes(), whole.rings))
+    assert key == sorted(map(lambda r: _canonical(r).tobytes(), short.rings))
+    assert whole.evaluated == short.evaluated
