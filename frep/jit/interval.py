@@ -319,20 +319,20 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
         m = min(blk, n - start)
         for k in range(code.shape[0]):
             op = code[k, 0]
-            dl, dh, dn = L[code[k, 1]], H[code[k, 1]], N[code[k, 1]]
-            al, ah, an = L[code[k, 2]], H[code[k, 2]], N[code[k, 2]]
-            bl, bh, bn = L[code[k, 3]], H[code[k, 3]], N[code[k, 3]]
+            # Rows are indexed in place: a view per operand costs reference counting
+            # per instruction, which dominates calls of a few boxes.
+            rd, ra, rb, rc = code[k, 1], code[k, 2], code[k, 3], code[k, 4]
             v = value[k]
             if op == VAR:
                 ax = 2 * int(v)
                 for i in range(m):
-                    dl[i] = box[ax, start + i]
-                    dh[i] = box[ax + 1, start + i]
-                    dn[i] = False
+                    L[rd, i] = box[ax, start + i]
+                    H[rd, i] = box[ax + 1, start + i]
+                    N[rd, i] = False
             elif op == ADDC or op == SUBC or op == RSUBC or op == MULC or op == DIVC:
                 cinf = not math.isfinite(v)
                 for i in range(m):
-                    x0, x1 = al[i], ah[i]
+                    x0, x1 = L[ra, i], H[ra, i]
                     if op == ADDC:
                         r0, r1 = x0 + v, x1 + v
                     elif op == SUBC:
@@ -343,127 +343,126 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                         r0, r1 = (x0 * v, x1 * v) if v >= 0 else (x1 * v, x0 * v)
                     else:
                         r0, r1 = (x0 / v, x1 / v) if v > 0 else (x1 / v, x0 / v)
-                    dl[i], dh[i] = r0, r1
-                    dn[i] = an[i] or cinf or _unb(x0, x1)
+                    L[rd, i], H[rd, i] = r0, r1
+                    N[rd, i] = N[ra, i] or cinf or _unb(x0, x1)
             elif op == ADD or op == SUB or op == MUL:
                 for i in range(m):
-                    x0, x1, y0, y1 = al[i], ah[i], bl[i], bh[i]
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
                     if op == ADD:
                         r0, r1 = x0 + y0, x1 + y1
                     elif op == SUB:
                         r0, r1 = x0 - y1, x1 - y0
                     else:
                         r0, r1 = _mul(x0, x1, y0, y1)
-                    dl[i], dh[i] = r0, r1
-                    dn[i] = an[i] or bn[i] or _unb(x0, x1) or _unb(y0, y1)
+                    L[rd, i], H[rd, i] = r0, r1
+                    N[rd, i] = N[ra, i] or N[rb, i] or _unb(x0, x1) or _unb(y0, y1)
             elif op == R_UNION or op == R_INTER:
                 union = op == R_UNION
                 s = 1.0 if union else -1.0
                 for i in range(m):
-                    x0, x1, y0, y1 = al[i], ah[i], bl[i], bh[i]
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
                     if not (-1.0 < v <= 1.0):  # outside the monotone family: know nothing
-                        dl[i], dh[i], dn[i] = -_INF, _INF, False
+                        L[rd, i], H[rd, i], N[rd, i] = -_INF, _INF, False
                         continue
                     if v == 1.0:
                         if union:
-                            dl[i], dh[i] = fmax(x0, y0), fmax(x1, y1)
+                            L[rd, i], H[rd, i] = fmax(x0, y0), fmax(x1, y1)
                         else:
-                            dl[i], dh[i] = fmin(x0, y0), fmin(x1, y1)
+                            L[rd, i], H[rd, i] = fmin(x0, y0), fmin(x1, y1)
                     else:
                         r0, r1 = _r(x0, y0, v, s), _r(x1, y1, v, s)
                         # Rounding slack on finite bounds only (inf - inf would be NaN).
-                        dl[i] = r0 - _REL * (abs(x0) + abs(y0)) if math.isfinite(r0) else r0
-                        dh[i] = r1 + _REL * (abs(x1) + abs(y1)) if math.isfinite(r1) else r1
-                    dn[i] = an[i] or bn[i] or _unb(x0, x1) or _unb(y0, y1)
+                        L[rd, i] = r0 - _REL * (abs(x0) + abs(y0)) if math.isfinite(r0) else r0
+                        H[rd, i] = r1 + _REL * (abs(x1) + abs(y1)) if math.isfinite(r1) else r1
+                    N[rd, i] = N[ra, i] or N[rb, i] or _unb(x0, x1) or _unb(y0, y1)
                     if record and -1.0 < v <= 1.0:
                         if v == 1.0:
-                            choice[k, start + i] = _minmax_choice(not union, x0, x1, an[i],
-                                                                  y0, y1, bn[i])
+                            choice[k, start + i] = _minmax_choice(not union, x0, x1, N[ra, i],
+                                                                  y0, y1, N[rb, i])
                         else:
-                            choice[k, start + i] = _rfunc_choice(union, x0, x1, an[i],
-                                                                 y0, y1, bn[i])
+                            choice[k, start + i] = _rfunc_choice(union, x0, x1, N[ra, i],
+                                                                 y0, y1, N[rb, i])
             elif op == MIN or op == MAX:
                 for i in range(m):
                     if op == MIN:
-                        dl[i], dh[i] = fmin(al[i], bl[i]), fmin(ah[i], bh[i])
+                        L[rd, i], H[rd, i] = fmin(L[ra, i], L[rb, i]), fmin(H[ra, i], H[rb, i])
                     else:
-                        dl[i], dh[i] = fmax(al[i], bl[i]), fmax(ah[i], bh[i])
-                    dn[i] = an[i] or bn[i]
+                        L[rd, i], H[rd, i] = fmax(L[ra, i], L[rb, i]), fmax(H[ra, i], H[rb, i])
+                    N[rd, i] = N[ra, i] or N[rb, i]
                     if record:
-                        choice[k, start + i] = _minmax_choice(op == MIN, al[i], ah[i], an[i],
-                                                              bl[i], bh[i], bn[i])
+                        choice[k, start + i] = _minmax_choice(op == MIN, L[ra, i], H[ra, i], N[ra, i],
+                                                              L[rb, i], H[rb, i], N[rb, i])
             elif op == SQUARE or op == ABS or op == NEG or op == COPY:
                 for i in range(m):
-                    x0, x1 = al[i], ah[i]
+                    x0, x1 = L[ra, i], H[ra, i]
                     if op == SQUARE:
                         l2, h2 = x0 * x0, x1 * x1
-                        dl[i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
-                        dh[i] = fmax(l2, h2)
+                        L[rd, i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
+                        H[rd, i] = fmax(l2, h2)
                     elif op == ABS:
-                        dl[i] = x0 if x0 >= 0 else (-x1 if x1 <= 0 else 0.0)
-                        dh[i] = fmax(abs(x0), abs(x1))
+                        L[rd, i] = x0 if x0 >= 0 else (-x1 if x1 <= 0 else 0.0)
+                        H[rd, i] = fmax(abs(x0), abs(x1))
                     elif op == NEG:
-                        dl[i], dh[i] = -x1, -x0
+                        L[rd, i], H[rd, i] = -x1, -x0
                     else:
-                        dl[i], dh[i] = x0, x1
-                    dn[i] = an[i]
+                        L[rd, i], H[rd, i] = x0, x1
+                    N[rd, i] = N[ra, i]
             elif op == SQRT:
                 for i in range(m):
-                    x0, x1 = al[i], ah[i]
-                    dl[i] = fmax(_down(math.sqrt(fmax(x0, 0.0))), 0.0)
-                    dh[i] = _up(math.sqrt(fmax(x1, 0.0)))
-                    dn[i] = an[i] or x0 < 0
+                    x0, x1 = L[ra, i], H[ra, i]
+                    L[rd, i] = fmax(_down(math.sqrt(fmax(x0, 0.0))), 0.0)
+                    H[rd, i] = _up(math.sqrt(fmax(x1, 0.0)))
+                    N[rd, i] = N[ra, i] or x0 < 0
             elif op == COS or op == SIN or op == TAN:
                 phase = 0.0 if op == COS else _HALF_PI
                 for i in range(m):
                     if op == TAN:
-                        r0, r1, nan = _tan(al[i], ah[i])
+                        r0, r1, nan = _tan(L[ra, i], H[ra, i])
                     else:
-                        r0, r1, nan = _periodic(al[i], ah[i], phase)
-                    dl[i], dh[i], dn[i] = r0, r1, an[i] or nan
+                        r0, r1, nan = _periodic(L[ra, i], H[ra, i], phase)
+                    L[rd, i], H[rd, i], N[rd, i] = r0, r1, N[ra, i] or nan
             elif op == ASIN or op == ACOS or op == ATAN or op == EXP or op == LOG \
                     or op == FLOOR or op == CEIL or op == SIGN:
                 for i in range(m):
-                    r0, r1, nan = _monotone(op, al[i], ah[i])
-                    dl[i], dh[i], dn[i] = r0, r1, an[i] or nan
+                    r0, r1, nan = _monotone(op, L[ra, i], H[ra, i])
+                    L[rd, i], H[rd, i], N[rd, i] = r0, r1, N[ra, i] or nan
             elif op == SELECT:
-                cl, ch, cn = al, ah, an  # condition; then-branch in b, else-branch in c
-                el, eh, en = L[code[k, 4]], H[code[k, 4]], N[code[k, 4]]
+                # condition in a, then-branch in b, else-branch in c
                 for i in range(m):
                     # NaN != 0 is true: a NaN condition picks the first branch.
-                    take_a = cl[i] > 0 or ch[i] < 0
-                    take_b = cl[i] == 0 and ch[i] == 0 and not cn[i]
+                    take_a = L[ra, i] > 0 or H[ra, i] < 0
+                    take_b = L[ra, i] == 0 and H[ra, i] == 0 and not N[ra, i]
                     if take_a:
-                        dl[i], dh[i] = bl[i], bh[i]
+                        L[rd, i], H[rd, i] = L[rb, i], H[rb, i]
                     elif take_b:
-                        dl[i], dh[i] = el[i], eh[i]
+                        L[rd, i], H[rd, i] = L[rc, i], H[rc, i]
                     else:
-                        dl[i], dh[i] = fmin(bl[i], el[i]), fmax(bh[i], eh[i])
-                    dn[i] = bn[i] or en[i]
+                        L[rd, i], H[rd, i] = fmin(L[rb, i], L[rc, i]), fmax(H[rb, i], H[rc, i])
+                    N[rd, i] = N[rb, i] or N[rc, i]
                     if record:
                         choice[k, start + i] = KEEP_A if take_a else (KEEP_B if take_b else 0)
             elif op == LT or op == LE or op == GT or op == GE or op == EQ or op == NE:
                 for i in range(m):
-                    if an[i] or bn[i]:  # NaN compares false (ne: true): anything in [0, 1]
-                        dl[i], dh[i] = 0.0, 1.0
+                    if N[ra, i] or N[rb, i]:  # NaN compares false (ne: true): anything in [0, 1]
+                        L[rd, i], H[rd, i] = 0.0, 1.0
                     else:
-                        dl[i], dh[i] = _compare(op, al[i], ah[i], bl[i], bh[i])
-                    dn[i] = False
+                        L[rd, i], H[rd, i] = _compare(op, L[ra, i], H[ra, i], L[rb, i], H[rb, i])
+                    N[rd, i] = False
             elif op == POWC:
                 for i in range(m):
-                    x0, x1 = al[i], ah[i]
+                    x0, x1 = L[ra, i], H[ra, i]
                     r0, r1, nan = _powc(x0, x1, v)
-                    dl[i], dh[i] = r0, r1
-                    dn[i] = an[i] or nan or _unb(x0, x1) or not math.isfinite(v)
+                    L[rd, i], H[rd, i] = r0, r1
+                    N[rd, i] = N[ra, i] or nan or _unb(x0, x1) or not math.isfinite(v)
             elif op == RDIVC:
                 cinf = not math.isfinite(v)
                 for i in range(m):
-                    r0, r1, nan = _div(v, v, al[i], ah[i])
-                    dl[i], dh[i] = r0, r1
-                    dn[i] = an[i] or nan or cinf or _unb(al[i], ah[i])
+                    r0, r1, nan = _div(v, v, L[ra, i], H[ra, i])
+                    L[rd, i], H[rd, i] = r0, r1
+                    N[rd, i] = N[ra, i] or nan or cinf or _unb(L[ra, i], H[ra, i])
             elif op == DIV or op == POW or op == MOD or op == ATAN2:
                 for i in range(m):
-                    x0, x1, y0, y1 = al[i], ah[i], bl[i], bh[i]
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
                     if op == DIV:
                         r0, r1, nan = _div(x0, x1, y0, y1)
                     elif op == POW:
@@ -473,8 +472,8 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                     else:
                         r0, r1 = _atan2(x0, x1, y0, y1)
                         nan = False
-                    dl[i], dh[i] = r0, r1
-                    dn[i] = an[i] or bn[i] or nan or _unb(x0, x1) or _unb(y0, y1)
+                    L[rd, i], H[rd, i] = r0, r1
+                    N[rd, i] = N[ra, i] or N[rb, i] or nan or _unb(x0, x1) or _unb(y0, y1)
         ol, oh, on = L[out_reg], H[out_reg], N[out_reg]
         for i in range(m):
             lo, hi = ol[i], oh[i]

@@ -143,9 +143,9 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
 
 @njit(cache=True)
 def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
-          sign_mode, leaf, split):
+          sign_mode, leaf, split, long_leaf):
     ny, nx = img.shape
-    if size <= leaf:
+    if size <= leaf and (code.shape[0] <= long_leaf or size <= split):
         _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
               min(j0 + size, ny), gi0, gj0, pitch, z, img)
         return 0
@@ -176,12 +176,13 @@ def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z,
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
             _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0, gj0,
-                  pitch, z, img, sign_mode, leaf, split)
+                  pitch, z, img, sign_mode, leaf, split, long_leaf)
     return 0
 
 
 def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                 sign_mode: bool, leaf: int = LEAF, split: int = SPLIT) -> np.ndarray:
+                 sign_mode: bool, leaf: int = LEAF, split: int = SPLIT,
+                 long_leaf: int = 1 << 30) -> np.ndarray:
     """Inside (field >= 0) of lattice samples ``((gi0 + i) pitch, (gj0 + j) pitch, z)``.
 
     Tiles of ``leaf * split**k`` samples are split in ``split`` x ``split`` children.
@@ -197,5 +198,5 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
     while size < max(nx, ny):
         size *= split
     _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
-          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split)
+          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf)
     return img
