@@ -90,3 +90,21 @@ def test_a_decided_min_drops_the_other_side() -> None:
     tapes, _ = simplify.group(tape, choice, "exact")
     assert len(tapes[0]) < len(tape)
     assert not any(i.op in ("square", "min") for i in tapes[0].instrs)
+
+
+@pytest.mark.skipif(not jit.AVAILABLE, reason="numba not installed")
+@settings(max_examples=40, deadline=None)
+@given(TREES, st.booleans())
+def test_compiled_tile_tree_keeps_every_sign(tree: Expr, sign_mode: bool) -> None:
+    from frep.jit.render import render_signs
+    from frep.jit.ssa import encode_ssa
+
+    tape = compile_expr(tree)
+    n, pitch = 40, 0.1
+    gi, gj = np.meshgrid(np.arange(n) - 20, np.arange(n) - 20)
+    with jit.use(True):
+        img = render_signs(encode_ssa(tape), -20, -20, n, n, pitch, 0.0, sign_mode, leaf=4,
+                           split=2)
+        dense = evaluate_xyz(tape, gi.ravel() * pitch, gj.ravel() * pitch, np.zeros(gi.size))
+    want = (dense >= 0) & (dense < np.inf)
+    np.testing.assert_array_equal(img.ravel(), want)
