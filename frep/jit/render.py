@@ -4,6 +4,9 @@ A tile's four children are bounded in one interval call that also records which
 side of each min, max, R-function and select decides them; an undecided child
 continues with its program shortened (:func:`shorten`), down to leaves sampled
 point by point. The choice codes are those of :mod:`frep.simplify`.
+
+numba's disk cache keys these kernels by this file alone: after editing the dense or
+interval kernels they call, clear it (delete frep/jit/__pycache__/*.nbi and *.nbc).
 """
 
 from __future__ import annotations
