@@ -34,7 +34,7 @@ from frep.jit.opcodes import (
     VAR,
 )
 
-__all__ = ["LEAF", "SPLIT", "render_signs", "shorten"]
+__all__ = ["LEAF", "SPLIT", "any_inside", "render_signs", "shorten"]
 
 #: Leaf tile edge in samples, sampled point by point, and children per tile edge:
 #: prospero.vm at 1024^2 took 35 ms CPU with 16 and 4, 45 ms with 16 and 2, 47 ms with
@@ -138,20 +138,22 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
             p += 1
     run_dense(code, value, creg, cval, nregs, out, x, y, zz, v)
     p = 0
+    found = 0
     for j in range(j0, j1):
         for i in range(i0, i1):
             img[j, i] = v[p] >= 0 and v[p] < math.inf  # NaN and infinities: outside
+            found |= img[j, i]
             p += 1
+    return found
 
 
 @njit(cache=True)
 def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
-          sign_mode, leaf, split, long_leaf):
+          sign_mode, leaf, split, long_leaf, stop):
     ny, nx = img.shape
     if size <= leaf and (code.shape[0] <= long_leaf or size <= split):
-        _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
-              min(j0 + size, ny), gi0, gj0, pitch, z, img)
-        return 0
+        return _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
+                     min(j0 + size, ny), gi0, gj0, pitch, z, img)
     half = size // split
     ci = np.empty(split * split, dtype=np.int64)
     cj = np.empty(split * split, dtype=np.int64)
@@ -172,15 +174,32 @@ def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z,
     lo, hi = np.empty(n), np.empty(n)
     choice = np.zeros((code.shape[0], n), dtype=np.int8)
     run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    found = 0
     for c in range(n):
         if lo[c] >= 0:
             img[cj[c]:min(cj[c] + half, ny), ci[c]:min(ci[c] + half, nx)] = True
+            found = 1
         elif hi[c] >= 0:
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
-            _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0, gj0,
-                  pitch, z, img, sign_mode, leaf, split, long_leaf)
-    return 0
+            found |= _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0,
+                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop)
+        if found and stop:
+            return found
+    return found
+
+
+def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+               sign_mode: bool) -> bool:
+    """Whether any sample of the lattice of :func:`render_signs` is inside; stops at the
+    first one found."""
+    img = np.zeros((ny, nx), dtype=np.bool_)
+    size = LEAF
+    while size < max(nx, ny):
+        size *= SPLIT
+    return bool(_tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs,
+                      prog.out, 0, 0, size, gi0, gj0, float(pitch), float(z), img,
+                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True))
 
 
 def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
@@ -201,5 +220,5 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
     while size < max(nx, ny):
         size *= split
     _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
-          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf)
+          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf, False)
     return img

@@ -9,6 +9,7 @@ import numpy as np
 from shapely.geometry import Polygon
 from skimage import measure
 
+from frep import jit
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import IntervalProgram, interval_sign, prepare
 from frep.simplify import Mode, group, interval_choices, worth_it
@@ -356,8 +357,17 @@ def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool
     """Whether any lattice sample of the plane is inside; intervals settle most tiles.
 
     With ``mode``, tiles are evaluated with programs shortened by their intervals
-    (:mod:`frep.simplify`); the answer is the same.
+    (:mod:`frep.simplify`); the answer is the same. Long programs the compiled kernels
+    run take the compiled tile tree (:mod:`frep.jit.render`), shortened by sign.
     """
+    if worth_it(tape) and jit.enabled() and jit.applies(tape):
+        from frep.jit.render import any_inside as compiled_any_inside
+        from frep.jit.ssa import encode_ssa
+
+        prog = encode_ssa(tape)
+        if prog is not None:
+            return compiled_any_inside(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch,
+                                       grid.z, True)
     leaves, _, any_inside, _ = settle(tape, grid, mode)
     if any_inside:
         return True

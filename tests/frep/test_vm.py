@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from frep import vm
+from frep import jit, vm
 from frep.box import Box
 from frep.eval_array import evaluate_xyz
 from frep.values import finite_field
@@ -117,3 +117,15 @@ def test_shortened_sampling_gives_the_same_contours() -> None:
     key = sorted(map(lambda r: _canonical(r).tobytes(), whole.rings))
     assert key == sorted(map(lambda r: _canonical(r).tobytes(), short.rings))
     assert whole.evaluated == short.evaluated
+
+
+@needs_models
+@pytest.mark.parametrize(("z", "occupied"), [(0.05, True), (1.5, False)])
+def test_plane_occupied_by_the_compiled_tile_tree(z: float, occupied: bool) -> None:
+    from slicer.sample.adaptive import plane_occupied
+
+    shape = vm.load(MODELS / "prospero.vm", bbox=Box.of((-1, -1, 0), (1, 1, 0.1))).scale(10.0)
+    grid = lattice(shape.bbox, z, 0.1)
+    assert plane_occupied(shape.tape, grid) is occupied
+    with jit.use(False):  # the level-by-level quadtree in numpy
+        assert plane_occupied(shape.tape, grid) is occupied
