@@ -220,5 +220,6 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
     while size < max(nx, ny):
         size *= split
     _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
-          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf, False)
+          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
+          False)
     return img
