@@ -27,7 +27,8 @@ from frep.eval_interval import finish_bounds, prepare, step
 from frep.jit.opcodes import KEEP_A, KEEP_B, SIGN_A, SIGN_B
 from frep.tape import Instr, Tape
 
-__all__ = ["MIN_LENGTH", "Mode", "group", "interval_choices", "shorten", "worth_it"]
+__all__ = ["MIN_LENGTH", "Mode", "group", "has_choices", "interval_choices", "shorten",
+           "worth_it"]
 
 Mode = Literal["exact", "sign"]
 #: Tapes shorter than this are evaluated whole: shortening costs more than it saves
@@ -67,6 +68,11 @@ def _analyse(tape: Tape) -> _Analysis:
                 blocked[a] = True
     slots = np.array([i for i, ins in enumerate(instrs) if ins.op in _CHOICE], dtype=np.int64)
     return _Analysis(slots, np.array([safe[i] for i in slots.tolist()], dtype=bool))
+
+
+def has_choices(tape: Tape) -> bool:
+    """Whether ``tape`` holds a min, max, R-function or select."""
+    return _analyse(tape).choice_slots.size > 0
 
 
 def worth_it(tape: Tape) -> bool:

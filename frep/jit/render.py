@@ -34,7 +34,8 @@ from frep.jit.opcodes import (
     VAR,
 )
 
-__all__ = ["LEAF", "SPLIT", "any_inside", "render_signs", "shorten"]
+__all__ = ["LEAF", "SPLIT", "any_inside", "render_signs", "sample_cells", "shorten",
+           "shortening_gain"]
 
 #: Leaf tile edge in samples, sampled point by point, and children per tile edge:
 #: prospero.vm at 1024^2 took 35 ms CPU with 16 and 4, 45 ms with 16 and 2, 47 ms with
@@ -223,3 +224,156 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
           size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
           False)
     return img
+
+
+@njit(cache=True)
+def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
+           leaf, split, sign_mode, origins, vals, count, flags, full):
+    """The tile of ``size`` cells at cell ``(ti, tj)``: its children bounded, undecided leaves
+    sampled on their (leaf + 1)^2 samples into ``vals``, except those whose program is
+    still over half of ``full`` rows (marked in ``origins[:, 2]``: they are sampled in one
+    batch, which costs less per point). Returns False when full."""
+    half = size // split
+    ci = np.empty(split * split, dtype=np.int64)
+    cj = np.empty(split * split, dtype=np.int64)
+    n = 0
+    for dj in range(0, size, half):
+        for di in range(0, size, half):
+            if ti + di < ncx and tj + dj < ncy:
+                ci[n], cj[n] = ti + di, tj + dj
+                n += 1
+    box = np.empty((6, n))
+    for c in range(n):
+        box[0, c] = (gi0 + ci[c]) * pitch
+        box[1, c] = (gi0 + min(ci[c] + half, ncx)) * pitch
+        box[2, c] = (gj0 + cj[c]) * pitch
+        box[3, c] = (gj0 + min(cj[c] + half, ncy)) * pitch
+        box[4, c] = z
+        box[5, c] = z
+    lo, hi = np.empty(n), np.empty(n)
+    choice = np.zeros((code.shape[0], n), dtype=np.int8)
+    run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    side = leaf + 1
+    for c in range(n):
+        if lo[c] >= 0:
+            flags[1] = True
+            if ci[c] == 0 or cj[c] == 0 or min(ci[c] + half, ncx) == ncx \
+                    or min(cj[c] + half, ncy) == ncy:
+                flags[0] = True
+        elif hi[c] >= 0:
+            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
+                                                                choice, c, sign_mode)
+            if half > leaf:
+                if not _cells(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half,
+                              gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode, origins,
+                              vals, count, flags, full):
+                    return False
+                continue
+            k = count[0]
+            if k >= origins.shape[0]:
+                return False
+            origins[k, 0], origins[k, 1] = ci[c], cj[c]
+            count[0] = k + 1
+            origins[k, 2] = 2 * code2.shape[0] > full
+            if origins[k, 2]:
+                continue
+            m = side * side
+            x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
+            p = 0
+            for r in range(side):
+                for q in range(side):
+                    x[p], y[p] = (gi0 + ci[c] + q) * pitch, (gj0 + cj[c] + r) * pitch
+                    p += 1
+            run_dense(code2, value2, creg2, cval2, nregs2, out2, x, y, zz, v)
+            p = 0
+            for r in range(side):
+                for q in range(side):
+                    vals[k, r, q] = v[p]
+                    p += 1
+    return True
+
+
+def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+                 leaf: int, split: int = 2):
+    """The cell quadtree of :func:`slicer.sample.adaptive.settle`, compiled and shortened
+    (value-exact) per tile: undecided leaves of ``leaf`` cells and their samples.
+
+    Returns
+    -------
+    ti, tj : (n,) int
+        Cell origins of the undecided leaves.
+    vals : (n, leaf + 1, leaf + 1) float
+        Their samples ``[leaf, row, col]`` (raw field values), where not ``pending``.
+    pending : (n,) bool
+        Leaves left for the caller to sample (their programs barely shortened).
+    border_inside, any_inside : bool
+        Whether a tile proven inside touches the lattice's border, or exists at all.
+    """
+    ncx, ncy = nx - 1, ny - 1
+    size = leaf
+    while size < max(ncx, ncy):
+        size *= split
+    cap = 1024
+    while True:
+        origins = np.empty((cap, 3), dtype=np.int64)
+        vals = np.empty((cap, leaf + 1, leaf + 1))
+        count = np.zeros(1, dtype=np.int64)
+        flags = np.zeros(2, dtype=np.bool_)
+        if size <= leaf:  # a lattice of one leaf: sample it whole
+            break
+        if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
+                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split, False,
+                  origins, vals, count, flags, prog.code.shape[0]):
+            k = int(count[0])
+            return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
+                    bool(flags[0]), bool(flags[1]))
+        cap *= 4
+    return None
+
+
+@njit(cache=True)
+def _probe(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
+           split, depth, acc):
+    """Add (rows of the shortened program, 1) of every undecided tile ``depth`` levels down
+    to ``acc``."""
+    half = size // split
+    for dj in range(0, size, half):
+        for di in range(0, size, half):
+            i0, j0 = ti + di, tj + dj
+            if i0 >= ncx or j0 >= ncy:
+                continue
+            box = np.empty((6, 1))
+            box[0, 0], box[1, 0] = (gi0 + i0) * pitch, (gi0 + min(i0 + half, ncx)) * pitch
+            box[2, 0], box[3, 0] = (gj0 + j0) * pitch, (gj0 + min(j0 + half, ncy)) * pitch
+            box[4, 0], box[5, 0] = z, z
+            lo, hi = np.empty(1), np.empty(1)
+            choice = np.zeros((code.shape[0], 1), dtype=np.int8)
+            run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+            if lo[0] >= 0 or hi[0] < 0:
+                continue
+            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
+                                                                choice, 0, False)
+            if depth <= 1 or half <= split:
+                acc[0] += code2.shape[0]
+                acc[1] += 1
+            else:
+                _probe(code2, value2, creg2, cval2, nregs2, out2, i0, j0, half, gi0, gj0, pitch,
+                       z, ncx, ncy, split, depth - 1, acc)
+    return 0
+
+
+def shortening_gain(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+                    leaf: int, split: int, depth: int = 2) -> float:
+    """Mean length of the programs of the undecided tiles ``depth`` levels below the
+    root of :func:`sample_cells`, as a fraction of the whole program (1: nothing
+    shortened); 0 when every such tile is decided."""
+    ncx, ncy = nx - 1, ny - 1
+    size = leaf
+    while size < max(ncx, ncy):
+        size *= split
+    acc = np.zeros(2, dtype=np.int64)
+    _probe(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
+           size, gi0, gj0, float(pitch), float(z), ncx, ncy, split, depth, acc)
+    if acc[1] == 0:
+        return 0.0
+    return float(acc[0]) / float(acc[1]) / max(prog.code.shape[0], 1)

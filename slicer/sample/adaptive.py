@@ -12,7 +12,7 @@ from skimage import measure
 from frep import jit
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import IntervalProgram, interval_sign, prepare
-from frep.simplify import Mode, group, interval_choices, worth_it
+from frep.simplify import Mode, group, has_choices, interval_choices, worth_it
 from frep.tape import Tape
 from frep.values import finite_field
 
@@ -30,6 +30,13 @@ REFINE_ITER = 40
 #: Sub-pitch search: boxes are split down to pitch / SUB before point tests, and
 #: features found are contoured on a lattice SUB times finer than the pitch.
 SUB = 4
+#: Children per tile edge in the compiled quadtree (tiles of LEAF * CELL_SPLIT**k cells).
+CELL_SPLIT = 4
+#: The compiled quadtree is used where the programs two levels down are at most this
+#: fraction of the whole (measured at 0.05 mm: colonnade.vm 7x and reptile-relief 6x
+#: faster per layer; bear.vm 10% and day-and-night 24% slower, their programs barely
+#: shortened).
+PROBE_RATIO = 0.6
 #: Smallest tile edge (cells) whose program is shortened; smaller tiles keep their parent's.
 SHORTEN_MIN_SIZE = 8
 #: Most sub-pitch boxes searched per leaf sample (see :func:`_subpitch_leaves`).
@@ -342,15 +349,52 @@ def leaf_samples(leaves: Leaves, grid: GridSpec,
     """
     ti, tj = leaves.ti, leaves.tj
     n, side = ti.size, LEAF + 1
-    off = np.arange(side)
-    si = np.broadcast_to(ti[:, None, None] + off[None, None, :], (n, side, side))
-    sj = np.broadcast_to(tj[:, None, None] + off[None, :, None], (n, side, side))
+    si, sj = _leaf_indices(ti, tj)
     vals = np.empty((n, side, side))
     for tape, part in leaves.groups():
         vals[part] = evaluate_xyz(tape, grid.x(si[part]).ravel(), grid.y(sj[part]).ravel(),
                                   np.full(part.size * side * side, grid.z)
                                   ).reshape(part.size, side, side)
     return finite_field(vals), si, sj
+
+
+def _leaf_indices(ti: np.ndarray, tj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices (n, LEAF + 1, LEAF + 1) of the leaves at cell origins ``(ti, tj)``."""
+    n, side = ti.size, LEAF + 1
+    off = np.arange(side)
+    si = np.broadcast_to(ti[:, None, None] + off[None, None, :], (n, side, side))
+    sj = np.broadcast_to(tj[:, None, None] + off[None, :, None], (n, side, side))
+    return si, sj
+
+
+def _compiled_leaves(tape: Tape, grid: GridSpec,
+                     ) -> tuple[Leaves, np.ndarray, bool, bool] | None:
+    """The leaves and their samples by the compiled, shortened quadtree
+    (:func:`frep.jit.render.sample_cells`), for programs the kernels run that have
+    choices; None otherwise."""
+    if not (has_choices(tape) and jit.enabled() and jit.applies(tape)):
+        return None
+    from frep.jit.render import sample_cells, shortening_gain
+    from frep.jit.ssa import encode_ssa
+
+    prog = encode_ssa(tape)
+    if prog is None:
+        return None
+    gain = shortening_gain(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z, LEAF,
+                           CELL_SPLIT)
+    if gain > PROBE_RATIO:
+        return None  # small calls of barely shorter programs: the batched levels are faster
+    got = sample_cells(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z, LEAF,
+                       CELL_SPLIT)
+    if got is None:
+        return None
+    ti, tj, raw, pending, border_inside, any_inside = got
+    leaves = Leaves(ti, tj, np.zeros(ti.size, dtype=np.int64), (tape,))
+    if pending.any():  # one batch with the whole program
+        rest = Leaves(ti[pending], tj[pending], np.zeros(int(pending.sum()), dtype=np.int64),
+                      (tape,))
+        raw[pending] = leaf_samples(rest, grid)[0]
+    return leaves, finite_field(raw), border_inside, any_inside
 
 
 def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool:
@@ -388,11 +432,18 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     With ``shorten``, long programs are shortened per tile where intervals decide
     a min, max or select (:mod:`frep.simplify`, value-exact): the same rings.
     """
-    leaves, border_inside, any_inside, _ = settle(tape, grid, "exact" if shorten else None)
+    fast = _compiled_leaves(tape, grid) if shorten else None
+    if fast is not None:
+        leaves, vals, border_inside, any_inside = fast
+    else:
+        leaves, border_inside, any_inside, _ = settle(tape, grid, "exact" if shorten else None)
     ti, tj = leaves.ti, leaves.tj
     if ti.size == 0:
         return PlaneSample([], 0, border_inside, any_inside)
-    vals, si, sj = leaf_samples(leaves, grid)
+    if fast is not None:
+        si, sj = _leaf_indices(ti, tj)
+    else:
+        vals, si, sj = leaf_samples(leaves, grid)
     real = (si < grid.nx) & (sj < grid.ny)
     inside = (vals >= 0) & real
     on_border = real & ((si == 0) | (sj == 0) | (si == grid.nx - 1) | (sj == grid.ny - 1))

@@ -105,15 +105,17 @@ def test_ops_match_their_definitions() -> None:
 
 
 @needs_models
-def test_shortened_sampling_gives_the_same_contours() -> None:
+@pytest.mark.parametrize(("name", "z"), [("prospero", 0.5), ("colonnade", 5.0)])
+def test_shortened_sampling_gives_the_same_contours(name: str, z: float) -> None:
     from slicer.sample.adaptive import sample_adaptive
     from slicer.sample.section import _canonical
 
-    shape = vm.load(MODELS / "prospero.vm", bbox=Box.of((-1, -1, 0), (1, 1, 0.1))).scale(10.0)
-    grid = lattice(shape.bbox, 0.5, 0.1)
+    box = Box.of((-1, -1, 0), (1, 1, 0.1)) if name == "prospero" else Box.of((-2,) * 3, (2,) * 3)
+    shape = vm.load(MODELS / f"{name}.vm", bbox=box).scale(10.0)
+    grid = lattice(shape.bbox, z, 0.1)
     whole = sample_adaptive(shape.tape, grid, shorten=False)
     short = sample_adaptive(shape.tape, grid, shorten=True)
-    assert len(whole.rings) > 20
+    assert len(whole.rings) > 3
     key = sorted(map(lambda r: _canonical(r).tobytes(), whole.rings))
     assert key == sorted(map(lambda r: _canonical(r).tobytes(), short.rings))
     assert whole.evaluated == short.evaluated
