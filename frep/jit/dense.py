@@ -7,10 +7,50 @@ import math
 import numpy as np
 from numba import njit
 
-from frep.jit.opcodes import (ABS, ACOS, ADD, ADDC, ASIN, ATAN, ATAN2, CEIL, COPY, COS, DIV,
-                               DIVC, EQ, EXP, FLOOR, GE, GT, LE, LOG, LT, MAX, MIN, MOD, MUL,
-                               MULC, NE, NEG, POW, POWC, R_INTER, R_UNION, RDIVC, RSUBC, SELECT,
-                               SIGN, SIN, SQRT, SQUARE, SUB, SUBC, TAN, VAR)
+from frep.jit.opcodes import (
+    ABS,
+    ACOS,
+    ADD,
+    ADDC,
+    ASIN,
+    ATAN,
+    ATAN2,
+    CEIL,
+    COPY,
+    COS,
+    DIV,
+    DIVC,
+    EQ,
+    EXP,
+    FLOOR,
+    GE,
+    GT,
+    LE,
+    LOG,
+    LT,
+    MAX,
+    MIN,
+    MOD,
+    MUL,
+    MULC,
+    NE,
+    NEG,
+    POW,
+    POWC,
+    R_INTER,
+    R_UNION,
+    RDIVC,
+    RSUBC,
+    SELECT,
+    SIGN,
+    SIN,
+    SQRT,
+    SQUARE,
+    SUB,
+    SUBC,
+    TAN,
+    VAR,
+)
 
 __all__ = ["BLK", "fmax", "fmin", "run_dense"]
 
@@ -55,16 +95,18 @@ def run_dense(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray, const_
               out: np.ndarray) -> None:
     """Evaluate the program at points ``(x[i], y[i], z[i])`` into ``out`` (all (n,) float64)."""
     n = x.shape[0]
-    buf = np.empty((nregs, BLK))
+    blk = max(1, min(BLK, n))  # few points (a quadtree's leaf): short rows
+    buf = np.empty((nregs, blk))
     for k in range(const_reg.shape[0]):
         buf[const_reg[k], :] = const_val[k]
-    for start in range(0, n, BLK):
-        m = min(BLK, n - start)
+    for start in range(0, n, blk):
+        m = min(blk, n - start)
         for k in range(code.shape[0]):
             op = code[k, 0]
-            d = buf[code[k, 1]]
-            a = buf[code[k, 2]]
-            b = buf[code[k, 3]]
+            # Row views cut to the block: loops over them vectorise.
+            d = buf[code[k, 1], :m]
+            a = buf[code[k, 2], :m]
+            b = buf[code[k, 3], :m]
             v = value[k]
             if op == VAR:
                 src = x if v == 0.0 else (y if v == 1.0 else z)
@@ -129,7 +171,7 @@ def run_dense(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray, const_
                 for i in range(m):
                     d[i] = a[i]
             elif op == SELECT:
-                c = buf[code[k, 4]]
+                c = buf[code[k, 4], :m]
                 for i in range(m):
                     d[i] = b[i] if a[i] != 0.0 else c[i]
             elif op == SIN:
