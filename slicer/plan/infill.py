@@ -10,7 +10,7 @@ from shapely import affinity
 from shapely.geometry.base import BaseGeometry
 
 from slicer.plan import patterns as ip
-from slicer.plan.lines import segments_of, without_slivers
+from slicer.plan.lines import line_parts, without_slivers
 from slicer.plan.toolpaths import Feature, Path
 
 __all__ = ["fill_pattern", "hatch", "hatch_rows", "order_lines"]
@@ -38,11 +38,7 @@ def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[i
     clipped = shapely.intersection(lines, rotated)
     c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
     rot = np.array([[c, s], [-s, c]])
-    out = []
-    for k, geom in zip(ks, clipped, strict=True):
-        for seg in segments_of(geom):
-            out.append((int(k), seg @ rot))
-    return out
+    return [(int(ks[i]), seg @ rot) for i, seg in line_parts(clipped)]
 
 
 def hatch(area: BaseGeometry, spacing: float, angle: float, feature: Feature,

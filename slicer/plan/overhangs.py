@@ -70,7 +70,9 @@ def _densify(pts: np.ndarray, step: float) -> np.ndarray:
     k = np.maximum(1, np.ceil(d / step).astype(int))
     if (k == 1).all():
         return pts
-    t = np.concatenate([np.arange(n) / n for n in k])
+    # Segment i's points at 0, 1/k_i, ..., (k_i - 1)/k_i of the way along it.
+    first = np.repeat(np.cumsum(k) - k, k)
+    t = (np.arange(int(k.sum())) - first) / np.repeat(k, k)
     start = np.repeat(pts[:-1], k, axis=0)
     delta = np.repeat(pts[1:] - pts[:-1], k, axis=0)
     return np.vstack((start + delta * t[:, None], pts[-1:]))

@@ -31,7 +31,10 @@ __all__ = ["SOLID_DENSITY", "bridge_direction", "iter_plans", "plan_layers", "sk
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
-_MITRE = {"join_style": "mitre", "mitre_limit": 3.0}
+# Styles as enums, not names: shapely looks a name up on every call, which was an
+# eighth of the planner's time spent in offsets.
+_MITRE = {"cap_style": shapely.BufferCapStyle.round, "join_style": shapely.BufferJoinStyle.mitre,
+          "mitre_limit": 3.0}
 _NO_SUPPORT = SupportLayer(_EMPTY, _EMPTY)
 
 #: Bridge beads are spaced this much wider than they are (PrusaSlicer's choice).

@@ -16,7 +16,10 @@ from slicer.plan.toolpaths import Feature, Path
 
 __all__ = ["Walls", "centerlines", "loops_of", "opening", "place_seam", "plan_walls"]
 
-_MITRE = {"join_style": "mitre", "mitre_limit": 3.0}
+# Styles as enums, not names: shapely looks a name up on every call, which was an
+# eighth of the planner's time spent in offsets.
+_MITRE = {"cap_style": shapely.BufferCapStyle.round, "join_style": shapely.BufferJoinStyle.mitre,
+          "mitre_limit": 3.0}
 
 
 def loops_of(geom: BaseGeometry, feature: Feature, width: float) -> list[Path]:
@@ -41,7 +44,10 @@ def opening(geom: BaseGeometry, radius: float) -> BaseGeometry:
 def _shared_edges(c: np.ndarray) -> np.ndarray:
     """(t, 3) bool: which edges (01, 12, 20) of the triangles ``c`` (t, 3, 2) another
     triangle shares, i.e. which are not on the boundary."""
-    _, ids = np.unique(c.reshape(-1, 2), axis=0, return_inverse=True)
+    # Points as complex numbers: a plain sort finds the equal ones (unique rows sort
+    # as records, several times slower).
+    z = np.ascontiguousarray(c.reshape(-1, 2)).view(np.complex128).ravel()
+    _, ids = np.unique(z, return_inverse=True)
     ids = ids.reshape(-1, 3)
     a, b = ids, np.roll(ids, -1, axis=1)
     keys = np.minimum(a, b).astype(np.int64) * (int(ids.max()) + 1) + np.maximum(a, b)
@@ -85,11 +91,11 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
         three = mids[n_in == 3]
         centre = c[n_in == 3].mean(axis=1, keepdims=True)
         spokes = np.stack([three, np.broadcast_to(centre, three.shape)], axis=2).reshape(-1, 2, 2)
-        segs = list(two) + list(spokes)
-        if not segs:
+        segs = np.concatenate((two, spokes))
+        if not len(segs):
             continue
         merged = shapely.get_parts(shapely.line_merge(
-            shapely.multilinestrings(shapely.linestrings(np.asarray(segs)))))
+            shapely.multilinestrings(shapely.linestrings(segs))))
         coords, which = shapely.get_coordinates(merged, return_index=True)
         starts = np.flatnonzero(np.r_[True, which[1:] != which[:-1]])
         lines = np.split(coords, starts[1:])
