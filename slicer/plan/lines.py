@@ -47,8 +47,8 @@ def line_parts(geoms: np.ndarray) -> list[tuple[int, np.ndarray]]:
     if not keep.any():
         return []
     coords, k = shapely.get_coordinates(parts[keep], return_index=True)
-    segs = np.split(coords, np.flatnonzero(k[1:] != k[:-1]) + 1)
-    return list(zip(which[keep].tolist(), segs, strict=True))
+    cuts = [0, *(np.flatnonzero(k[1:] != k[:-1]) + 1).tolist(), len(coords)]
+    return [(int(i), coords[a:b]) for i, a, b in zip(which[keep], cuts[:-1], cuts[1:], strict=True)]
 
 
 def _nested(g: BaseGeometry) -> list[np.ndarray]:

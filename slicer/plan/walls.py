@@ -98,7 +98,8 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
             shapely.multilinestrings(shapely.linestrings(segs))))
         coords, which = shapely.get_coordinates(merged, return_index=True)
         starts = np.flatnonzero(np.r_[True, which[1:] != which[:-1]])
-        lines = np.split(coords, starts[1:])
+        cuts = [*starts.tolist(), len(coords)]
+        lines = [coords[a:b] for a, b in zip(cuts, cuts[1:])]
         widths = list(2.0 * _medians(shapely.distance(boundary, shapely.points(coords)),
                                      which, starts) + extra)
         lengths = list(shapely.length(merged))
