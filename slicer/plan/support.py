@@ -22,6 +22,8 @@ __all__ = ["SupportColumns", "SupportLayer", "iter_support", "overhangs", "plan_
            "support_columns", "support_islands"]
 
 _EMPTY = Polygon()
+_MITRE = {"cap_style": shapely.BufferCapStyle.round, "join_style": shapely.BufferJoinStyle.mitre,
+          "mitre_limit": 3.0}
 
 #: Support outlines are kept within this distance (mm) of the exact ones: the
 #: model's contours carry a vertex per sampling pitch, which support, held
@@ -71,6 +73,12 @@ def _opened(area: BaseGeometry, radius: float) -> BaseGeometry:
     return out if out.is_valid else shapely.make_valid(out)
 
 
+def _closed(area: BaseGeometry, radius: float) -> BaseGeometry:
+    """``area`` with its notches and holes narrower than ``2 radius`` filled (dilate,
+    then erode)."""
+    return area.buffer(radius, **_MITRE).buffer(-radius, **_MITRE)
+
+
 def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
     geoms = [g for g in geoms if not g.is_empty]
     return shapely.union_all(geoms) if geoms else _EMPTY
@@ -110,8 +118,12 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
     """Support columns per layer, bottom up (empty when ``proc.support_material`` is ``none``).
 
     Columns hang below every overhang, ``support_z_gap`` (in whole layers) under
-    it, and stop where they meet the model (``everywhere``); with ``build-plate``
-    a column that would meet the model anywhere below is dropped. Support keeps
+    it, and stop where they meet the model (``everywhere``). A column is closed
+    by half a line width as each layer's overhang joins it: the overhangs of
+    successive layers meet in a staircase, whose notches and slivers between
+    steps no support line prints, and which made every later offset of the
+    column several times slower. With ``build-plate``, a column that would
+    meet the model anywhere below is dropped. Support keeps
     ``support_xy_gap`` plus half a line from the model in every layer within the
     z gap, so no support line overlaps the model.
     """
@@ -127,7 +139,7 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
     for k in range(n - 1, -1, -1):
         j = k + 1 + gap
         if j < n and not over[j].is_empty:
-            col = col.union(over[j])
+            col = _closed(col.union(over[j]), w / 2)
         if col.is_empty:
             continue
         col = col.difference(regions[k])  # a column ends on the model

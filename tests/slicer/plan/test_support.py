@@ -98,16 +98,35 @@ def test_build_plate_only_does_not_stand_on_the_model():
     assert counts["build-plate"] == 0 and counts["everywhere"] > 0
 
 
-def _columns():
+def _columns(shape=None, bed=(250.0, 210.0, 210.0)):
     from slicer.plan.planner import _union
     from slicer.plan.support import support_columns
     from slicer.sample.layers import slice_layers
     from slicer.settings.fdm import apply_overrides, load_profile
     prof = apply_overrides(load_profile("prusa-mk3s"), ["support_material=everywhere"])
-    stack = slice_layers(frep.sphere(6.0), layer_height=0.2, pitch=0.1,
-                         bed=(250.0, 210.0, 210.0))
+    stack = slice_layers(frep.sphere(6.0) if shape is None else shape, layer_height=0.2,
+                         pitch=0.1, bed=bed)
     regions = [_union(layer.regions) for layer in stack.layers]
     return support_columns(regions, 0.2, prof.print)
+
+
+def test_columns_have_no_holes_narrower_than_a_line():
+    """The overhangs of a tilted ellipsoid's layers meet in a staircase whose steps
+    left slivers of air inside the columns (14 such holes before columns were
+    closed): no line prints them, and they slowed every offset of the column."""
+    from shapely.geometry import Polygon
+
+    from frep.contours import polygons_of
+    # (On a 200 mm bed: the samples fall where the holes were.)
+    columns = _columns(frep.ellipsoid((8, 4, 3)).rotate_z(30).rotate_x(35).translate(0, 0, 6),
+                       bed=(200.0, 200.0, 200.0))
+    w = columns.proc.extrusion_width
+    assert sum(not a.is_empty for a in columns.areas) > 10
+    for k, area in enumerate(columns.areas):
+        assert area.is_valid, k
+        for poly in polygons_of(area):
+            for hole in poly.interiors:
+                assert not Polygon(hole).buffer(-w / 2).is_empty, (k, Polygon(hole).area)
 
 
 def test_support_made_in_other_processes_equals_the_serial_one():
