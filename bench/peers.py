@@ -8,14 +8,17 @@ the formulas of its definitions, so every derived setting compared is given.
 
 from __future__ import annotations
 
+import resource
 import shutil
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FREPSLICE_SETTINGS", "cura_definitions", "peer_commands", "timed", "write_stl"]
+__all__ = ["FREPSLICE_SETTINGS", "cpu_seconds", "cura_definitions", "peer_commands", "timed",
+           "write_stl"]
 
 BED = (250.0, 210.0, 210.0)
 #: The same settings for frepslice, as ``--set`` overrides of the prusa-mk3s profile.
@@ -108,10 +111,20 @@ def peer_commands(stl: Path, out: Path, definitions: Path | None, *, density: fl
     return found
 
 
-def timed(cmd: list[str], timeout: float = 3600) -> float:
-    """Wall time of the whole command, s (process start included); NaN if it fails."""
-    t0 = time.perf_counter()
+def cpu_seconds() -> float:
+    """CPU time of this process and of its finished children (user and system), s: on a
+    machine other work shares, what a stage costs, where wall time is what it waited."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def timed(cmd: list[str], timeout: float = 3600,
+          clock: Callable[[], float] = time.perf_counter) -> float:
+    """Time of the whole command by ``clock`` (wall by default, or :func:`cpu_seconds`),
+    s (process start included); NaN if it fails."""
+    t0 = clock()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
     if r.returncode != 0:
         return float("nan")
-    return time.perf_counter() - t0
+    return clock() - t0

@@ -1,7 +1,7 @@
 """Whole slices stage by stage beside PrusaSlicer and CuraEngine, in one process (run by hand).
 
     python bench/stages.py [--cura-definitions PATH] [--skip-large] [--no-stl-route]
-                           [--stl-pitch MM] [MODEL ...]
+                           [--stl-pitch MM] [--cpu] [MODEL ...]
 
 Every gallery model, the 20,480-triangle sphere and the 400,000-triangle wavy
 torus of ``bench/meshes.py`` are sliced with the settings of ``bench/peers.py``
@@ -18,6 +18,11 @@ The STL route is what slicing a function takes without frepslice: the field
 of sphere-spirals sampled densely at ``--stl-pitch`` (0.05 mm), marching cubes
 (scikit-image), a binary STL, CuraEngine on it; the target is frepslice's whole
 slice within 1/20 of it.
+
+``--cpu`` times everything, the peers and start-up too, in CPU seconds (user and
+system, of the process and its children) instead of wall seconds: on a machine
+that other work shares, wall times measure the load; the peers run threads, so
+their CPU time can exceed their wall time.
 """
 
 from __future__ import annotations
@@ -32,7 +37,14 @@ from pathlib import Path
 
 import numpy as np
 from meshes import sphere_20k, wavy_torus_400k
-from peers import FREPSLICE_SETTINGS, cura_definitions, peer_commands, timed, write_stl
+from peers import (
+    FREPSLICE_SETTINGS,
+    cpu_seconds,
+    cura_definitions,
+    peer_commands,
+    timed,
+    write_stl,
+)
 
 from frep import gallery
 from frep.eval_array import evaluate_xyz
@@ -51,44 +63,49 @@ STAGES = ("model", "sample", "plan", "gcode", "thumbs")
 PEER_PITCH = 0.2
 
 
-def startup_seconds(runs: int = 3) -> float:
-    """Best wall time of a process that imports what ``frepslice slice`` imports, s."""
+Clock = Callable[[], float]
+
+
+def startup_seconds(runs: int = 3, clock: Clock = time.perf_counter) -> float:
+    """Best time (by ``clock``) of a process that imports what ``frepslice slice``
+    imports, s."""
     code = "import slicer.cli.main, slicer.pipeline"
     best = float("inf")
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0 = clock()
         subprocess.run([sys.executable, "-c", code], check=True)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
-def slice_stages(make: Callable[[], Shape], profile: Profile, name: str) -> dict[str, float]:
+def slice_stages(make: Callable[[], Shape], profile: Profile, name: str,
+                 clock: Clock = time.perf_counter) -> dict[str, float]:
     """Seconds per stage of one whole slice of the shape ``make`` returns, as the pipeline
     runs them, and support (everywhere) planned over the same layers on its own."""
     t: dict[str, float] = {}
-    t0 = time.perf_counter()
+    t0 = clock()
     shape = make()
-    t["model"] = time.perf_counter() - t0
+    t["model"] = clock() - t0
     m = profile.machine
-    t0 = time.perf_counter()
+    t0 = clock()
     layers = slice_layers(shape, layer_height=profile.print.layer_height,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                           first_layer_height=profile.print.first_layer_height)
-    t["sample"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t["sample"] = clock() - t0
+    t0 = clock()
     paths = plan_layers(layers, profile.print, nozzle=m.nozzle_diameter)
-    t["plan"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t["plan"] = clock() - t0
+    t0 = clock()
     emit_gcode(paths, profile, name).text()
-    t["gcode"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t["gcode"] = clock() - t0
+    t0 = clock()
     thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
-    t["thumbs"] = time.perf_counter() - t0
+    t["thumbs"] = clock() - t0
     proc = apply_overrides(profile, ["support_material=everywhere"]).print
     regions = [_union(layer.regions) for layer in layers.layers]
-    t0 = time.perf_counter()
+    t0 = clock()
     plan_support(regions, layers.layers[0].height, proc)
-    t["support"] = time.perf_counter() - t0
+    t["support"] = clock() - t0
     t["layers"] = len(layers.layers)
     return t
 
@@ -138,22 +155,22 @@ def dense_mesh(shape: Shape, pitch: float, slab: int = 32) -> tuple[np.ndarray, 
     return np.concatenate(verts), np.concatenate(faces)
 
 
-def stl_route(shape: Shape, pitch: float, out: Path, definitions: Path | None
-              ) -> dict[str, float]:
+def stl_route(shape: Shape, pitch: float, out: Path, definitions: Path | None,
+              clock: Clock = time.perf_counter) -> dict[str, float]:
     """Seconds of the STL route: dense sampling and marching cubes, STL, CuraEngine."""
     t: dict[str, float] = {}
-    t0 = time.perf_counter()
+    t0 = clock()
     verts, faces = dense_mesh(shape, pitch)
-    t["mesh"] = time.perf_counter() - t0
+    t["mesh"] = clock() - t0
     t["triangles"] = len(faces)
     stl = out / "stl-route.stl"
-    t0 = time.perf_counter()
+    t0 = clock()
     write_stl(stl, verts, faces)
-    t["stl"] = time.perf_counter() - t0
+    t["stl"] = clock() - t0
     del verts, faces
     for who, cmd in peer_commands(stl, out, definitions).items():
         if who == "CuraEngine":
-            t[who] = timed(cmd)
+            t[who] = timed(cmd, clock=clock)
     return t
 
 
@@ -173,12 +190,16 @@ def main() -> None:
     ap.add_argument("--skip-large", action="store_true", help="leave out the 400k wavy torus")
     ap.add_argument("--no-stl-route", action="store_true", help="leave out the STL route")
     ap.add_argument("--stl-pitch", type=float, default=0.05, metavar="MM")
+    ap.add_argument("--cpu", action="store_true",
+                    help="CPU seconds (children included) instead of wall seconds")
     ap.add_argument("models", nargs="*", default=gallery.names())
     args = ap.parse_args()
+    clock: Clock = cpu_seconds if args.cpu else time.perf_counter
     definitions = cura_definitions(args.cura_definitions)
     profile = apply_overrides(load_profile("prusa-mk3s"), FREPSLICE_SETTINGS)
-    start = startup_seconds()
-    print(f"prusa-mk3s with {', '.join(FREPSLICE_SETTINGS)}")
+    start = startup_seconds(clock=clock)
+    print(f"prusa-mk3s with {', '.join(FREPSLICE_SETTINGS)}; "
+          f"{'CPU' if args.cpu else 'wall'} seconds")
     print(f"thumbnails {profile.gcode.thumbnails}; process start-up {start:.2f} s; "
           f"CuraEngine definitions: {definitions or 'not found'}")
     head = (f"{'model':<22} {'layers':>6} " + " ".join(f"{s:>7}" for s in STAGES)
@@ -198,12 +219,13 @@ def main() -> None:
             stl.write_bytes(make().export(file_type="stl"))
             jobs.append((name, _mesh_maker(stl), stl))
         for name, make, stl in jobs:
-            t = slice_stages(make, profile, name)
+            t = slice_stages(make, profile, name, clock)
             whole = start + sum(t[s] for s in STAGES)
             wholes[name] = whole
             if not stl.exists():
                 _function_stl(make(), stl)
-            peers = {who: timed(cmd) for who, cmd in peer_commands(stl, out, definitions).items()}
+            peers = {who: timed(cmd, clock=clock)
+                     for who, cmd in peer_commands(stl, out, definitions).items()}
             cells = []
             for who in ("PrusaSlicer", "CuraEngine"):
                 secs = peers.get(who, float("nan"))
@@ -212,7 +234,7 @@ def main() -> None:
                   + f" {t['support']:7.2f} {whole:7.2f} " + " ".join(cells), flush=True)
         if not args.no_stl_route and "sphere-spirals" in wholes:
             r = stl_route(gallery.get("sphere-spirals").build(), args.stl_pitch, out,
-                          definitions)
+                          definitions, clock)
             route = r["mesh"] + r["stl"] + r.get("CuraEngine", float("nan"))
             print(f"\nSTL route, sphere-spirals at {args.stl_pitch:g} mm: dense field and "
                   f"marching cubes {r['mesh']:.1f} s ({int(r['triangles']):,} triangles), "
