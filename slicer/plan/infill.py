@@ -74,20 +74,22 @@ def order_lines(lines: list[np.ndarray], start: tuple[float, float]) -> list[np.
     """Greedy nearest-end ordering: each next line starts at the end nearest the nozzle."""
     if not lines:
         return []
-    heads = np.array([ln[0] for ln in lines])
-    tails = np.array([ln[-1] for ln in lines])
-    left = np.ones(len(lines), dtype=bool)
+    n = len(lines)
+    # Heads then tails, by coordinate: one distance call a step for both ends.
+    ends = np.array([ln[0] for ln in lines] + [ln[-1] for ln in lines])
+    xs, ys = ends[:, 0].copy(), ends[:, 1].copy()
+    done = np.zeros(2 * n, dtype=bool)
     pos = np.asarray(start, dtype=float)
     out = []
-    for _ in range(len(lines)):
-        dh = np.where(left, np.hypot(*(heads - pos).T), np.inf)
-        dt = np.where(left, np.hypot(*(tails - pos).T), np.inf)
-        i_h, i_t = int(np.argmin(dh)), int(np.argmin(dt))
-        if dh[i_h] <= dt[i_t]:
+    for _ in range(n):
+        d = np.hypot(xs - pos[0], ys - pos[1])
+        d[done] = np.inf
+        i_h, i_t = int(np.argmin(d[:n])), int(np.argmin(d[n:]))
+        if d[i_h] <= d[n + i_t]:
             line, i = lines[i_h], i_h
         else:
             line, i = lines[i_t][::-1], i_t
-        left[i] = False
+        done[i] = done[n + i] = True
         out.append(line)
         pos = line[-1]
     return out
