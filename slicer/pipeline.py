@@ -11,6 +11,7 @@ import shapely
 from frep.shape import Shape
 from slicer.errors import SlicingError
 from slicer.gcode import GcodeProgram, emit_gcode, stream_gcode
+from slicer.parallel import Workers
 from slicer.plan.flow import bead_spacing
 from slicer.plan.planner import iter_plans, plan_layers
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
@@ -39,10 +40,14 @@ class SliceResult:
 
 
 def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
-                name: str = "model", progress: StageProgress | None = None) -> SliceResult:
+                name: str = "model", progress: StageProgress | None = None,
+                workers: Workers = None) -> SliceResult:
     """Slice ``shape`` for the printer in ``profile``.
 
     Reads like the stages it chains: sample the layers, plan toolpaths, write G-code.
+    ``workers`` (an executor of :func:`slicer.parallel.open_executor`, or a number
+    of local processes) sample the layers and make the support; the G-code does
+    not depend on it.
     """
 
     def stage(label: str) -> Callable[[int, int], None] | None:
@@ -54,9 +59,9 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     layers = slice_layers(shape, layer_height=profile.print.layer_height,
                           pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                           keep_position=keep_position, progress=stage("sampling"),
-                          first_layer_height=profile.print.first_layer_height)
+                          first_layer_height=profile.print.first_layer_height, workers=workers)
     toolpaths = plan_layers(layers, profile.print, progress=stage("toolpaths"),
-                            nozzle=m.nozzle_diameter)
+                            nozzle=m.nozzle_diameter, workers=workers)
     for first in toolpaths.layers[:1]:
         _check_skirt(first, m.bed_x, m.bed_y)
     thumbs, sizes = "", parse_sizes(profile.gcode.thumbnails)
@@ -97,7 +102,8 @@ class ProgramStream:
 
 def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
                    keep_position: bool = False, start_sent: bool = False,
-                   progress: StageProgress | None = None) -> ProgramStream:
+                   progress: StageProgress | None = None,
+                   workers: Workers = None) -> ProgramStream:
     """The stages of :func:`slice_model` run layer by layer: G-code text as it is made.
 
     The z range and the footprint are found now, so a model that does not fit
@@ -107,12 +113,13 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
     M73 counts layers (see :func:`~slicer.gcode.stream_gcode`). ``progress``
     gets ``("sampling", done, total)`` as layers arrive. With ``start_sent``
     the header and what :func:`~slicer.gcode.start_block` gave are left out.
+    ``workers`` are as for :func:`slice_model`.
     """
     m = profile.machine
     stream = stream_layers(shape, layer_height=profile.print.layer_height,
                            pitch=profile.print.resolution, bed=(m.bed_x, m.bed_y, m.max_z),
                            keep_position=keep_position,
-                           first_layer_height=profile.print.first_layer_height)
+                           first_layer_height=profile.print.first_layer_height, workers=workers)
     seen: list[Layer] = []
     planned: list[LayerPlan] = []
 
@@ -130,7 +137,8 @@ def stream_program(shape: Shape, profile: Profile, *, name: str = "model",
             planned.append(plan)
             yield plan
 
-    plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter))
+    plans = checked(iter_plans(sampled(), stream.count, profile.print, nozzle=m.nozzle_diameter,
+                               workers=workers))
     sizes = stream.sizes()
     weights = None if sizes is None else layer_weights(sizes, profile)
     blocks = stream_gcode(plans, stream.count, profile, name, start_sent=start_sent,

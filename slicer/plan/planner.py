@@ -12,6 +12,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
+from slicer.parallel import Workers
 from slicer.plan.flow import bead_spacing
 from slicer.plan.infill import fill_pattern, hatch, hatch_rows
 from slicer.plan.overhangs import split_overhangs
@@ -270,13 +271,15 @@ def _with_seams(paths: list[Path], pos: tuple[float, float], mode: str,
 
 
 def plan_layers(stack: LayerStack, proc: Process, progress: Progress | None = None, *,
-                nozzle: float = 0.4) -> ToolpathStack:
+                nozzle: float = 0.4, workers: Workers = None) -> ToolpathStack:
     """Turn every layer's regions into ordered toolpaths.
 
-    ``nozzle`` (mm) sizes the round beads of bridges.
+    ``nozzle`` (mm) sizes the round beads of bridges; ``workers`` make the
+    support layers (see :func:`iter_plans`).
     """
     plans = []
-    for plan in iter_plans(stack.layers, len(stack.layers), proc, nozzle=nozzle):
+    for plan in iter_plans(stack.layers, len(stack.layers), proc, nozzle=nozzle,
+                           workers=workers):
         plans.append(plan)
         if progress is not None:
             progress(len(plans), len(stack.layers))
@@ -284,12 +287,14 @@ def plan_layers(stack: LayerStack, proc: Process, progress: Progress | None = No
 
 
 def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
-               nozzle: float = 0.4) -> Iterator[LayerPlan]:
+               nozzle: float = 0.4, workers: Workers = None) -> Iterator[LayerPlan]:
     """Plan ``count`` layers as they arrive, bottom up, yielding each plan when it is ready.
 
     A layer is planned once the ``top_layers`` above it are known (its top skins
     depend on them); with support, all layers are read first, because a column
     hangs from any overhang above. The plans equal :func:`plan_layers`'s.
+    ``workers`` (an executor or a number of local processes) make the support
+    layers ahead of the planner.
     """
     source = iter(layers)
     known: list[Layer] = []
@@ -306,7 +311,7 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     supports = None
     if proc.support_material != "none" and count:
         pull(count - 1)
-        supports = iter_support(support_columns(regions, known[0].height, proc))
+        supports = iter_support(support_columns(regions, known[0].height, proc), workers)
     made: list[SupportLayer] = []
 
     def support(k: int) -> SupportLayer:

@@ -12,7 +12,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
-from slicer.parallel import forked_map
+from slicer.parallel import Job, Workers, as_executor
 from slicer.plan.infill import hatch_rows, order_lines
 from slicer.plan.toolpaths import Feature, Island, Path
 from slicer.plan.walls import opening
@@ -145,17 +145,22 @@ def support_columns(regions: Sequence[BaseGeometry], height: float,
 
 
 def iter_support(columns: SupportColumns,
-                 workers: int | None = None) -> Iterator[SupportLayer]:
-    """Every layer's support, bottom up, made by ``workers`` processes ahead of the reader.
+                 workers: Workers = None) -> Iterator[SupportLayer]:
+    """Every layer's support, bottom up, made by ``workers`` ahead of the reader.
 
-    Layers do not depend on each other once the columns are known, so forked
-    processes (default: the CPU count, at most 2) make them while the planner
-    works on the layers below; the result does not depend on ``workers``. The
-    columns are inherited by the fork, not pickled; closing the iterator stops
-    the processes.
+    Layers do not depend on each other once the columns are known, so other
+    processes (``workers``: an executor or a number of local processes; default
+    one per core) make them while the planner works on the layers below; the
+    result does not depend on ``workers``. Local processes inherit the columns
+    by the fork; a cluster's workers get them once each. Closing the iterator
+    stops the work.
     """
-    return forked_map(columns.layer, range(len(columns.areas)), workers=workers,
-                      min_per_worker=4)
+    job = Job(_support_layer, columns, min_per_worker=4)
+    return as_executor(workers).map(job, range(len(columns.areas)))
+
+
+def _support_layer(columns: SupportColumns, k: int) -> SupportLayer:
+    return columns.layer(k)
 
 
 def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> list[SupportLayer]:

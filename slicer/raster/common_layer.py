@@ -12,13 +12,13 @@ from pathlib import Path
 from typing import IO
 
 import numpy as np
-from shapely import affinity
 
 from frep.shape import Shape
 from slicer.files import atomic_file
-from slicer.raster.hatch import LayerScan, scan_layer
+from slicer.parallel import Job, Workers, as_executor
+from slicer.raster.hatch import LayerScan
+from slicer.raster.jobs import CliJob, cli_layer
 from slicer.raster.placement import LayerPlan
-from slicer.sample.section import section
 from slicer.settings.raster import CliSettings, Scan
 
 __all__ = ["CliResult", "UNITS", "write_cli"]
@@ -114,29 +114,27 @@ def _header(binary: bool, label: str, date: dt.date, dims: tuple[float, ...],
 
 def write_cli(shape: Shape, plan: LayerPlan, out: Path, *, scan: Scan, cli: CliSettings,
               pitch: float, binary: bool = False, date: dt.date | None = None,
-              progress: Progress | None = None) -> CliResult:
+              progress: Progress | None = None, workers: Workers = None) -> CliResult:
     """Write the model's layers to ``out`` as a CLI file.
 
     Each layer holds its contours (sections at mid-layer, sampled at ``pitch``, offset
     inward by the beam radius plus ``scan.contour_offset``; outer ones counter-clockwise
     with dir 1, holes clockwise with dir 0) and hatches inside them, the hatch angle
     turning by ``scan.hatch_angle_step`` per layer. ``$$LAYER`` gives each layer's top;
-    ``$$DIMENSION`` the contours' bounding box in mm.
+    ``$$DIMENSION`` the contours' bounding box in mm. ``workers`` (an executor or a
+    number of local processes) make the layers a bounded number ahead; the bytes do
+    not depend on them.
     """
-    bbox = shape.bbox
-    assert bbox is not None
+    assert shape.bbox is not None
     date = date or dt.date.today()
+    _ = shape.tape  # compile once, before forking
+    job = Job(cli_layer, CliJob(shape, pitch, plan.offset, scan))
+    layers = as_executor(workers).map(job, list(enumerate(plan.z_model)))
     with tempfile.SpooledTemporaryFile(max_size=64 << 20) as spool:
         geo = _Geometry(spool, binary, cli.hatch_code)
         if not binary:
             spool.write(b"$$GEOMETRYSTART\n")
-        for i, z in enumerate(plan.z_model):
-            regions = [affinity.translate(p, plan.offset[0], plan.offset[1])
-                       for p in section(shape, bbox, z, pitch)]
-            layer = scan_layer(regions, i, beam_diameter=scan.beam_diameter,
-                               contour_offset=scan.contour_offset, spacing=scan.hatch_spacing,
-                               angle=scan.hatch_angle, angle_step=scan.hatch_angle_step,
-                               stripe=scan.stripe_width)
+        for i, layer in enumerate(layers):
             geo.layer(plan.z_top[i])
             _emit(geo, layer, scan)
             if progress is not None:

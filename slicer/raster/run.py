@@ -9,6 +9,7 @@ from pathlib import Path
 
 from frep.shape import Shape
 from slicer.errors import SlicingError
+from slicer.parallel import Workers
 from slicer.raster.common_layer import CliResult, write_cli
 from slicer.raster.placement import plan_layers
 from slicer.raster.sl1 import Sl1Result, write_sl1
@@ -73,10 +74,13 @@ def output_format(process: str, out: Path, *, binary: bool, antialias: bool) -> 
 def slice_raster(shape: Shape, profile: RasterProfile, out: Path, *, name: str = "model",
                  keep_position: bool = False, antialias: bool = False, binary: bool = False,
                  timestamp: dt.datetime | None = None,
-                 progress: StageProgress | None = None) -> RasterResult:
+                 progress: StageProgress | None = None,
+                 workers: Workers = None) -> RasterResult:
     """Slice ``shape`` for ``profile`` into ``out`` (.cli, .zip or .sl1 as the process allows).
 
     ``timestamp`` dates CLI and SL1 files (default: now); bitmap stacks carry none.
+    ``workers`` (an executor of :func:`slicer.parallel.open_executor`, or a number of
+    local processes) make the layers; the bytes do not depend on them.
     """
     kind = output_format(profile.process, out, binary=binary, antialias=antialias)
     lay = profile.layers
@@ -93,19 +97,20 @@ def slice_raster(shape: Shape, profile: RasterProfile, out: Path, *, name: str =
     if kind == "stack":
         detail = r = write_png_stack(shape, plan, out, pitch=lay.pixel_pitch, antialias=antialias,
                             tile=lay.tile, max_px=profile.machine.max_image_px, meta=meta,
-                            progress=stage)
+                            progress=stage, workers=workers)
         summary = (f"{out}: {r.layers} layers of {r.width} x {r.height} px at "
                    f"{lay.pixel_pitch:g} mm, solid {r.solid_mm3 / 1000:.2f} cm^3")
     elif kind == "cli":
         day = (timestamp or dt.datetime.now(dt.UTC)).date()
         detail = c = write_cli(shape, plan, out, scan=profile.scan, cli=profile.cli,
-                      pitch=lay.pixel_pitch, binary=binary, date=day, progress=stage)
+                      pitch=lay.pixel_pitch, binary=binary, date=day, progress=stage,
+                      workers=workers)
         summary = (f"{out}: {c.layers} layers, {c.polylines} contours "
                    f"({c.contour_mm / 1000:.2f} m), {c.hatches} hatches "
                    f"({c.hatch_mm / 1000:.2f} m)")
     else:
         detail = s = write_sl1(shape, plan, out, profile, name=name, antialias=antialias,
-                      timestamp=timestamp, progress=stage)
+                      timestamp=timestamp, progress=stage, workers=workers)
         hours, rest = divmod(round(s.print_time_s), 3600)
         summary = (f"{out}: {s.layers} layers, resin {s.used_ml:.2f} ml, estimated print "
                    f"time {hours}h{rest // 60:02d}m")

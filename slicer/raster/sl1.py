@@ -14,10 +14,12 @@ from skimage import measure
 
 from frep.shape import Shape
 from slicer import __version__
+from slicer.parallel import Workers
 from slicer.raster.archive import ZipWriter, png_bytes
-from slicer.raster.bitmap import Grid, Rasterizer, RasterStats
+from slicer.raster.bitmap import Grid, RasterStats
+from slicer.raster.jobs import ImageJob, add_stats
 from slicer.raster.placement import LayerPlan
-from slicer.raster.stack import check_image_size, layer_bitmaps
+from slicer.raster.stack import check_image_size, layer_images
 from slicer.settings.raster import RasterProfile
 
 __all__ = ["THUMBNAILS", "Sl1Result", "display_image", "job_name", "write_sl1"]
@@ -136,30 +138,35 @@ def _thumbnail(top: np.ndarray, count: int, size: tuple[int, int]) -> bytes:
 def write_sl1(shape: Shape, plan: LayerPlan, out: Path, profile: RasterProfile, *,
               name: str = "model", antialias: bool = False,
               timestamp: dt.datetime | None = None,
-              progress: Progress | None = None) -> Sl1Result:
+              progress: Progress | None = None, workers: Workers = None) -> Sl1Result:
     """Write ``out``, an archive the Prusa SL1 / SL1S firmware prints.
 
     Layers fill the whole display, in the printer's orientation and mirroring, as
     8-bit grey ``<jobDir>NNNNN.png``. ``config.ini`` holds the keys the firmware and
     other readers use (``numFast`` = layer count, ``numSlow`` = 0); ``prusaslicer.ini``
     the display geometry. ``timestamp`` (default: now, UTC) is the only input besides
-    the model and the profile that the bytes depend on.
+    the model and the profile that the bytes depend on (``workers``, an executor or a
+    number of local processes that make the layers, do not change them).
     """
     d, p = profile.display, profile.layers.pixel_pitch
     grid = Grid(0.0, 0.0, p, d.pixels_x, d.pixels_y)
     check_image_size(grid, profile.machine.max_image_px)
     job = job_name(name)
-    raster = Rasterizer(shape, antialias=antialias, tile=profile.layers.tile)
+    images = ImageJob(shape, plan.model_grid(grid), antialias, profile.layers.tile,
+                      check_edges=False, display=profile)
+    stats = RasterStats()
     top = np.zeros((grid.ny, grid.nx), dtype=np.uint16)
     islands: dict[int, int] = {}
     prev: np.ndarray | None = None
     lit_sum = 0
     with ZipWriter(out) as zw:
-        for i, bmp in enumerate(layer_bitmaps(raster, plan, grid, progress,
-                                              check_edges=False)):
-            zw.add(f"{job}{i:05d}.png", png_bytes(display_image(bmp, profile)))
-            lit_sum += int(bmp.sum(dtype=np.int64))
-            cur = bmp >= 128
+        for i, image in enumerate(layer_images(images, plan, progress, workers)):
+            zw.add(f"{job}{i:05d}.png", image.png)
+            lit_sum += image.lit
+            add_stats(stats, image.stats)
+            assert image.mask is not None
+            cur = np.unpackbits(np.frombuffer(image.mask, dtype=np.uint8),
+                                count=grid.nx * grid.ny).reshape(grid.ny, grid.nx).astype(bool)
             top[cur] = i + 1
             found = _islands(prev, cur)
             if found:
@@ -194,4 +201,4 @@ def write_sl1(shape: Shape, plan: LayerPlan, out: Path, profile: RasterProfile, 
         }))
         for size in THUMBNAILS:
             zw.add(f"thumbnail/thumbnail{size[0]}x{size[1]}.png", _thumbnail(top, n, size))
-    return Sl1Result(n, used_ml, print_time, islands, raster.stats)
+    return Sl1Result(n, used_ml, print_time, islands, stats)

@@ -7,15 +7,15 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.raster.archive import ZipWriter, png_bytes
-from slicer.raster.bitmap import Grid, Rasterizer, RasterStats
+from slicer.parallel import Job, Workers, as_executor
+from slicer.raster.archive import ZipWriter
+from slicer.raster.bitmap import Grid, RasterStats
+from slicer.raster.jobs import ImageJob, LayerImage, add_stats, image_layer
 from slicer.raster.placement import LayerPlan
 
-__all__ = ["StackResult", "check_image_size", "layer_bitmaps", "write_png_stack"]
+__all__ = ["StackResult", "check_image_size", "layer_images", "write_png_stack"]
 
 Progress = Callable[[int, int], None]
 
@@ -38,23 +38,20 @@ def check_image_size(grid: Grid, max_px: int) -> None:
                            f"allows at most {max_px} px on a side ([machine] max_image_px)")
 
 
-def layer_bitmaps(raster: Rasterizer, plan: LayerPlan, grid: Grid,
-                  progress: Progress | None = None, *, check_edges: bool = True
-                  ) -> Iterator[np.ndarray]:
-    """Each layer's bitmap over ``grid`` (bed coordinates), bottom up: (ny, nx) uint8,
-    rows going up in y."""
-    mgrid = plan.model_grid(grid)
-    for i, z in enumerate(plan.z_model):
-        bmp = raster.layer(mgrid, z)
-        # Only the centre's sign is exact: antialiased greys below 128 are estimates.
-        if check_edges and max(bmp[0].max(), bmp[-1].max(), bmp[:, 0].max(),
-                               bmp[:, -1].max()) >= 128:
-            raise SlicingError(f"the solid reaches the edge of its layer image at z = "
-                               f"{z:.3f} mm: give the model a larger bounding box "
-                               "(Shape.bounded)")
-        yield bmp
-        if progress is not None:
-            progress(i + 1, plan.count)
+def layer_images(job: ImageJob, plan: LayerPlan, progress: Progress | None = None,
+                 workers: Workers = None) -> Iterator[LayerImage]:
+    """Each layer of ``plan`` encoded as ``job`` says, bottom up, made by ``workers``
+    (an executor or a number of local processes) a bounded number ahead; the
+    layers do not depend on who made them."""
+    _ = job.shape.tape  # compile once, before forking
+    made = as_executor(workers).map(Job(image_layer, job), plan.z_model)
+    try:
+        for i, image in enumerate(made):
+            yield image
+            if progress is not None:
+                progress(i + 1, plan.count)
+    finally:
+        made.close()  # type: ignore[attr-defined]
 
 
 def _r(v: float) -> float:
@@ -64,23 +61,28 @@ def _r(v: float) -> float:
 def write_png_stack(shape: Shape, plan: LayerPlan, out: Path, *, pitch: float,
                     antialias: bool = False, tile: int = 16, max_px: int = 16384,
                     meta: dict[str, object] | None = None,
-                    progress: Progress | None = None) -> StackResult:
+                    progress: Progress | None = None,
+                    workers: Workers = None) -> StackResult:
     """Write ``out`` (a zip): ``layers/NNNNN.png`` per layer and ``manifest.json``.
 
     Images cover the model's footprint on the bed with one empty pixel around it; row 0
     is the +y edge (a top view), column 0 the -x edge. 1-bit PNGs, or 8-bit grey with
-    ``antialias``. The archive's bytes depend only on the model and the settings.
+    ``antialias``. The archive's bytes depend only on the model and the settings, not on
+    ``workers`` (an executor or a number of local processes) that make the layers.
     """
     grid = plan.cover(pitch)
     check_image_size(grid, max_px)
-    raster = Rasterizer(shape, antialias=antialias, tile=tile)
+    job = ImageJob(shape, plan.model_grid(grid), antialias, tile, check_edges=True,
+                   bits=8 if antialias else 1)
+    stats = RasterStats()
     layers = []
     total = 0.0
     with ZipWriter(out) as zw:
-        for i, bmp in enumerate(layer_bitmaps(raster, plan, grid, progress)):
+        for i, image in enumerate(layer_images(job, plan, progress, workers)):
             name = f"layers/{i:05d}.png"
-            zw.add(name, png_bytes(bmp[::-1], bits=8 if antialias else 1))
-            area = float(bmp.sum(dtype=np.int64)) / 255 * pitch * pitch
+            zw.add(name, image.png)
+            add_stats(stats, image.stats)
+            area = float(image.lit) / 255 * pitch * pitch
             total += area * plan.layer_height
             layers.append({"index": i, "file": name, "z_mm": _r(plan.z_top[i]),
                            "z_sampled_mm": _r(plan.z_model[i] + plan.offset[2]),
@@ -103,4 +105,4 @@ def write_png_stack(shape: Shape, plan: LayerPlan, out: Path, *, pitch: float,
             "layers": layers,
         }
         zw.add("manifest.json", json.dumps(manifest, indent=1) + "\n")
-    return StackResult(plan.count, grid.nx, grid.ny, total, raster.stats)
+    return StackResult(plan.count, grid.nx, grid.ny, total, stats)

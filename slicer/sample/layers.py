@@ -15,7 +15,7 @@ from frep.box import Box
 from frep.contours import polygons_of
 from frep.shape import Shape
 from slicer.errors import SlicingError
-from slicer.parallel import forked_map
+from slicer.parallel import Job, Workers, as_executor
 from slicer.sample.extent import (
     check_bbox,
     check_fits,
@@ -133,7 +133,7 @@ def format_ranges(indices: list[int]) -> str:
 
 def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
                   bed: tuple[float, float, float], keep_position: bool = False,
-                  sampler: Sampler = "adaptive", workers: int | None = None,
+                  sampler: Sampler = "adaptive", workers: Workers = None,
                   first_layer_height: float | None = None) -> LayerStream:
     """Sample ``shape`` layer by layer onto the bed, each layer as soon as it is made.
 
@@ -154,9 +154,10 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
         bed and dropping it to z = 0.
     sampler : {"adaptive", "dense"}
         How each plane is sampled (same contours; adaptive is much faster).
-    workers : int, optional
-        Processes sampling layers at once; default: the CPU count, at most 2.
-        The result does not depend on it.
+    workers : Executor or int, optional
+        Who samples the layers: an executor (:func:`slicer.parallel.open_executor`:
+        local processes or a Dask cluster) or a number of local processes;
+        default one process per core. The result does not depend on it.
     first_layer_height : float, optional
         Thickness of layer 0 (mm); the others are ``layer_height``. Default: the same.
     """
@@ -189,7 +190,7 @@ def stream_layers(shape: Shape, *, layer_height: float, pitch: float,
 def slice_layers(shape: Shape, *, layer_height: float, pitch: float,
                  bed: tuple[float, float, float], keep_position: bool = False,
                  progress: Progress | None = None, sampler: Sampler = "adaptive",
-                 workers: int | None = None,
+                 workers: Workers = None,
                  first_layer_height: float | None = None) -> LayerStack:
     """Every layer of :func:`stream_layers`, collected into a :class:`LayerStack`.
 
@@ -262,15 +263,21 @@ def layer_tops(height: float, layer_height: float,
 
 
 def _sections(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: Sampler,
-              workers: int | None) -> Iterator[Section]:
-    """Sections at ``zs`` in layer order, made by forked processes ahead of the reader.
+              workers: Workers) -> Iterator[Section]:
+    """Sections at ``zs`` in layer order, made by the executor ahead of the reader.
 
-    The model (possibly holding Python callables) is compiled once, then
-    inherited by the processes; each section comes back as WKB.
+    The model (possibly holding Python callables) is compiled once here, then
+    inherited by local processes (a cluster's workers rebuild it once each);
+    each section comes back as WKB.
     """
     _ = shape.tape  # compile once, before forking
-    return forked_map(lambda z: cut_section(shape, bbox, z, pitch, sampler=sampler), zs,
-                      workers=workers, encode=_encode, decode=_decode)
+    job = Job(_cut, (shape, bbox, pitch, sampler), encode=_encode, decode=_decode)
+    return as_executor(workers).map(job, zs)
+
+
+def _cut(context: tuple[Shape, Box, float, Sampler], z: float) -> Section:
+    shape, bbox, pitch, sampler = context
+    return cut_section(shape, bbox, z, pitch, sampler=sampler)
 
 
 def _encode(cut: Section) -> tuple[list[bytes], int, bool]:

@@ -15,8 +15,11 @@ R = TypeVar("R")
 
 
 def default_workers() -> int:
-    """Processes to use when the caller does not say: the CPU count, at most 2."""
-    return min(2, os.cpu_count() or 1)
+    """Processes to use when the caller does not say: one per core this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # no affinity on this platform (macOS, Windows)
+        return os.cpu_count() or 1
 
 
 def forked_map(fn: Callable[[T], R], items: Sequence[T], *, workers: int | None = None,

@@ -1,0 +1,164 @@
+"""Layers on a Dask cluster: a bounded window of tasks, results in order, lost workers retried."""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import CancelledError
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import distributed
+from distributed.comm.core import CommClosedError
+
+from slicer.parallel.executor import Job, Notify
+from slicer.parallel.settings import ExecutorSettings, ParallelError
+from slicer.parallel.source import ModelSource, Shipment, ship
+
+__all__ = ["DaskExecutor", "dask_executor"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: Tasks kept in flight per worker thread when the settings leave the window at 0.
+PER_THREAD = 4
+
+#: What the client raises when the scheduler is gone (or never answers).
+_LOST = (CommClosedError, CancelledError, OSError, TimeoutError)
+
+
+def _hold(shipment: Shipment) -> Shipment:
+    """The task that keeps a job's context on the workers (recomputed if a worker dies)."""
+    return shipment
+
+
+def _run(step: Callable[[Any, Any], Any], shipment: Shipment, item: Any,
+         encode: Callable[[Any], Any] | None) -> Any:
+    """One item on a worker: the context unpickled once per worker, then reused."""
+    out = step(shipment.value, item)
+    return encode(out) if encode is not None else out
+
+
+@dataclass(frozen=True)
+class DaskExecutor:
+    """Jobs as Dask tasks, submitted a window at a time and collected in item order."""
+
+    client: distributed.Client
+    address: str
+    window: int
+    sources: tuple[tuple[Any, ModelSource], ...]
+
+    @property
+    def workers(self) -> int:
+        """Worker threads of the cluster now."""
+        info = self.client.scheduler_info()
+        return max(1, sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()))
+
+    def map(self, job: Job[Any, T, R], items: Sequence[T]) -> Iterator[R]:
+        """See :meth:`~slicer.parallel.executor.Executor.map`."""
+        try:
+            blob = ship(job.context, self.sources)
+        except TypeError as exc:
+            raise ParallelError(f"{exc}; give the model's source to send it to a cluster "
+                                "(slicer.parallel.ModelSource)") from None
+        return self._results(job, items, blob)
+
+    def _results(self, job: Job[Any, T, R], items: Sequence[T], blob: bytes) -> Iterator[R]:
+        if not items:
+            return
+        tag = uuid.uuid4().hex[:12]
+        name = getattr(job.step, "__name__", "step").strip("_")
+        window = self.window or PER_THREAD * self.workers
+        pending: deque[distributed.Future] = deque()
+        context = None
+        try:
+            context = self.client.submit(_hold, Shipment(blob), key=f"context-{name}-{tag}",
+                                         pure=False)
+            queued = iter(enumerate(items))
+            while True:
+                for i, item in queued:
+                    pending.append(self.client.submit(
+                        _run, job.step, context, item, job.encode, pure=False,
+                        key=f"{name}-{tag}-{i}", priority=-i))
+                    if len(pending) >= window:
+                        break
+                if not pending:
+                    return
+                out = pending.popleft().result()
+                yield job.decode(out) if job.decode is not None else out
+        except _LOST as exc:
+            raise ParallelError(f"lost the Dask scheduler at {self.address} during the run "
+                                f"({type(exc).__name__}{': ' if str(exc) else ''}"
+                                f"{str(exc)[:120]})") from None
+        finally:
+            for fut in pending:
+                fut.cancel()
+            if context is not None:
+                context.release()
+
+
+def _connect(where: str, timeout: float) -> distributed.Client:
+    try:
+        return distributed.Client(where, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ParallelError(f"cannot reach the Dask scheduler at {where} within {timeout:g} s "
+                            f"(is 'dask scheduler' running there?): "
+                            f"{type(exc).__name__}") from None
+
+
+@contextmanager
+def dask_executor(kind: str, where: int | str, settings: ExecutorSettings,
+                  sources: tuple[tuple[Any, ModelSource], ...],
+                  notify: Notify | None) -> Iterator[DaskExecutor]:
+    """A client of the scheduler at ``where`` (``kind`` "remote"), or of a local cluster of
+    ``where`` worker processes started now and stopped after (``kind`` "local")."""
+    # Dask's own warnings (a worker restarted, a task retried) would break the progress
+    # line; errors still show.
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    local = None
+    try:
+        if kind == "local":
+            local = _local_cluster(int(where))
+            client = distributed.Client(local, set_as_default=False)
+            address = local.scheduler_address
+        else:
+            client = _connect(str(where), settings.connect_timeout)
+            address = str(where)
+        try:
+            try:
+                client.wait_for_workers(1, timeout=settings.connect_timeout)
+            except (TimeoutError, OSError):
+                raise ParallelError(f"the Dask scheduler at {address} has no workers "
+                                    f"(start some: dask worker {address})") from None
+            ex = DaskExecutor(client, address, settings.window, sources)
+            if notify is not None:
+                notify(_describe(client, address, ex.workers))
+            yield ex
+        finally:
+            client.close()
+    finally:
+        if local is not None:
+            local.close()
+
+
+def _local_cluster(n: int) -> distributed.LocalCluster:
+    """``n`` single-threaded worker processes (numpy work holds the GIL in places)."""
+    try:
+        import bokeh  # noqa: F401 - the dashboard's pages need it
+        board: dict[str, Any] = {"dashboard_address": "127.0.0.1:0"}
+    except ImportError:
+        board = {"scheduler_kwargs": {"dashboard": False}}
+    return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                    host="127.0.0.1", silence_logs=logging.ERROR, **board)
+
+
+def _describe(client: distributed.Client, address: str, threads: int) -> str:
+    """``Dask scheduler ADDRESS: N worker threads, dashboard URL`` for the user."""
+    services = client.scheduler_info().get("services", {})
+    text = f"Dask scheduler {address}: {threads} worker thread{'s' if threads > 1 else ''}"
+    if "dashboard" in services:
+        text += f", dashboard {client.dashboard_link}"
+    return text
