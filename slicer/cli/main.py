@@ -17,6 +17,7 @@ from slicer.cli.options import (
     add_profile_options,
     echo_overrides,
 )
+from slicer.cli.workers import add_worker_options
 
 # The modeller, the pipeline and the printer host are imported by the commands that use
 # them, so that ``frepslice --help`` and the listing commands start at once.
@@ -28,9 +29,10 @@ def user_errors() -> tuple[type[Exception], ...]:
     from frep.errors import FrepError
     from slicer.cli.models import ModelError
     from slicer.errors import SlicingError
+    from slicer.parallel import ParallelError
     from slicer.settings.base import ProfileError
 
-    return (ProfileError, SlicingError, ModelError, FrepError, OSError)
+    return (ProfileError, SlicingError, ModelError, FrepError, OSError, ParallelError)
 
 
 def cmd_slice(args: argparse.Namespace) -> int:
@@ -38,6 +40,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
     from frep import jit
     from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
     from slicer.cli.terminal import ProgressBar
+    from slicer.cli.workers import open_workers, worker_settings
     from slicer.errors import SlicingError
     from slicer.files import write_atomic
     from slicer.gcode import format_duration
@@ -59,7 +62,9 @@ def cmd_slice(args: argparse.Namespace) -> int:
                            f"{out.suffix} files need a powder-bed or resin profile")
     profile = apply_overrides(profile_from_dict(data, source), args.set)
     echo_overrides(override_lines(profile, args.set))
-    shape, name = load_model(args.model, hyperfun_options(args))
+    worker_settings(args)  # bad --jobs or --cluster values fail before the model loads
+    hf = hyperfun_options(args)
+    shape, name = load_model(args.model, hf)
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
     if jit.needs_compiling(shape.tape):
@@ -69,8 +74,9 @@ def cmd_slice(args: argparse.Namespace) -> int:
     if preview is not None:
         _check_preview(preview, args.preview_layers, args.preview_size)
     try:
-        result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
-                             progress=ProgressBar().stage)
+        with open_workers(args, shape, hf) as workers:
+            result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
+                                 progress=ProgressBar().stage, workers=workers)
     except SlicingError as exc:
         raise explain(shape, exc) from None
     if preview is not None:  # the layers asked for exist, before anything is written
@@ -124,6 +130,7 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
     from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
     from slicer.cli.terminal import ProgressBar
+    from slicer.cli.workers import open_workers, worker_settings
     from slicer.errors import SlicingError
     from slicer.raster.run import default_extension, output_format, slice_raster
     from slicer.settings.raster import (
@@ -138,7 +145,9 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
                            "'frepslice preview OUT.zip -o sheet.png'")
     profile = apply_raster_overrides(profile_from_data(data, source), args.set)
     echo_overrides(raster_override_lines(profile, args.set))
-    shape, name = load_model(args.model, hyperfun_options(args))
+    worker_settings(args)  # bad --jobs or --cluster values fail before the model loads
+    hf = hyperfun_options(args)
+    shape, name = load_model(args.model, hf)
     out = Path(args.output) if args.output else \
         Path(_default_output(args.model)).with_suffix(default_extension(profile.process))
     output_format(profile.process, out, binary=args.binary, antialias=args.antialias)
@@ -147,9 +156,11 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
     stamp = datetime.fromtimestamp(int(epoch), UTC) if epoch.isdigit() else None
     try:
-        result = slice_raster(shape, profile, out, name=name, keep_position=args.keep_position,
-                              antialias=args.antialias, binary=args.binary, timestamp=stamp,
-                              progress=ProgressBar().stage)
+        with open_workers(args, shape, hf) as workers:
+            result = slice_raster(shape, profile, out, name=name,
+                                  keep_position=args.keep_position, antialias=args.antialias,
+                                  binary=args.binary, timestamp=stamp,
+                                  progress=ProgressBar().stage, workers=workers)
     except SlicingError as exc:
         raise explain(shape, exc) from None
     for warning in result.warnings:
@@ -205,6 +216,7 @@ def _add_slice(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--binary", action="store_true",
                    help="CLI output (.cli): binary geometry instead of ASCII")
     add_hyperfun_options(p)
+    add_worker_options(p)
     p.set_defaults(func=cmd_slice)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import urllib.request
 import uuid
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
@@ -89,10 +90,9 @@ class DaskExecutor:
                     return
                 out = pending.popleft().result()
                 yield job.decode(out) if job.decode is not None else out
-        except _LOST as exc:
+        except _LOST:
             raise ParallelError(f"lost the Dask scheduler at {self.address} during the run "
-                                f"({type(exc).__name__}{': ' if str(exc) else ''}"
-                                f"{str(exc)[:120]})") from None
+                                "(no output was written)") from None
         finally:
             for fut in pending:
                 fut.cancel()
@@ -103,10 +103,9 @@ class DaskExecutor:
 def _connect(where: str, timeout: float) -> distributed.Client:
     try:
         return distributed.Client(where, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError):
         raise ParallelError(f"cannot reach the Dask scheduler at {where} within {timeout:g} s "
-                            f"(is 'dask scheduler' running there?): "
-                            f"{type(exc).__name__}") from None
+                            f"(is 'dask scheduler' running there?)") from None
 
 
 @contextmanager
@@ -115,9 +114,6 @@ def dask_executor(kind: str, where: int | str, settings: ExecutorSettings,
                   notify: Notify | None) -> Iterator[DaskExecutor]:
     """A client of the scheduler at ``where`` (``kind`` "remote"), or of a local cluster of
     ``where`` worker processes started now and stopped after (``kind`` "local")."""
-    # Dask's own warnings (a worker restarted, a task retried) would break the progress
-    # line; errors still show.
-    logging.getLogger("distributed").setLevel(logging.ERROR)
     local = None
     try:
         if kind == "local":
@@ -146,19 +142,35 @@ def dask_executor(kind: str, where: int | str, settings: ExecutorSettings,
 
 def _local_cluster(n: int) -> distributed.LocalCluster:
     """``n`` single-threaded worker processes (numpy work holds the GIL in places)."""
-    try:
-        import bokeh  # noqa: F401 - the dashboard's pages need it
-        board: dict[str, Any] = {"dashboard_address": "127.0.0.1:0"}
-    except ImportError:
-        board = {"scheduler_kwargs": {"dashboard": False}}
     return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                    host="127.0.0.1", silence_logs=logging.ERROR, **board)
+                                    host="127.0.0.1", silence_logs=logging.ERROR,
+                                    dashboard_address="127.0.0.1:0" if _has_bokeh() else None)
+
+
+def _has_bokeh() -> bool:
+    """Whether Dask's dashboard can draw here (its pages need bokeh)."""
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def _describe(client: distributed.Client, address: str, threads: int) -> str:
     """``Dask scheduler ADDRESS: N worker threads, dashboard URL`` for the user."""
-    services = client.scheduler_info().get("services", {})
     text = f"Dask scheduler {address}: {threads} worker thread{'s' if threads > 1 else ''}"
-    if "dashboard" in services:
+    if "dashboard" in client.scheduler_info().get("services", {}) \
+            and _serves(client.dashboard_link):
         text += f", dashboard {client.dashboard_link}"
     return text
+
+
+def _serves(url: str) -> bool:
+    """Whether the scheduler's web server has the dashboard page: it always has an HTTP
+    port, but draws the dashboard only where bokeh is installed."""
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+    try:
+        with opener.open(url, timeout=2.0) as reply:
+            return bool(reply.status == 200)
+    except (OSError, ValueError):
+        return False

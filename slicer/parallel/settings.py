@@ -43,7 +43,7 @@ class ExecutorSettings:
     window: int = _number(0, "--window", 1, 100_000,
                           "layers in flight on a cluster at once; 0: four per worker thread",
                           zero=True)
-    connect_timeout: float = _number(10.0, "--cluster-timeout", 0.5, 600.0,
+    connect_timeout: float = _number(30.0, "--cluster-timeout", 0.5, 600.0,
                                      "seconds to wait for a scheduler and its first worker, s")
 
     def __post_init__(self) -> None:
