@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import distributed
+from distributed.client import ClosedClientError
 from distributed.comm.core import CommClosedError
 
 from slicer.parallel.executor import Job, Notify
@@ -28,7 +29,7 @@ R = TypeVar("R")
 PER_THREAD = 4
 
 #: What the client raises when the scheduler is gone (or never answers).
-_LOST = (CommClosedError, CancelledError, OSError, TimeoutError)
+_LOST = (CommClosedError, ClosedClientError, CancelledError, OSError, TimeoutError)
 
 
 def _hold(shipment: Shipment) -> Shipment:

@@ -14,7 +14,7 @@ __all__ = ["ExecutorSettings", "ParallelError", "parse_cluster"]
 SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 
 _LOCAL = re.compile(r"local:(\d+)")
-_ADDRESS = re.compile(rf"(?:{'|'.join(SCHEMES)})://[^\s/:]+:\d+")
+_ADDRESS = re.compile(rf"(?:{'|'.join(SCHEMES)})://(?:\[[0-9A-Fa-f:]+\]|[^\s/:\[\]]+):\d+")
 
 
 class ParallelError(Exception):
