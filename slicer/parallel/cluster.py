@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import urllib.request
 import uuid
@@ -27,6 +28,9 @@ R = TypeVar("R")
 
 #: Tasks kept in flight per worker thread when the settings leave the window at 0.
 PER_THREAD = 4
+
+#: Seconds between looks at the client's connection while a layer is awaited.
+POLL = 1.0
 
 #: What the client raises when the scheduler is gone (or never answers).
 _LOST = (CommClosedError, ClosedClientError, CancelledError, OSError, TimeoutError)
@@ -89,16 +93,31 @@ class DaskExecutor:
                         break
                 if not pending:
                     return
-                out = pending.popleft().result()
+                out = self._result(pending.popleft())
                 yield job.decode(out) if job.decode is not None else out
         except _LOST:
             raise ParallelError(f"lost the Dask scheduler at {self.address} during the run "
                                 "(no output was written)") from None
         finally:
-            for fut in pending:
-                fut.cancel()
-            if context is not None:
-                context.release()
+            with contextlib.suppress(*_LOST):  # nothing to tidy on a scheduler that is gone
+                for fut in pending:
+                    fut.cancel()
+                if context is not None:
+                    context.release()
+
+
+    def _result(self, future: distributed.Future) -> Any:
+        """``future``'s result; a lost connection raises even where Dask would wait on
+        (a future submitted while the client was reconnecting is never cancelled)."""
+        while True:
+            try:
+                return future.result(timeout=POLL)
+            except TimeoutError:
+                if future.done():
+                    raise  # the step's own error
+                # Dask gives up reconnecting after the connect timeout and closes.
+                if self.client.status not in ("running", "connecting", "newly-created"):
+                    raise CancelledError("the client closed") from None
 
 
 def _connect(where: str, timeout: float) -> distributed.Client:
@@ -135,7 +154,8 @@ def dask_executor(kind: str, where: int | str, settings: ExecutorSettings,
                 notify(_describe(client, address, ex.workers))
             yield ex
         finally:
-            client.close()
+            with contextlib.suppress(*_LOST):
+                client.close(timeout=settings.connect_timeout)
     finally:
         if local is not None:
             local.close()
