@@ -28,11 +28,12 @@ from slicer.settings.raster import load_raster_profile
 
 #: The Python model: the rind centred in each of 4 x 4 cells of a quarter of the bed.
 MODEL = """\
+import numpy as np
 from frep import gallery
 from frep.deform import repeat
 
 rind = gallery.get("rind").build()
-c = (rind.bbox.lo + rind.bbox.hi) / 2
+c = (np.asarray(rind.bbox.lo) + np.asarray(rind.bbox.hi)) / 2
 model = repeat(rind.translate(-c[0], -c[1], 0.0), (85.0, 85.0, 1.0), (4, 4, 1))
 """
 
