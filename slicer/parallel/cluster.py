@@ -113,8 +113,8 @@ class DaskExecutor:
             try:
                 return future.result(timeout=POLL)
             except TimeoutError:
-                if future.done():
-                    raise  # the step's own error
+                if future.done():  # finished as the wait ran out
+                    return future.result()
                 # Dask gives up reconnecting after the connect timeout and closes.
                 if self.client.status not in ("running", "connecting", "newly-created"):
                     raise CancelledError("the client closed") from None
