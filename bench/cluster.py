@@ -4,8 +4,9 @@ The model is a 4 x 4 array of the gallery's rind on the SLS profile's 340 x 340 
 its 0.05 mm pixels, sent to Dask workers as a Python model file's text. ``--layers`` layers
 spread over the height are written as a real bitmap stack by each executor; the stacks
 must be byte-identical. Figures: layers/s and pixels/s, the speed-up over one local
-process (same run), the gain per added worker, CPU seconds (this process and its
-children), and the projected time of a 6,000-layer build.
+process (same run), the gain per added worker, CPU seconds per layer (this process, its
+children and the Dask workers), and the projected time of a 6,000-layer build: at the
+rate measured, and on one free core from the CPU time.
 """
 
 from __future__ import annotations
@@ -48,6 +49,13 @@ def _cpu() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+def _worker_cpu(ex: object) -> float:
+    """CPU seconds the cluster's worker processes have used so far."""
+    client = ex.client  # type: ignore[attr-defined]
+    used = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF)[:2])
+    return sum(u + s for u, s in used.values())
+
+
 def _subset(plan: LayerPlan, count: int) -> LayerPlan:
     """``count`` layers of ``plan`` spread evenly over its height (not the first or last)."""
     step = plan.count / (count + 1)
@@ -86,29 +94,33 @@ def main() -> None:
         digests = set()
         for label, n, how in runs:
             out = Path(tmp) / f"{label.replace(' ', '-')}-{n}.zip"
-            cpu0 = _cpu()
             if isinstance(how, int):
+                cpu0 = _cpu()
                 start = time.perf_counter()
                 write_png_stack(shape, plan, out, pitch=lay.pixel_pitch, tile=lay.tile,
                                 workers=LocalExecutor(how))
                 wall = time.perf_counter() - start
+                cpu = _cpu() - cpu0
             else:
                 with open_executor(how, sources=[(shape, source)]) as ex:
                     # Workers start and rebuild the model before the clock starts.
                     write_png_stack(shape, _subset(full, 2 * n), out, pitch=lay.pixel_pitch,
                                     tile=lay.tile, workers=ex)
+                    cpu0 = _cpu() + _worker_cpu(ex)
                     start = time.perf_counter()
                     write_png_stack(shape, plan, out, pitch=lay.pixel_pitch, tile=lay.tile,
                                     workers=ex)
                     wall = time.perf_counter() - start
-            cpu = _cpu() - cpu0
+                    cpu = _cpu() + _worker_cpu(ex) - cpu0
             digests.add(hashlib.sha256(out.read_bytes()).hexdigest())
             rate = args.layers / wall
             base = base or rate
             print(f"{label:13} {n:2d} worker{'s' if n > 1 else ' '}  {rate:6.3f} layers/s  "
                   f"{rate * px / 1e6:7.1f} Mpx/s  x{rate / base:4.2f} of 1 local "
                   f"({(rate / base - 1) / max(n - 1, 1):+.2f} per added worker)  "
-                  f"CPU {cpu:6.1f} s  6,000 layers in {FULL_BUILD / rate / 3600:5.1f} h")
+                  f"CPU {cpu / args.layers:5.2f} s/layer  6,000 layers in "
+                  f"{FULL_BUILD / rate / 3600:4.1f} h (one free core: "
+                  f"{FULL_BUILD * cpu / args.layers / 3600:4.1f} h)")
         print("stacks identical across executors:", "yes" if len(digests) == 1 else "NO")
         print(f"load average {os.getloadavg()[0]:.1f} at the end")
 

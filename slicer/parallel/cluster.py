@@ -36,6 +36,14 @@ POLL = 1.0
 _LOST = (CommClosedError, ClosedClientError, CancelledError, OSError, TimeoutError)
 
 
+class _StepFailed(Exception):
+    """A layer's own error, carried past the handler of lost connections."""
+
+    def __init__(self, error: BaseException) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
 def _hold(shipment: Shipment) -> Shipment:
     """The task that keeps a job's context on the workers (recomputed if a worker dies)."""
     return shipment
@@ -95,6 +103,8 @@ class DaskExecutor:
                     return
                 out = self._result(pending.popleft())
                 yield job.decode(out) if job.decode is not None else out
+        except _StepFailed as failed:
+            raise failed.error from None
         except _LOST:
             raise ParallelError(f"lost the Dask scheduler at {self.address} during the run "
                                 "(no output was written)") from None
@@ -105,7 +115,6 @@ class DaskExecutor:
                 if context is not None:
                     context.release()
 
-
     def _result(self, future: distributed.Future) -> Any:
         """``future``'s result; a lost connection raises even where Dask would wait on
         (a future submitted while the client was reconnecting is never cancelled)."""
@@ -113,11 +122,19 @@ class DaskExecutor:
             try:
                 return future.result(timeout=POLL)
             except TimeoutError:
-                if future.done():  # finished as the wait ran out
-                    return future.result()
-                # Dask gives up reconnecting after the connect timeout and closes.
-                if self.client.status not in ("running", "connecting", "newly-created"):
-                    raise CancelledError("the client closed") from None
+                if not future.done():
+                    # Dask gives up reconnecting after the connect timeout and closes.
+                    if self.client.status not in ("running", "connecting", "newly-created"):
+                        raise CancelledError("the client closed") from None
+                    continue
+            except _LOST as exc:
+                if future.status == "error":
+                    raise _StepFailed(exc) from None  # the step's own OSError or the like
+                raise
+            try:  # finished as the wait ran out
+                return future.result()
+            except Exception as exc:
+                raise _StepFailed(exc) from None
 
 
 def _connect(where: str, timeout: float) -> distributed.Client:
