@@ -33,7 +33,8 @@ from frep.interval_ops import (  # the kernels, one per op
 from frep.tape import Tape
 from frep.values import OUTSIDE
 
-__all__ = ["Interval", "IntervalProgram", "evaluate_interval", "interval_sign", "prepare"]
+__all__ = ["Interval", "IntervalProgram", "evaluate_interval", "finish_bounds", "interval_sign",
+           "prepare", "step"]
 
 _FINITE_ON_FINITE = frozenset({"const", "var", "copy", "neg", "abs", "square", "sqrt", "add",
                                "sub", "mul", "min", "max", "floor", "ceil", "r_union",
@@ -54,8 +55,9 @@ class IntervalProgram:
     unbounded: tuple[bool, ...]
 
 
+@lru_cache(maxsize=4096)
 def prepare(tape: Tape) -> IntervalProgram:
-    """Analyse ``tape`` once for :func:`evaluate_interval`."""
+    """Analyse ``tape`` once for :func:`evaluate_interval` (cached per tape)."""
     last, expo = _plan(tape)
     unb: list[bool] = []
     for i, ins in enumerate(tape.instrs):
@@ -123,6 +125,11 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr
         if fast is not None:
             return fast[0].reshape(n), fast[1].reshape(n)
     lo, hi, nan = _run(tape, *cols)
+    return finish_bounds(lo, hi, nan, n)
+
+
+def finish_bounds(lo: Arr, hi: Arr, nan: Arr | None, n: tuple[int, ...]) -> tuple[Arr, Arr]:
+    """The output interval as consumers read it (see :func:`evaluate_interval`)."""
     lo = np.broadcast_to(lo, n).astype(np.float64)
     hi = np.broadcast_to(hi, n).astype(np.float64)
     none = (lo == INF) | (hi == -INF)  # every point +inf, or every point -inf
@@ -134,7 +141,8 @@ def evaluate_interval(tape: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr
     return np.where(none, OUTSIDE, lo), np.where(none, OUTSIDE, hi)
 
 
-@lru_cache(maxsize=64)
+# Shortened programs (frep.simplify) are many: room for a layer's worth.
+@lru_cache(maxsize=4096)
 def _constant(tape: Tape) -> float | None:
     """The field's value if it depends on no coordinate (no var or extern reaches the output)."""
     dep = [False] * len(tape.instrs)
@@ -169,7 +177,7 @@ def _run(prog: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, z
     slots: list[Interval | None] = [None] * len(tape.instrs)
     with np.errstate(all="ignore"):
         for i, ins in enumerate(tape.instrs):
-            slots[i] = _step(ins, i, slots, coords, expo, unb)
+            slots[i] = step(ins, i, slots, coords, expo, unb)
             for a in ins.args:
                 if last[a] == i:
                     slots[a] = None
@@ -178,8 +186,9 @@ def _run(prog: Tape | IntervalProgram, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, z
     return out
 
 
-def _step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[no-untyped-def]
+def step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[no-untyped-def]
           unb: tuple[bool, ...]) -> Interval:
+    """Interval of instruction ``ins`` (slot ``i``) from its arguments' in ``slots``."""
     op, args = ins.op, ins.args
     if op == "const":
         v = np.float64(ins.value)

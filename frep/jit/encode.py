@@ -7,13 +7,53 @@ from functools import lru_cache
 
 import numpy as np
 
-from frep.jit.opcodes import (ABS, ACOS, ADD, ADDC, ASIN, ATAN, ATAN2, CEIL, COPY, COS, DIV,
-                               DIVC, EQ, EXP, FLOOR, GE, GT, LE, LOG, LT, MAX, MIN, MOD, MUL,
-                               MULC, NE, NEG, POW, POWC, R_INTER, R_UNION, RDIVC, RSUBC, SELECT,
-                               SIGN, SIN, SQRT, SQUARE, SUB, SUBC, TAN, VAR)
+from frep.jit.opcodes import (
+    ABS,
+    ACOS,
+    ADD,
+    ADDC,
+    ASIN,
+    ATAN,
+    ATAN2,
+    CEIL,
+    COPY,
+    COS,
+    DIV,
+    DIVC,
+    EQ,
+    EXP,
+    FLOOR,
+    GE,
+    GT,
+    LE,
+    LOG,
+    LT,
+    MAX,
+    MIN,
+    MOD,
+    MUL,
+    MULC,
+    NE,
+    NEG,
+    POW,
+    POWC,
+    R_INTER,
+    R_UNION,
+    RDIVC,
+    RSUBC,
+    SELECT,
+    SIGN,
+    SIN,
+    SQRT,
+    SQUARE,
+    SUB,
+    SUBC,
+    TAN,
+    VAR,
+)
 from frep.tape import Tape
 
-__all__ = ["OPCODES", "Program", "encode"]
+__all__ = ["OPCODES", "Program", "const_operand", "encode"]
 
 OPCODES: dict[str, int] = {
     "var": VAR, "copy": COPY, "neg": NEG, "abs": ABS, "sqrt": SQRT, "square": SQUARE,
@@ -42,9 +82,10 @@ class Program:
     const_val: np.ndarray  # (c,) float64
     nregs: int
     out: int
+    slot: np.ndarray  # (k,) int64: the tape slot each code row computes
 
 
-def _const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int, float] | None:
+def const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int, float] | None:
     """(opcode, register-operand slot, constant) when a binary op has a constant side."""
     ins = tape.instrs
     a, b = args
@@ -66,7 +107,8 @@ def _const_operand(tape: Tape, op: str, args: tuple[int, ...]) -> tuple[int, int
     return None
 
 
-@lru_cache(maxsize=64)
+# Shortened programs (frep.simplify) are many and short-lived: room for a layer's worth.
+@lru_cache(maxsize=4096)
 def encode(tape: Tape) -> Program | None:
     """The register program of ``tape``, or None if it holds ``extern`` instructions.
 
@@ -84,7 +126,7 @@ def encode(tape: Tape) -> Program | None:
             plan.append((VAR, (), ins.value))
         elif ins.op in ("r_union", "r_intersection"):
             plan.append((OPCODES[ins.op], ins.args, ins.value))
-        elif len(ins.args) == 2 and (c := _const_operand(tape, ins.op, ins.args)) is not None:
+        elif len(ins.args) == 2 and (c := const_operand(tape, ins.op, ins.args)) is not None:
             plan.append((c[0], (c[1],), c[2]))
         elif ins.op in OPCODES:
             plan.append((OPCODES[ins.op], ins.args, 0.0))
@@ -110,7 +152,7 @@ def encode(tape: Tape) -> Program | None:
         nregs += 1
         return nregs - 1
 
-    code, value = [], []
+    code, value, slots = [], [], []
     for k, (op, args, val) in enumerate(plan):
         if op == 0:
             if needs_reg[k] or k == n - 1:
@@ -127,10 +169,11 @@ def encode(tape: Tape) -> Program | None:
         regs = [reg[a] for a in args] + [0] * (3 - len(args))
         code.append((op, reg[k], *regs))
         value.append(val)
+        slots.append(k)
         for a in set(args):
             if last[a] == k and instrs[a].op != "const":
                 free.append(reg[a])
     return Program(np.asarray(code, dtype=np.int64).reshape(-1, 5),
                    np.asarray(value, dtype=np.float64),
                    np.asarray(const_reg, dtype=np.int64), np.asarray(const_val, dtype=np.float64),
-                   max(nregs, 1), reg[n - 1])
+                   max(nregs, 1), reg[n - 1], np.asarray(slots, dtype=np.int64))

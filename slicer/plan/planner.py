@@ -13,10 +13,12 @@ from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
 from slicer.parallel import Workers
+from slicer.plan.density import BedField, graded_fill
 from slicer.plan.flow import bead_spacing
 from slicer.plan.infill import fill_pattern, hatch, hatch_rows
 from slicer.plan.overhangs import split_overhangs
 from slicer.plan.skins import concentric_skin, split_narrow
+from slicer.plan.solid import solid_counts
 from slicer.plan.support import (
     SupportLayer,
     iter_support,
@@ -28,7 +30,8 @@ from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
 from slicer.sample.layers import Layer, LayerStack, narrow_features
 from slicer.settings.fdm import Process
 
-__all__ = ["SOLID_DENSITY", "bridge_direction", "iter_plans", "plan_layers", "skin_areas"]
+__all__ = ["SOLID_DENSITY", "bridge_direction", "iter_plans", "plan_layers", "skin_areas",
+           "solid_counts"]
 
 Progress = Callable[[int, int], None]
 _EMPTY = Polygon()
@@ -170,7 +173,9 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
              if o > 0 else walls.inner
              for o in {proc.infill_overlap, proc.solid_infill_overlap}}
     fill = grown[max(grown)]
-    all_solid = proc.infill_density >= SOLID_DENSITY
+    density = proc.infill_density
+    graded = isinstance(density, BedField)
+    all_solid = not graded and density >= SOLID_DENSITY
     bridge, solid, top, sparse = _infill_areas(fill, ctx, w, all_solid,
                                                0.5 * proc.min_line_width
                                                if proc.narrow_skins == "concentric" else w / 2)
@@ -211,8 +216,11 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
         if lines:
             out.extend(lines)
             pos = (float(lines[-1].points[-1][0]), float(lines[-1].points[-1][1]))
-    if proc.infill_density > 0 and not sparse.is_empty:
-        out.extend(fill_pattern(sparse, proc.infill_pattern, proc.infill_density, w,
+    if graded and not sparse.is_empty:
+        out.extend(graded_fill(sparse, density, region, proc.infill_pattern, proc.infill_angle,
+                               ctx.index, ctx.z, ctx.height, w, pos, spacing))
+    elif not graded and density > 0 and not sparse.is_empty:
+        out.extend(fill_pattern(sparse, proc.infill_pattern, density, w,
                                 proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing))
     return out
 
@@ -296,6 +304,9 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     ``workers`` (an executor or a number of local processes) make the support
     layers ahead of the planner.
     """
+    if not isinstance(proc.infill_density, int | float | BedField):
+        raise TypeError("infill_density is a field: make it a BedField first "
+                        "(slicer.pipeline.graded)")
     source = iter(layers)
     known: list[Layer] = []
     regions: list[BaseGeometry] = []
@@ -311,7 +322,8 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     supports = None
     if proc.support_material != "none" and count:
         pull(count - 1)
-        supports = iter_support(support_columns(regions, known[0].height, proc), workers)
+        heights = [layer.height for layer in known] if proc.adaptive_layers else known[0].height
+        supports = iter_support(support_columns(regions, heights, proc), workers)
     made: list[SupportLayer] = []
 
     def support(k: int) -> SupportLayer:
@@ -328,9 +340,12 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
         previous: np.ndarray | None = None
         for i in range(count):
             pull(i + max(1, proc.top_layers))
+            top, bottom = proc.top_layers, proc.bottom_layers
+            if proc.adaptive_layers:
+                top, bottom = _skin_counts(known, pull, i, proc)
             layer = known[i]
             w = proc.width_on(i)
-            exposed, solid = skin_areas(regions, i, proc.top_layers, proc.bottom_layers)
+            exposed, solid = skin_areas(regions, i, top, bottom)
             carried = None
             if i > 0:
                 sup = support(i - 1)
@@ -357,6 +372,21 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
     finally:
         if supports is not None:
             supports.close()  # stops the processes making support ahead
+
+
+def _skin_counts(known: list[Layer], pull: Callable[[int], None], i: int,
+                 proc: Process) -> tuple[int, int]:
+    """:func:`solid_counts` for layer ``i``, with enough layers above it read first: the
+    skins are ``top_layers`` and ``bottom_layers`` times ``layer_height`` thick."""
+    thick = proc.top_layers * proc.layer_height
+    while known[-1].z < known[i].z + thick:
+        before = len(known)
+        pull(len(known))
+        if len(known) == before:
+            break  # the top of the stack
+    tops = [layer.z for layer in known]
+    heights = [layer.height for layer in known]
+    return solid_counts(tops, heights, i, thick, proc.bottom_layers * proc.layer_height)
 
 
 def _islands(layer: Layer, ctx: _LayerCtx, proc: Process, pos: tuple[float, float],

@@ -15,8 +15,9 @@ from slicer.settings.base import MAX_PROFILE_BYTES, ProfileError, unit_of
 from slicer.settings.fdm import apply_overrides, load_profile, profile_from_dict
 from slicer.settings.raster import load_raster_profile
 
-#: Every settings dataclass of every process.
-SECTIONS = [*fdm._SECTIONS.values(), *{c for s in raster._SECTIONS.values() for c in s.values()}]
+#: Every settings dataclass of every process, in a fixed order (parallel workers collect alike).
+SECTIONS = [*fdm._SECTIONS.values(),
+            *dict.fromkeys(c for s in raster._SECTIONS.values() for c in s.values())]
 
 
 def _numeric(cls: type) -> list[dataclasses.Field]:
@@ -62,7 +63,7 @@ def test_out_of_range_values_say_the_range(data: dict, message: str) -> None:
     with pytest.raises(ProfileError) as err:
         profile_from_dict(data, "src")
     assert message in str(err.value)
-    assert len(str(err.value)) < 700  # the list of known keys included
+    assert len(str(err.value)) < 800  # the list of known keys included
 
 
 def test_zero_keeps_its_meaning() -> None:

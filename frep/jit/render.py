@@ -1,0 +1,379 @@
+"""Compiled tile tree over one plane: each tile's program shortened by its intervals (numba).
+
+A tile's four children are bounded in one interval call that also records which
+side of each min, max, R-function and select decides them; an undecided child
+continues with its program shortened (:func:`shorten`), down to leaves sampled
+point by point. The choice codes are those of :mod:`frep.simplify`.
+
+numba's disk cache keys these kernels by this file alone: after editing the dense or
+interval kernels they call, clear it (delete frep/jit/__pycache__/*.nbi and *.nbc).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from frep.jit.dense import run_dense
+from frep.jit.interval import run_interval
+from frep.jit.opcodes import (
+    ADDC,
+    COPY,
+    KEEP_A,
+    MAX,
+    MIN,
+    NEG,
+    POWC,
+    R_INTER,
+    R_UNION,
+    SELECT,
+    SIGN,
+    SIGN_A,
+    VAR,
+)
+
+__all__ = ["LEAF", "SPLIT", "any_inside", "render_signs", "sample_cells", "shorten",
+           "shortening_gain"]
+
+#: Leaf tile edge in samples, sampled point by point, and children per tile edge:
+#: prospero.vm at 1024^2 took 35 ms CPU with 16 and 4, 45 ms with 16 and 2, 47 ms with
+#: 8 and 4, 58 ms with 8 and 8 (the interval kernel's cost per instruction and call
+#: against the dense kernel's per point).
+LEAF = 16
+SPLIT = 4
+
+
+@njit(cache=True, inline="always")
+def _arity(op: int) -> int:
+    if op == VAR:
+        return 0
+    if op == SELECT:
+        return 3
+    if op == COPY or NEG <= op <= SIGN or ADDC <= op <= POWC:
+        return 1
+    return 2
+
+
+@njit(cache=True)
+def _sign_safe(code: np.ndarray, nregs: int, out: int) -> np.ndarray:
+    """Registers whose value reaches the output only through sign-preserving ops."""
+    reached = np.zeros(nregs, dtype=np.bool_)
+    blocked = np.zeros(nregs, dtype=np.bool_)
+    safe = np.zeros(nregs, dtype=np.bool_)
+    for r in range(code.shape[0] - 1, -1, -1):  # every reader of a register comes after it
+        op, d = code[r, 0], code[r, 1]
+        s = d == out or (reached[d] and not blocked[d])
+        safe[d] = s
+        for q in range(_arity(op)):
+            a = code[r, 2 + q]
+            through = op == NEG or op == COPY or op == MIN or op == MAX or op == R_UNION \
+                or op == R_INTER or (op == SELECT and q > 0)
+            if s and through:
+                reached[a] = True
+            else:
+                blocked[a] = True
+    return safe
+
+
+@njit(cache=True)
+def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: int, out: int,
+            choice: np.ndarray, col: int, sign_mode: bool):
+    """The single-assignment program with the choices ``choice[:, col]`` taken and dead rows
+    and constants dropped, renumbered: (code, value, const_reg, const_val, nregs, out)."""
+    k, nc = code.shape[0], const_val.shape[0]
+    rep = np.arange(nregs)
+    safe = _sign_safe(code, nregs, out) if sign_mode else np.zeros(0, dtype=np.bool_)
+    for r in range(k):
+        c = choice[r, col]
+        if c >= SIGN_A:
+            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[code[r, 1]] else 0
+        if c == 0:
+            continue
+        src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
+        rep[code[r, 1]] = rep[src]
+    live = np.zeros(nregs, dtype=np.bool_)
+    live[rep[out]] = True
+    keep = np.zeros(k, dtype=np.bool_)
+    for r in range(k - 1, -1, -1):
+        d = code[r, 1]
+        if live[d] and rep[d] == d:
+            keep[r] = True
+            for q in range(_arity(code[r, 0])):
+                live[rep[code[r, 2 + q]]] = True
+    newreg = np.full(nregs, -1, dtype=np.int64)
+    nc2 = 0
+    for g in range(nc):
+        if live[g]:
+            newreg[g] = nc2
+            nc2 += 1
+    k2 = int(keep.sum())
+    code2 = np.zeros((k2, 5), dtype=np.int64)
+    value2 = np.empty(k2)
+    cval2 = np.empty(nc2)
+    for g in range(nc):
+        if live[g]:
+            cval2[newreg[g]] = const_val[g]
+    j = 0
+    for r in range(k):
+        if keep[r]:
+            newreg[code[r, 1]] = nc2 + j
+            code2[j, 0] = code[r, 0]
+            code2[j, 1] = nc2 + j
+            for q in range(_arity(code[r, 0])):
+                code2[j, 2 + q] = newreg[rep[code[r, 2 + q]]]
+            value2[j] = value[r]
+            j += 1
+    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[rep[out]]
+
+
+@njit(cache=True)
+def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img):
+    m = (i1 - i0) * (j1 - j0)
+    x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
+    p = 0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            x[p], y[p] = (gi0 + i) * pitch, (gj0 + j) * pitch
+            p += 1
+    run_dense(code, value, creg, cval, nregs, out, x, y, zz, v)
+    p = 0
+    found = 0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            img[j, i] = v[p] >= 0 and v[p] < math.inf  # NaN and infinities: outside
+            found |= img[j, i]
+            p += 1
+    return found
+
+
+@njit(cache=True)
+def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
+          sign_mode, leaf, split, long_leaf, stop):
+    ny, nx = img.shape
+    if size <= leaf and (code.shape[0] <= long_leaf or size <= split):
+        return _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
+                     min(j0 + size, ny), gi0, gj0, pitch, z, img)
+    half = size // split
+    ci = np.empty(split * split, dtype=np.int64)
+    cj = np.empty(split * split, dtype=np.int64)
+    n = 0
+    for dj in range(0, size, half):
+        for di in range(0, size, half):
+            if i0 + di < nx and j0 + dj < ny:
+                ci[n], cj[n] = i0 + di, j0 + dj
+                n += 1
+    box = np.empty((6, n))
+    for c in range(n):
+        box[0, c] = (gi0 + ci[c]) * pitch
+        box[1, c] = (gi0 + min(ci[c] + half, nx) - 1) * pitch
+        box[2, c] = (gj0 + cj[c]) * pitch
+        box[3, c] = (gj0 + min(cj[c] + half, ny) - 1) * pitch
+        box[4, c] = z
+        box[5, c] = z
+    lo, hi = np.empty(n), np.empty(n)
+    choice = np.zeros((code.shape[0], n), dtype=np.int8)
+    run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    found = 0
+    for c in range(n):
+        if lo[c] >= 0:
+            img[cj[c]:min(cj[c] + half, ny), ci[c]:min(ci[c] + half, nx)] = True
+            found = 1
+        elif hi[c] >= 0:
+            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
+                                                                choice, c, sign_mode)
+            found |= _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0,
+                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop)
+        if found and stop:
+            return found
+    return found
+
+
+def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+               sign_mode: bool) -> bool:
+    """Whether any sample of the lattice of :func:`render_signs` is inside; stops at the
+    first one found."""
+    img = np.zeros((ny, nx), dtype=np.bool_)
+    size = LEAF
+    while size < max(nx, ny):
+        size *= SPLIT
+    return bool(_tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs,
+                      prog.out, 0, 0, size, gi0, gj0, float(pitch), float(z), img,
+                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True))
+
+
+def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+                 sign_mode: bool, leaf: int = LEAF, split: int = SPLIT,
+                 long_leaf: int = 1 << 30) -> np.ndarray:
+    """Inside (field >= 0) of lattice samples ``((gi0 + i) pitch, (gj0 + j) pitch, z)``.
+
+    Tiles of ``leaf * split**k`` samples are split in ``split`` x ``split`` children.
+
+    ``prog`` is a single-assignment program (:func:`frep.jit.ssa.encode_ssa`).
+
+    Returns
+    -------
+    (ny, nx) bool
+    """
+    img = np.zeros((ny, nx), dtype=np.bool_)
+    size = leaf
+    while size < max(nx, ny):
+        size *= split
+    _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
+          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
+          False)
+    return img
+
+
+@njit(cache=True)
+def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
+           leaf, split, sign_mode, origins, vals, count, flags, full):
+    """The tile of ``size`` cells at cell ``(ti, tj)``: its children bounded, undecided leaves
+    sampled on their (leaf + 1)^2 samples into ``vals``, except those whose program is
+    still over half of ``full`` rows (marked in ``origins[:, 2]``: they are sampled in one
+    batch, which costs less per point). Returns False when full."""
+    half = size // split
+    ci = np.empty(split * split, dtype=np.int64)
+    cj = np.empty(split * split, dtype=np.int64)
+    n = 0
+    for dj in range(0, size, half):
+        for di in range(0, size, half):
+            if ti + di < ncx and tj + dj < ncy:
+                ci[n], cj[n] = ti + di, tj + dj
+                n += 1
+    box = np.empty((6, n))
+    for c in range(n):
+        box[0, c] = (gi0 + ci[c]) * pitch
+        box[1, c] = (gi0 + min(ci[c] + half, ncx)) * pitch
+        box[2, c] = (gj0 + cj[c]) * pitch
+        box[3, c] = (gj0 + min(cj[c] + half, ncy)) * pitch
+        box[4, c] = z
+        box[5, c] = z
+    lo, hi = np.empty(n), np.empty(n)
+    choice = np.zeros((code.shape[0], n), dtype=np.int8)
+    run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    side = leaf + 1
+    for c in range(n):
+        if lo[c] >= 0:
+            flags[1] = True
+            if ci[c] == 0 or cj[c] == 0 or min(ci[c] + half, ncx) == ncx \
+                    or min(cj[c] + half, ncy) == ncy:
+                flags[0] = True
+        elif hi[c] >= 0:
+            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
+                                                                choice, c, sign_mode)
+            if half > leaf:
+                if not _cells(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half,
+                              gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode, origins,
+                              vals, count, flags, full):
+                    return False
+                continue
+            k = count[0]
+            if k >= origins.shape[0]:
+                return False
+            origins[k, 0], origins[k, 1] = ci[c], cj[c]
+            count[0] = k + 1
+            origins[k, 2] = 2 * code2.shape[0] > full
+            if origins[k, 2]:
+                continue
+            m = side * side
+            x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
+            p = 0
+            for r in range(side):
+                for q in range(side):
+                    x[p], y[p] = (gi0 + ci[c] + q) * pitch, (gj0 + cj[c] + r) * pitch
+                    p += 1
+            run_dense(code2, value2, creg2, cval2, nregs2, out2, x, y, zz, v)
+            p = 0
+            for r in range(side):
+                for q in range(side):
+                    vals[k, r, q] = v[p]
+                    p += 1
+    return True
+
+
+def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+                 leaf: int, split: int = 2):
+    """The cell quadtree of :func:`slicer.sample.adaptive.settle`, compiled and shortened
+    (value-exact) per tile: undecided leaves of ``leaf`` cells and their samples.
+
+    Returns
+    -------
+    ti, tj : (n,) int
+        Cell origins of the undecided leaves.
+    vals : (n, leaf + 1, leaf + 1) float
+        Their samples ``[leaf, row, col]`` (raw field values), where not ``pending``.
+    pending : (n,) bool
+        Leaves left for the caller to sample (their programs barely shortened).
+    border_inside, any_inside : bool
+        Whether a tile proven inside touches the lattice's border, or exists at all.
+    """
+    ncx, ncy = nx - 1, ny - 1
+    size = leaf
+    while size < max(ncx, ncy):
+        size *= split
+    cap = 1024
+    while True:
+        origins = np.empty((cap, 3), dtype=np.int64)
+        vals = np.empty((cap, leaf + 1, leaf + 1))
+        count = np.zeros(1, dtype=np.int64)
+        flags = np.zeros(2, dtype=np.bool_)
+        if size <= leaf:  # a lattice of one leaf: sample it whole
+            break
+        if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
+                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split, False,
+                  origins, vals, count, flags, prog.code.shape[0]):
+            k = int(count[0])
+            return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
+                    bool(flags[0]), bool(flags[1]))
+        cap *= 4
+    return None
+
+
+@njit(cache=True)
+def _probe(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
+           split, depth, acc):
+    """Add (rows of the shortened program, 1) of every undecided tile ``depth`` levels down
+    to ``acc``."""
+    half = size // split
+    for dj in range(0, size, half):
+        for di in range(0, size, half):
+            i0, j0 = ti + di, tj + dj
+            if i0 >= ncx or j0 >= ncy:
+                continue
+            box = np.empty((6, 1))
+            box[0, 0], box[1, 0] = (gi0 + i0) * pitch, (gi0 + min(i0 + half, ncx)) * pitch
+            box[2, 0], box[3, 0] = (gj0 + j0) * pitch, (gj0 + min(j0 + half, ncy)) * pitch
+            box[4, 0], box[5, 0] = z, z
+            lo, hi = np.empty(1), np.empty(1)
+            choice = np.zeros((code.shape[0], 1), dtype=np.int8)
+            run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+            if lo[0] >= 0 or hi[0] < 0:
+                continue
+            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
+                                                                choice, 0, False)
+            if depth <= 1 or half <= split:
+                acc[0] += code2.shape[0]
+                acc[1] += 1
+            else:
+                _probe(code2, value2, creg2, cval2, nregs2, out2, i0, j0, half, gi0, gj0, pitch,
+                       z, ncx, ncy, split, depth - 1, acc)
+    return 0
+
+
+def shortening_gain(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
+                    leaf: int, split: int, depth: int = 2) -> float:
+    """Mean length of the programs of the undecided tiles ``depth`` levels below the
+    root of :func:`sample_cells`, as a fraction of the whole program (1: nothing
+    shortened); 0 when every such tile is decided."""
+    ncx, ncy = nx - 1, ny - 1
+    size = leaf
+    while size < max(ncx, ncy):
+        size *= split
+    acc = np.zeros(2, dtype=np.int64)
+    _probe(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
+           size, gi0, gj0, float(pitch), float(z), ncx, ncy, split, depth, acc)
+    if acc[1] == 0:
+        return 0.0
+    return float(acc[0]) / float(acc[1]) / max(prog.code.shape[0], 1)
