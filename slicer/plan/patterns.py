@@ -7,7 +7,6 @@ from collections.abc import Callable
 
 import numpy as np
 import shapely
-from scipy.interpolate import RegularGridInterpolator
 from shapely.geometry.base import BaseGeometry
 from skimage import measure
 
@@ -157,6 +156,9 @@ def graded_gyroid(area: BaseGeometry, width: float, density: Callable[[np.ndarra
     xs = (np.arange(math.floor(x0 / pitch) - 1, math.ceil(x1 / pitch) + 2)) * pitch
     ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    # scipy only for graded gyroids: a plain slice does not pay for its import.
+    from scipy.interpolate import RegularGridInterpolator
+
     fine = RegularGridInterpolator((cxs, cys), dc, bounds_error=False, fill_value=None)
     d = np.maximum(fine(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape), step)
     level = np.floor(d / step - 1e-9).astype(np.int64)

@@ -132,6 +132,11 @@ def test_a_busy_printer_refuses_print_and_nothing_is_left_selected(server, work,
     status, _ = server.api("POST", "/api/job", {"command": "pause", "action": "pause"})
     assert status == 204
     try:
+        # OctoPrint pauses asynchronously (Pausing, then Paused): wait for it to settle.
+        deadline = time.monotonic() + 30
+        while server.job()["state"] != "Paused":
+            assert time.monotonic() < deadline, server.job()["state"]
+            time.sleep(0.1)
         code, out, err = send(capsys, str(work / "tiny.gcode"), "--host", server.url,
                               "--api-key", API_KEY, "--name", "second.gcode", "--print")
         assert code == 1 and out == ""
