@@ -91,15 +91,16 @@ def check_outcome(proc: subprocess.CompletedProcess[str] | None, expected: str |
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict:
     """Every run, two at a time (each is a process of its own), with what it left behind."""
-    def one(case: tuple[str, str]) -> tuple:
+    def one(case: tuple[str, str], cwd: Path) -> tuple:
         name, command = case
-        cwd = tmp_path_factory.mktemp("run")
         args = [a.format(model=str(REGRESSIONS / name)) for a in COMMANDS[command]]
         proc = run(args, cwd)
         return proc, sorted(p.name for p in cwd.iterdir())
 
+    # The folders are made here: tmp_path_factory is not safe to call from two threads.
+    cwds = [tmp_path_factory.mktemp("run") for _ in RUNS]
     with ThreadPoolExecutor(max_workers=2) as pool:
-        return dict(zip(RUNS, pool.map(one, RUNS), strict=True))
+        return dict(zip(RUNS, pool.map(one, RUNS, cwds), strict=True))
 
 
 @pytest.mark.parametrize("name, command", RUNS)

@@ -127,7 +127,9 @@ def test_a_stopped_server_is_retried_then_reported_in_one_line(work, capsys):
 def test_a_busy_printer_refuses_print_and_nothing_is_left_selected(server, work, capsys):
     server.wait_until_idle()
     api = client(server)
-    busy = api.upload("busy.gcode", (work / "tiny.gcode").read_bytes(), start=True)
+    # Dwells ahead of the part keep the virtual printer busy long enough to pause it.
+    dwells = b"G4 P500\n" * 120
+    busy = api.upload("busy.gcode", dwells + (work / "tiny.gcode").read_bytes(), start=True)
     assert busy.printing
     status, _ = server.api("POST", "/api/job", {"command": "pause", "action": "pause"})
     assert status == 204
