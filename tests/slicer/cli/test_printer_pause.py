@@ -99,10 +99,13 @@ def test_second_ctrl_c_cancels_safely(tmp_path):
         # After the pause read the position (unless the second Ctrl-C came first), heaters
         # and motors were turned off.
         ran = printer.executed
+        # The job's end code holds the same shutdown lines: the last job line before them
+        # is the one that is not one of them.
+        shutdown = ("M104 S0", "M140 S0", "M84")
         start = ran.index("M114") if "M114" in ran else max(
-            i for i, c in enumerate(ran) if c in cmds) + 1
+            i for i, c in enumerate(ran) if c in cmds and c not in shutdown) + 1
         tail = ran[start:]
-        assert "M104 S0" in tail and "M140 S0" in tail and "M84" in tail
+        assert all(c in tail for c in shutdown), tail
         assert len([c for c in printer.executed if c in cmds]) < len(cmds)
     finally:
         printer.stop()
