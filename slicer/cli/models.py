@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 from slicer.errors import SlicingError
 
 if TYPE_CHECKING:  # the modeller is imported when a model is loaded
+    from frep.box import Box
     from frep.shape import Shape
 
 __all__ = ["MESH_FORMATS", "HyperFunOptions", "ModelError", "explain", "load_model"]
@@ -109,32 +110,33 @@ def _load_python(path: Path) -> Shape:
 
 def _load_hyperfun(path: Path, opts: HyperFunOptions) -> Shape:
     from frep import hyperfun
-    from frep.box import Box
 
-    try:
-        bbox = None if opts.bbox is None else Box.of(opts.bbox[:3], opts.bbox[3:])
-    except ValueError as exc:
-        raise ModelError(f"--bbox: {exc}") from None
     shape = hyperfun.load(str(path), object=opts.object,
-                          a=list(opts.params) if opts.params is not None else None, bbox=bbox)
-    if opts.units != 1.0:
-        try:
-            shape = shape.scale(opts.units)
-        except ValueError as exc:
-            raise ModelError(f"--units {opts.units:g}: {exc}") from None
-    return shape
+                          a=list(opts.params) if opts.params is not None else None,
+                          bbox=_bbox(opts))
+    return _scaled(shape, opts)
 
 
 def _load_vm(path: Path, opts: HyperFunOptions) -> Shape:
     """A Fidget / libfive ``.vm`` file; ``--bbox`` and ``--units`` as for HyperFun files."""
     from frep import vm
+
+    return _scaled(vm.load(path, bbox=_bbox(opts)), opts)
+
+
+def _bbox(opts: HyperFunOptions) -> Box | None:
+    """The ``--bbox`` box of a HyperFun or ``.vm`` file, if given."""
     from frep.box import Box
 
     try:
         bbox = None if opts.bbox is None else Box.of(opts.bbox[:3], opts.bbox[3:])
     except ValueError as exc:
         raise ModelError(f"--bbox: {exc}") from None
-    shape = vm.load(path, bbox=bbox)
+    return bbox
+
+
+def _scaled(shape: Shape, opts: HyperFunOptions) -> Shape:
+    """``shape`` scaled by ``--units``."""
     if opts.units != 1.0:
         try:
             shape = shape.scale(opts.units)

@@ -113,20 +113,9 @@ def gyroid(area: BaseGeometry, width: float, density: float, z: float) -> list[n
     if shape is None:
         shape = _FIELDS.setdefault(period, gyroid_field(period))
     pitch = period / 20.0
-    x0, y0, x1, y1 = area.bounds
-    xs = (np.arange(math.floor(x0 / pitch) - 1, math.ceil(x1 / pitch) + 2)) * pitch
-    ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    xs, ys, gx, gy = _lattice(area.bounds, pitch)
     vals = evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.full(gx.size, z)).reshape(gx.shape)
-    lines = []
-    for c in measure.find_contours(vals, 0.0):
-        pts = np.column_stack([xs[0] + c[:, 0] * pitch, ys[0] + c[:, 1] * pitch])
-        if len(pts) >= 2:
-            lines.append(pts)
-    if not lines:
-        return []
-    simplified = shapely.simplify([shapely.LineString(ln) for ln in lines], pitch / 10)
-    return segments_of(shapely.intersection(shapely.MultiLineString(list(simplified)), area))
+    return _zero_lines(vals, xs, ys, pitch, area)
 
 
 def _gyroid_values(x: np.ndarray, y: np.ndarray, z: float, period: float) -> np.ndarray:
@@ -153,9 +142,7 @@ def graded_gyroid(area: BaseGeometry, width: float, density: Callable[[np.ndarra
     cx, cy = np.meshgrid(cxs, cys, indexing="ij")
     dc = density(np.column_stack([cx.ravel(), cy.ravel()])).reshape(cx.shape)
     pitch = GYROID_SPACING * width / max(float(dc.max()), step) / 20.0
-    xs = (np.arange(math.floor(x0 / pitch) - 1, math.ceil(x1 / pitch) + 2)) * pitch
-    ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    xs, ys, gx, gy = _lattice(area.bounds, pitch)
     # scipy only for graded gyroids: a plain slice does not pay for its import.
     from scipy.interpolate import RegularGridInterpolator
 
@@ -171,6 +158,24 @@ def graded_gyroid(area: BaseGeometry, width: float, density: Callable[[np.ndarra
         g = _gyroid_values(gx, gy, z, GYROID_SPACING * width / max(k * step, step))
         weight = np.where(level == k, 1.0 - frac, np.where(level + 1 == k, frac, 0.0))
         vals += weight * g
+    return _zero_lines(vals, xs, ys, pitch, area)
+
+
+def _lattice(bounds: tuple[float, float, float, float], pitch: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Axes (nx,), (ny,) at multiples of ``pitch`` one step past ``bounds``, and their
+    (nx, ny) meshgrid."""
+    x0, y0, x1, y1 = bounds
+    xs = (np.arange(math.floor(x0 / pitch) - 1, math.ceil(x1 / pitch) + 2)) * pitch
+    ys = (np.arange(math.floor(y0 / pitch) - 1, math.ceil(y1 / pitch) + 2)) * pitch
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    return xs, ys, gx, gy
+
+
+def _zero_lines(vals: np.ndarray, xs: np.ndarray, ys: np.ndarray, pitch: float,
+                area: BaseGeometry) -> list[np.ndarray]:
+    """The zero curves of ``vals`` (sampled on the lattice ``xs`` x ``ys``), clipped to
+    ``area``, as line segments."""
     lines = []
     for c in measure.find_contours(vals, 0.0):
         pts = np.column_stack([xs[0] + c[:, 0] * pitch, ys[0] + c[:, 1] * pitch])
