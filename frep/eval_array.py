@@ -12,6 +12,7 @@ from functools import lru_cache
 import numpy as np
 
 from frep import jit
+from frep.ratios import RATIO_SLACK
 from frep.tape import Tape
 
 __all__ = ["BLOCK", "evaluate_tape", "evaluate_xyz"]
@@ -20,6 +21,18 @@ __all__ = ["BLOCK", "evaluate_tape", "evaluate_xyz"]
 BLOCK = 16384
 
 _Arr = np.ndarray
+
+
+def bounded_ratio(a: _Arr, d: _Arr, value: float) -> _Arr:
+    """An ``ndiv`` (:mod:`frep.ratios`): ``a / d``, NaN where that exceeds its bound.
+
+    Only underflow (``|a| < 1e-150 L`` with the rest of the sum below 1e-290) can
+    make it exceed ``L``: there the quotient is not the formula's and reads as
+    outside, as NaN always does.
+    """
+    q = np.divide(a, d)
+    ok = np.abs(q) <= abs(value) * RATIO_SLACK
+    return q if np.all(ok) else np.where(ok, q, np.nan)
 
 
 def _r_union(a: _Arr, b: _Arr, alpha: float) -> _Arr:
@@ -101,6 +114,8 @@ def _run_block(tape: Tape, x: _Arr, y: _Arr, z: _Arr) -> _Arr:
             val = coords[int(ins.value)]
         elif op in _BINARY:
             val = _BINARY[op](slots[args[0]], slots[args[1]])
+        elif op == "ndiv":
+            val = bounded_ratio(slots[args[0]], slots[args[1]], ins.value)  # type: ignore[arg-type]
         elif op in _UNARY:
             val = _UNARY[op](slots[args[0]])
         elif op == "r_union":

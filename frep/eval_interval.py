@@ -26,6 +26,7 @@ from frep.interval_ops import (  # the kernels, one per op
     interval_div,
     interval_mod,
     interval_mul,
+    interval_ndiv,
     interval_pow,
     interval_r_func,
     is_unbounded,
@@ -247,6 +248,10 @@ def step(ins, i: int, slots: list, coords: tuple, expo: tuple,  # type: ignore[n
             return np.full(shape, -INF), np.full(shape, INF), None
         lo, hi = interval_r_func(op == "r_union", alpha, al, ah, bl, bh)
         return lo, hi, either_flag(nan, inf_in)
+    if op == "ndiv":
+        tl, th, tn = slots[args[2]]
+        lo, hi, dn = interval_ndiv(al, ah, bl, bh, tl, th, ins.value)
+        return lo, hi, any_nan(nan, dn, tn)
     if op == "div":
         lo, hi, dn = interval_div(al, ah, bl, bh)
     elif op == "pow":

@@ -11,8 +11,8 @@ branch by branch.
 from __future__ import annotations
 
 from frep.expr import (
-    BinOp,
     Binary,
+    BinOp,
     Const,
     Expr,
     Remap,
@@ -170,9 +170,11 @@ class _Differentiator:
             return tuple(Select(take_a, p, q) for p, q in zip(ga, gb, strict=True))  # type: ignore[return-value]
         # R_alpha: (a + b +- s) / (1 + alpha), s = sqrt(a^2 + b^2 - 2 alpha a b);
         # ds = ((a - alpha b) da + (b - alpha a) db) / s.
-        s = unary(UnOp.SQRT, binary(BinOp.SUB, binary(BinOp.ADD, unary(UnOp.SQUARE, a),
-                                                        unary(UnOp.SQUARE, b)),
-                                    binary(BinOp.MUL, 2.0 * alpha, binary(BinOp.MUL, a, b))))
+        s2 = binary(BinOp.ADD, unary(UnOp.SQUARE, a), unary(UnOp.SQUARE, b))
+        if alpha:
+            s2 = binary(BinOp.SUB, s2, binary(BinOp.MUL, 2.0 * alpha, binary(BinOp.MUL, a, b)))
+        # For R0, a / sqrt(a^2 + b^2) in this form is bounded by 1 (frep.ratios).
+        s = unary(UnOp.SQRT, s2)
         sign = 1.0 if node.kind is RKind.UNION else -1.0
         ka = binary(BinOp.SUB, a, binary(BinOp.MUL, alpha, b)) if alpha else a
         kb = binary(BinOp.SUB, b, binary(BinOp.MUL, alpha, a)) if alpha else b

@@ -11,6 +11,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from frep.ratios import RATIO_SLACK
+
 Arr = np.ndarray
 #: ``(lo, hi, maybe_nan)``; ``maybe_nan`` is None when no point can be NaN.
 Interval = tuple[Arr, Arr, "Arr | None"]
@@ -166,6 +168,54 @@ def interval_div(al: Arr, ah: Arr, bl: Arr, bh: Arr) -> tuple[Arr, Arr, Arr | No
     hi = np.maximum(np.maximum(q1, q2), np.maximum(q3, q4))
     nan = zero & (al <= 0) & (ah >= 0)
     return np.where(zero, -INF, lo), np.where(zero, INF, hi), nan
+
+
+# An ndiv's bounds from ``t`` are its own formula at the ends up to a few roundings when
+# (a / L)^2 rounds to a normal number or t is not tiny: that rule applies only there.
+_FORM_SLACK = 1e-9
+_TINY_QUOTIENT = 1e-150
+_TINY_ROOT = 1e-152
+_TINY_REST = 1e-290
+
+
+def _ndiv_form(a: Arr, t: Arr, scale: float) -> Arr:
+    """``a / sqrt((a / scale)^2 + t)`` as the point evaluator computes it; ``+-scale`` at
+    infinite ``a``, 0 at ``a = 0``."""
+    v = a / np.sqrt(np.square(a / scale) + t)
+    return np.where(np.isnan(v), np.where(a == 0, 0.0, np.sign(a) * scale), v)
+
+
+def interval_ndiv(al: Arr, ah: Arr, dl: Arr, dh: Arr, tl: Arr, th: Arr,
+                  value: float) -> tuple[Arr, Arr, Arr]:
+    """Bounds of ``a / d``, ``d = sqrt((a / L)^2 + t)`` with ``t >= 0`` (:mod:`frep.ratios`).
+
+    ``value`` is ``L`` when ``t`` is known (its interval ``[tl, th]``), ``-L`` when
+    not. Pointwise the quotient has the sign of ``a``, is at least ``|a| / d`` and
+    at most ``L`` in size (evaluators make it NaN beyond: only underflow gets
+    there), increases with ``a`` and shrinks with ``t``; NaN only where ``a`` is
+    NaN or infinite, ``a = d = 0``, or ``a`` and ``d`` are tiny.
+    """
+    scale = abs(value)
+    away = (al >= scale * _TINY_QUOTIENT) | (ah <= -scale * _TINY_QUOTIENT)
+    cap = scale * RATIO_SLACK
+    # The largest magnitudes are a / dl (a / 0 is +-inf); for a of one sign the
+    # smallest is a / dh (a / inf is 0). inf / inf and 0 / 0 are read as the bound.
+    ql, qh = np.where(al == 0, 0.0, al / dl), np.where(ah == 0, 0.0, ah / dl)
+    pl, ph = al / dh, ah / dh
+    lo = np.where(al > 0, np.minimum(np.where(np.isnan(pl), 0.0, pl), cap),
+                  np.maximum(np.where(np.isnan(ql), -INF, ql), -cap))
+    hi = np.where(ah < 0, np.maximum(np.where(np.isnan(ph), 0.0, ph), -cap),
+                  np.minimum(np.where(np.isnan(qh), INF, qh), cap))
+    if value > 0:
+        tl0 = np.maximum(tl, 0.0)
+        exact = ((tl0 >= _TINY_REST) | away) & ~np.isnan(tl) & ~np.isnan(th)
+        f_lo = _ndiv_form(al, np.where(al > 0, th, tl0), scale)
+        f_hi = _ndiv_form(ah, np.where(ah > 0, tl0, th), scale)
+        lo = np.where(exact, np.maximum(lo, f_lo - np.abs(f_lo) * _FORM_SLACK), lo)
+        hi = np.where(exact, np.minimum(hi, f_hi + np.abs(f_hi) * _FORM_SLACK), hi)
+    nan = (((dl <= 0) & (al <= 0) & (ah >= 0)) | is_unbounded(al, ah)
+           | ~((dl >= _TINY_ROOT) | away))
+    return lo, hi, nan
 
 
 def _int_pow(lo: Arr, hi: Arr, n: int) -> tuple[Arr, Arr, Arr | None]:

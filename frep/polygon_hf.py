@@ -97,6 +97,8 @@ def polygon_object(name: str, ring: Sequence[Sequence[float]],
     if normalize is None:
         result = f"  {name} = {value};"
     else:
+        # The gradient's terms grouped, as frep.operations.normalize sums them: the
+        # same roundings, and the bounded form frep.ratios reads.
         result = (f"  {name} = {value} / sqrt(({value} / {hf_number(normalize)})^2"
-                  f" + {gx}^2 + {gy}^2);")
+                  f" + ({gx}^2 + {gy}^2));")
     return "\n".join([*head, f"{name}(x[3], a[1])", "{", *writer.lines, result, "}", ""])

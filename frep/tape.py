@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from frep.expr import Binary, Const, Expr, Remap, RFunc, Select, Unary, Var
+from frep.ratios import mark_bounded_ratios
 
 __all__ = ["Extern", "Instr", "Tape", "compile_expr"]
 
@@ -40,8 +41,9 @@ class Instr:
     ``op`` is ``"const"`` (``value``), ``"var"`` (axis in ``value``), a
     :class:`~frep.expr.UnOp` / :class:`~frep.expr.BinOp` value, ``"r_union"`` /
     ``"r_intersection"`` (R-function system in ``value``: the alpha), or
-    ``"select"`` (args: condition, then, else), ``"copy"`` (identity) or
-    ``"extern"`` (function in ``fn``, args are the x, y, z slots).
+    ``"select"`` (args: condition, then, else), ``"copy"`` (identity),
+    ``"ndiv"`` (a division bounded by its form, ``|a / b| <= value``: see
+    :mod:`frep.ratios`) or ``"extern"`` (function in ``fn``, args are the x, y, z slots).
     """
 
     op: str
@@ -112,7 +114,7 @@ class _Compiler:
         # The output must be the last slot: append an identity copy if needed.
         if out != len(self.instrs) - 1:
             self.instrs.append(Instr("copy", (out,)))
-        return Tape(tuple(self.instrs))
+        return Tape(mark_bounded_ratios(tuple(self.instrs)))
 
     def walk(self, root: Expr, env0: tuple[int, int, int]) -> int:
         stack: list[tuple[Expr, tuple[int, int, int], int]] = [(root, env0, 0)]

@@ -33,6 +33,7 @@ from frep.jit.opcodes import (
     MOD,
     MUL,
     MULC,
+    NDIV,
     NE,
     NEG,
     POW,
@@ -51,6 +52,7 @@ from frep.jit.opcodes import (
     TAN,
     VAR,
 )
+from frep.ratios import RATIO_SLACK
 
 __all__ = ["BLK", "fmax", "fmin", "run_dense"]
 
@@ -145,6 +147,11 @@ def run_dense(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray, const_
             elif op == DIV:
                 for i in range(m):
                     d[i] = a[i] / b[i]
+            elif op == NDIV:
+                cap = abs(v) * RATIO_SLACK
+                for i in range(m):
+                    q = a[i] / b[i]
+                    d[i] = q if abs(q) <= cap else np.nan
             elif op == SQUARE:
                 for i in range(m):
                     d[i] = a[i] * a[i]

@@ -33,6 +33,7 @@ from frep.jit.opcodes import (
     MOD,
     MUL,
     MULC,
+    NDIV,
     NE,
     NEG,
     POW,
@@ -59,9 +60,9 @@ OPCODES: dict[str, int] = {
     "var": VAR, "copy": COPY, "neg": NEG, "abs": ABS, "sqrt": SQRT, "square": SQUARE,
     "sin": SIN, "cos": COS, "tan": TAN, "asin": ASIN, "acos": ACOS, "atan": ATAN, "exp": EXP,
     "log": LOG, "floor": FLOOR, "ceil": CEIL, "sign": SIGN, "add": ADD, "sub": SUB, "mul": MUL,
-    "div": DIV, "pow": POW, "min": MIN, "max": MAX, "atan2": ATAN2, "mod": MOD, "lt": LT,
-    "le": LE, "gt": GT, "ge": GE, "eq": EQ, "ne": NE, "select": SELECT, "r_union": R_UNION,
-    "r_intersection": R_INTER,
+    "div": DIV, "ndiv": NDIV, "pow": POW, "min": MIN, "max": MAX, "atan2": ATAN2, "mod": MOD,
+    "lt": LT, "le": LE, "gt": GT, "ge": GE, "eq": EQ, "ne": NE, "select": SELECT,
+    "r_union": R_UNION, "r_intersection": R_INTER,
 }
 
 
@@ -124,7 +125,7 @@ def encode(tape: Tape) -> Program | None:
             plan.append((0, (), ins.value))
         elif ins.op == "var":
             plan.append((VAR, (), ins.value))
-        elif ins.op in ("r_union", "r_intersection"):
+        elif ins.op in ("r_union", "r_intersection", "ndiv"):  # alpha, or the bound
             plan.append((OPCODES[ins.op], ins.args, ins.value))
         elif len(ins.args) == 2 and (c := const_operand(tape, ins.op, ins.args)) is not None:
             plan.append((c[0], (c[1],), c[2]))

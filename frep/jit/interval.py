@@ -36,6 +36,7 @@ from frep.jit.opcodes import (
     MOD,
     MUL,
     MULC,
+    NDIV,
     NE,
     NEG,
     POW,
@@ -56,6 +57,7 @@ from frep.jit.opcodes import (
     TAN,
     VAR,
 )
+from frep.ratios import RATIO_SLACK
 
 __all__ = ["run_interval"]
 
@@ -174,6 +176,52 @@ def _div(al: float, ah: float, bl: float, bh: float) -> tuple[float, float, bool
         return -_INF, _INF, al <= 0 and ah >= 0
     q1, q2, q3, q4 = al / bl, al / bh, ah / bl, ah / bh
     return fmin(fmin(q1, q2), fmin(q3, q4)), fmax(fmax(q1, q2), fmax(q3, q4)), False
+
+
+# As frep.interval_ops.interval_ndiv (see there).
+_FORM_SLACK = 1e-9
+_TINY_QUOTIENT = 1e-150
+_TINY_ROOT = 1e-152
+_TINY_REST = 1e-290
+
+
+@njit(cache=True, inline="always")
+def _ndiv_form(a: float, t: float, scale: float) -> float:
+    v = a / math.sqrt((a / scale) * (a / scale) + t)
+    if math.isnan(v):
+        return 0.0 if a == 0 else math.copysign(scale, a)
+    return v
+
+
+@njit(cache=True)
+def _ndiv(al: float, ah: float, dl: float, dh: float, tl: float, th: float,
+          value: float) -> tuple[float, float, bool]:
+    """Bounds of ``a / d``, ``d = sqrt((a / L)^2 + t)``, ``t >= 0``: sign of a, |.| <= L."""
+    scale = abs(value)
+    away = al >= scale * _TINY_QUOTIENT or ah <= -scale * _TINY_QUOTIENT
+    cap = scale * RATIO_SLACK
+    if al > 0:
+        q = al / dh
+        lo = min(0.0 if math.isnan(q) else q, cap)
+    else:
+        q = 0.0 if al == 0 else al / dl
+        lo = max(-_INF if math.isnan(q) else q, -cap)
+    if ah < 0:
+        q = ah / dh
+        hi = max(0.0 if math.isnan(q) else q, -cap)
+    else:
+        q = 0.0 if ah == 0 else ah / dl
+        hi = min(_INF if math.isnan(q) else q, cap)
+    if value > 0 and not (math.isnan(tl) or math.isnan(th)):
+        tl0 = max(tl, 0.0)
+        if tl0 >= _TINY_REST or away:
+            f = _ndiv_form(al, th if al > 0 else tl0, scale)
+            lo = max(lo, f - abs(f) * _FORM_SLACK)
+            f = _ndiv_form(ah, tl0 if ah > 0 else th, scale)
+            hi = min(hi, f + abs(f) * _FORM_SLACK)
+    nan = (dl <= 0 and al <= 0 and ah >= 0) or not (math.isfinite(al) and math.isfinite(ah)) \
+        or not (dl >= _TINY_ROOT or away)
+    return lo, hi, nan
 
 
 @njit(cache=True)
@@ -460,6 +508,12 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                     r0, r1, nan = _div(v, v, L[ra, i], H[ra, i])
                     L[rd, i], H[rd, i] = r0, r1
                     N[rd, i] = N[ra, i] or nan or cinf or _unb(L[ra, i], H[ra, i])
+            elif op == NDIV:
+                for i in range(m):
+                    r0, r1, nan = _ndiv(L[ra, i], H[ra, i], L[rb, i], H[rb, i], L[rc, i],
+                                        H[rc, i], v)
+                    L[rd, i], H[rd, i] = r0, r1
+                    N[rd, i] = N[ra, i] or N[rb, i] or N[rc, i] or nan
             elif op == DIV or op == POW or op == MOD or op == ATAN2:
                 for i in range(m):
                     x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]

@@ -5,9 +5,10 @@
 # (delete frep/jit/__pycache__/*.nbi and *.nbc).
 VAR, COPY = 1, 2
 NEG, ABS, SQRT, SQUARE, SIN, COS, TAN, ASIN, ACOS, ATAN, EXP, LOG, FLOOR, CEIL, SIGN = range(3, 18)
-ADD, SUB, MUL, DIV, POW, MIN, MAX, ATAN2, MOD = range(20, 29)
+ADD, SUB, MUL, DIV, POW, MIN, MAX, ATAN2, MOD, NDIV = range(20, 30)
 LT, LE, GT, GE, EQ, NE = range(30, 36)
 SELECT, R_UNION, R_INTER = 40, 41, 42
+# NDIV: a division bounded by its form (frep.ratios), the bound in ``value``.
 # One operand is a constant (in ``value``): no register, no per-point load.
 ADDC, SUBC, RSUBC, MULC, DIVC, RDIVC, POWC = range(50, 57)
 # Choice codes recorded by the interval kernels (see frep.simplify): the value equals

@@ -24,6 +24,7 @@ from frep.jit.opcodes import (
     KEEP_A,
     MAX,
     MIN,
+    NDIV,
     NEG,
     POWC,
     R_INTER,
@@ -49,7 +50,7 @@ SPLIT = 4
 def _arity(op: int) -> int:
     if op == VAR:
         return 0
-    if op == SELECT:
+    if op == SELECT or op == NDIV:
         return 3
     if op == COPY or NEG <= op <= SIGN or ADDC <= op <= POWC:
         return 1

@@ -31,7 +31,7 @@ def encode_ssa(tape: Tape) -> Program | None:
             continue
         if ins.op == "var":
             rows.append((VAR, (), ins.value, k))
-        elif ins.op in ("r_union", "r_intersection"):
+        elif ins.op in ("r_union", "r_intersection", "ndiv"):  # alpha, or the bound
             rows.append((OPCODES[ins.op], ins.args, ins.value, k))
         elif len(ins.args) == 2 and (c := const_operand(tape, ins.op, ins.args)) is not None:
             rows.append((c[0], (c[1],), c[2], k))

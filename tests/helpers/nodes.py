@@ -6,6 +6,7 @@ import numpy as np
 
 import frep
 from frep.expr import BinOp, Expr, RFunc, RKind, Select, UnOp, X, Y, Z, binary, unary
+from frep.gradient import gradient
 from frep.tape import Extern
 
 
@@ -50,6 +51,16 @@ COMPILED: dict[str, Expr] = {
     "ralpha_inter": RFunc(RKind.INTERSECTION, 1.0 - X * X, Y, -0.5),
     "max_union": RFunc(RKind.UNION, X, Y, 1.0),
     "min_inter": RFunc(RKind.INTERSECTION, X, Y, 1.0),
+    # Divisions bounded by their form (frep.ratios): with the other terms as one slot, as
+    # several, scaled by a division or a product, near underflow, and R0's derivative.
+    "ndiv_rest": X / unary(U.SQRT, unary(U.SQUARE, X / 0.7)
+                           + (unary(U.SQUARE, Y) + unary(U.SQUARE, Z * 2.0))),
+    "ndiv_terms": (X - Y) / unary(U.SQRT, (unary(U.SQUARE, (X - Y) * 3.0) + unary(U.SQUARE, Z))
+                                  + unary(U.ABS, Y)),
+    "ndiv_alone": X / unary(U.SQRT, unary(U.SQUARE, X)),
+    "ndiv_tiny": (X * 1e-160) / unary(U.SQRT, unary(U.SQUARE, X * 1e-160)
+                                      + unary(U.SQUARE, Y * 1e-150)),
+    "ndiv_r0_gradient": gradient(RFunc(RKind.UNION, X - Y * Y, 0.5 - X - Z))[0],
     "sphere": frep.sphere(1.0).field,
     "torus_minus": (frep.torus(1.0, 0.3) - frep.sphere(0.5)).field,
 }
