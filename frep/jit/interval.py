@@ -7,6 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
+from frep.jit import cachedir  # noqa: F401  (before any @njit: where numba caches)
 from frep.jit.dense import fmax, fmin
 from frep.jit.opcodes import (
     ABS,

@@ -1,8 +1,8 @@
 """Opcode numbers of the register programs, shared by the encoder and the kernels."""
 
-# The kernels read these as compile-time constants, and numba's disk cache does not
-# notice when an imported constant changes: renumbering needs the cache cleared
-# (delete frep/jit/__pycache__/*.nbi and *.nbc).
+# The kernels read these as compile-time constants; numba's disk cache would not notice
+# an imported constant change, but its directory is named by this file's digest too
+# (frep.jit.cachedir).
 VAR, COPY = 1, 2
 NEG, ABS, SQRT, SQUARE, SIN, COS, TAN, ASIN, ACOS, ATAN, EXP, LOG, FLOOR, CEIL, SIGN = range(3, 18)
 ADD, SUB, MUL, DIV, POW, MIN, MAX, ATAN2, MOD, NDIV = range(20, 30)

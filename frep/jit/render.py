@@ -5,8 +5,9 @@ side of each min, max, R-function and select decides them; an undecided child
 continues with its program shortened (:func:`shorten`), down to leaves sampled
 point by point. The choice codes are those of :mod:`frep.simplify`.
 
-numba's disk cache keys these kernels by this file alone: after editing the dense or
-interval kernels they call, clear it (delete frep/jit/__pycache__/*.nbi and *.nbc).
+These kernels inline the dense and interval interpreters: numba's cache, which checks
+only this file, lives in a directory named by all the kernels' sources
+(:mod:`frep.jit.cachedir`), so editing any of them starts it afresh.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from frep.jit import cachedir  # noqa: F401  (before any @njit: where numba caches)
 from frep.jit.dense import run_dense
 from frep.jit.interval import run_interval
 from frep.jit.opcodes import (

@@ -56,3 +56,23 @@ def test_a_warm_cache_needs_no_compiling():
     jit.prepare()
     assert not jit.needs_compiling(tape)
     assert not jit.needs_compiling(frep.sphere(1.0).tape)  # numpy's: nothing to compile
+
+
+def test_the_cache_directory_follows_the_kernels_sources(tmp_path):
+    # Named by a digest of every kernel source: editing one (say the opcodes that the
+    # tile tree inlines) starts a fresh cache instead of loading stale machine code.
+    code = ("from frep.jit import cachedir, dense\n"
+            "print(cachedir.CACHE_DIR)\n"
+            "print(dense.run_dense._cache._cache_path)")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True, timeout=120).stdout.split()
+    from frep.jit.cachedir import source_digest
+
+    assert out[0] == str(tmp_path / "frepslice" / "numba" / source_digest())
+    assert out[1].startswith(out[0])
+    # A directory the user gives numba is kept.
+    mine = str(tmp_path / "mine")
+    assert _run("from frep.jit import cachedir\nprint(cachedir.CACHE_DIR)",
+                NUMBA_CACHE_DIR=mine) == mine
