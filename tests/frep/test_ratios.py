@@ -6,16 +6,19 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import frep
 from frep import gallery, jit
 from frep.escher.day_and_night import NORMALISATION, _bird_and_square
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import evaluate_interval
-from frep.expr import Expr, RFunc, RKind, UnOp, X, Y, Z, unary
+from frep.expr import BinOp, Expr, RFunc, RKind, UnOp, X, Y, Z, binary, unary
 from frep.gradient import gradient
 from frep.operations import morph, normalize
 from frep.tape import Instr, Tape, compile_expr
+from tests.frep.test_eval_interval import _check_contains
 
 
 @pytest.fixture(autouse=True, scope="module", params=[
@@ -129,3 +132,34 @@ def test_compiled_tile_tree_gives_the_dense_signs(sign_mode: bool) -> None:
     want = evaluate_xyz(tape, gx.ravel(), gy.ravel(), np.full(gx.size, z)).reshape(n, n) >= 0
     assert want.sum() > 10_000
     assert np.array_equal(img, want)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), scale=st.sampled_from([0.05, 0.7, 5.0]))
+def test_random_bounded_ratios_contain_dense_samples(seed: int, scale: float) -> None:
+    # a / sqrt((a / L)^2 + rest) over random a (any sign, poles, NaN) and rest (squares,
+    # abs, roots of random terms, sometimes one slot, sometimes several).
+    rng = np.random.default_rng(seed)
+    pool: list[Expr] = [X, Y, Z, X * 1.7 - 0.3, Y + Z, X * Y]
+    for _ in range(6):
+        a, b = pool[rng.integers(len(pool))], pool[rng.integers(len(pool))]
+        op = [BinOp.ADD, BinOp.SUB, BinOp.MUL, BinOp.DIV, BinOp.MIN][rng.integers(5)]
+        pool.append(binary(op, a, b))
+    a = pool[rng.integers(len(pool))]
+    lscale = float(rng.choice([1.0, 0.3, 8.0]))
+    q = sq(a) if lscale == 1.0 else sq(a / lscale)
+    kinds = [UnOp.SQUARE, UnOp.ABS, UnOp.SQRT]
+    terms = [unary(kinds[rng.integers(3)], pool[rng.integers(len(pool))])
+             for _ in range(int(rng.integers(0, 3)))]
+    if terms and rng.integers(2):
+        rest = terms[0]
+        for t in terms[1:]:
+            rest = rest + t
+        den = q + rest
+    else:
+        den = q
+        for t in terms:
+            den = den + t
+    expr = a / root(den)
+    assert ndivs(expr)
+    _check_contains(expr, seed, scale)
