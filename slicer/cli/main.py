@@ -37,16 +37,12 @@ def user_errors() -> tuple[type[Exception], ...]:
 
 def cmd_slice(args: argparse.Namespace) -> int:
     """Slice a model for the profile's process: G-code (fdm), CLI, bitmaps or SL1 (sls, msla)."""
-    from frep import jit
-    from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
-    from slicer.cli.terminal import ProgressBar
-    from slicer.cli.workers import open_workers, worker_settings
+    from slicer.cli.fdm import load_fdm, print_notes, run_fdm
+    from slicer.cli.models import ModelError
     from slicer.errors import SlicingError
     from slicer.files import write_atomic
     from slicer.gcode import format_duration
-    from slicer.pipeline import slice_model
     from slicer.settings.base import ProfileError, profile_process, read_profile_data
-    from slicer.settings.fdm import apply_overrides, override_lines, profile_from_dict
 
     data, source = read_profile_data(args.profile)
     process = profile_process(data, source)
@@ -60,25 +56,13 @@ def cmd_slice(args: argparse.Namespace) -> int:
     if out.suffix.lower() in _LAYER_FORMATS:
         raise SlicingError(f"{out}: {source} is an FDM profile, which writes G-code; "
                            f"{out.suffix} files need a powder-bed or resin profile")
-    profile = apply_overrides(profile_from_dict(data, source), args.set)
-    echo_overrides(override_lines(profile, args.set))
-    worker_settings(args)  # bad --jobs or --cluster values fail before the model loads
-    hf = hyperfun_options(args)
-    shape, name = load_model(args.model, hf)
+    profile, shape, name, hf = load_fdm(args, args.model, data, source)
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
-    if jit.needs_compiling(shape.tape):
-        print("frepslice: compiling the evaluator once for this machine (about 15 s; later "
-              "runs load it)", file=sys.stderr, flush=True)
     preview = Path(args.preview) if args.preview else None
     if preview is not None:
         _check_preview(preview, args.preview_layers, args.preview_size)
-    try:
-        with open_workers(args, shape, hf) as workers:
-            result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
-                                 progress=ProgressBar().stage, workers=workers)
-    except SlicingError as exc:
-        raise explain(shape, exc) from None
+    result = run_fdm(args, args.model, profile, shape, name, hf)
     if preview is not None:  # the layers asked for exist, before anything is written
         from slicer.cli.preview import write_previews
         from slicer.preview.layers import extrusions_of, parse_layer_spec
@@ -94,10 +78,7 @@ def cmd_slice(args: argparse.Namespace) -> int:
         written = write_previews(drawn, preview, args.preview_layers, args.preview_size,
                                  travel=False)
         print(f"{preview}: {len(written)} layer preview(s)")
-    for line in result.notes:
-        print(f"note: {line}", file=sys.stderr)
-    for line in result.warnings:
-        print(f"warning: {line}", file=sys.stderr)
+    print_notes(result)
     st = result.gcode.stats
     uniform = result.layers.uniform_count
     counted = f"{st.layers} layers" + (f" (adaptive; {uniform} at a uniform "
@@ -160,7 +141,7 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
     stamp = datetime.fromtimestamp(int(epoch), UTC) if epoch.isdigit() else None
     try:
-        with open_workers(args, shape, hf) as workers:
+        with open_workers(args, args.model, shape, hf) as workers:
             result = slice_raster(shape, profile, out, name=name,
                                   keep_position=args.keep_position, antialias=args.antialias,
                                   binary=args.binary, timestamp=stamp,

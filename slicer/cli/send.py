@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from slicer.cli.options import add_hyperfun_options, add_keep_position, add_profile_options
 from slicer.cli.terminal import clock
+from slicer.cli.workers import add_worker_options
 
 if TYPE_CHECKING:  # the HTTP client is imported when the command runs
     from printers.octoprint import OctoPrint, Sent, ServerSettings
@@ -59,6 +60,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_profile_options(p, purpose="models only")
     add_keep_position(p)
     add_hyperfun_options(p)
+    add_worker_options(p)
     p.set_defaults(func=run_send)
 
 
@@ -114,31 +116,17 @@ def _program(args: argparse.Namespace) -> tuple[str, bytes]:
 
 
 def _slice(args: argparse.Namespace) -> str:
-    from slicer.cli.models import explain, hyperfun_options, load_model
-    from slicer.cli.options import echo_overrides
-    from slicer.cli.terminal import ProgressBar
-    from slicer.errors import SlicingError
+    from slicer.cli.fdm import load_fdm, print_notes, run_fdm
     from slicer.gcode import format_duration
-    from slicer.pipeline import slice_model
     from slicer.settings.base import ProfileError, profile_process, read_profile_data
-    from slicer.settings.fdm import apply_overrides, override_lines, profile_from_dict
 
     data, source = read_profile_data(args.profile)
     if profile_process(data, source) != "fdm":
         raise ProfileError(f"{source}: print servers take G-code; this profile is not an "
                            "FDM one")
-    profile = apply_overrides(profile_from_dict(data, source), args.set)
-    echo_overrides(override_lines(profile, args.set))
-    shape, name = load_model(args.input, hyperfun_options(args))
-    try:
-        result = slice_model(shape, profile, keep_position=args.keep_position, name=name,
-                             progress=ProgressBar().stage)
-    except SlicingError as exc:
-        raise explain(shape, exc) from None
-    for line in result.notes:
-        print(f"note: {line}", file=sys.stderr)
-    for line in result.warnings:
-        print(f"warning: {line}", file=sys.stderr)
+    profile, shape, name, hf = load_fdm(args, args.input, data, source)
+    result = run_fdm(args, args.input, profile, shape, name, hf)
+    print_notes(result)
     st = result.gcode.stats
     print(f"{args.input}: {st.layers} layers, estimated print time "
           f"{format_duration(st.time_s)}", flush=True)

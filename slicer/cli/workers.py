@@ -79,14 +79,15 @@ def _quiet_dask() -> None:
 
 
 @contextmanager
-def open_workers(args: argparse.Namespace, shape: Shape, hf: HyperFunOptions
+def open_workers(args: argparse.Namespace, spec: str, shape: Shape, hf: HyperFunOptions
                  ) -> Iterator[Executor]:
-    """The executor the options ask for, for the block; on a cluster the model travels as
-    its source and the scheduler (with its dashboard, if any) is named on stderr."""
+    """The executor the options ask for, for the block; on a cluster the model (``spec``,
+    as given on the command line) travels as its source and the scheduler (with its
+    dashboard, if any) is named on stderr."""
     from slicer.parallel import open_executor
 
     settings = worker_settings(args)
-    sources = [(shape, model_source(args.model, hf))] if settings.cluster else []
+    sources = [(shape, model_source(spec, hf))] if settings.cluster else []
     if settings.cluster:
         with contextlib.suppress(ImportError):  # open_executor says what to install
             import distributed  # noqa: F401 - sets up its loggers, quietened now

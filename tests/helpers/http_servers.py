@@ -22,6 +22,8 @@ class Scripted(http.server.BaseHTTPRequestHandler):
 
     def do_GET(self) -> None:
         self.server.seen.append((self.command, self.path, dict(self.headers)))
+        # Read the body first: answering a large upload unread resets the connection.
+        self.rfile.read(int(self.headers.get("Content-Length") or 0))
         status, body = self.server.script.pop(0) if self.server.script else (200, b"{}")
         self.send_response(status)
         if status in (301, 302):

@@ -85,3 +85,15 @@ def test_https_needs_the_servers_certificate_given(tmp_path, capsys, part):
         ("GET", "/api/version"), ("GET", "/api/files/local/part.gcode"),
         ("POST", "/api/files/local")]
     assert all(h["X-Api-Key"] == "k-55" for _, _, h in server.seen)
+
+
+def test_a_model_is_sliced_on_the_workers_the_options_ask_for(capsys):
+    code, out, err = run(capsys, "gallery:sphere", "--host", "http://pi", "--jobs", "-2")
+    assert code == 1 and out == ""
+    assert err == "frepslice: error: --jobs: must be 0, or 1 to 1024 (got -2)\n"
+    with scripted([(200, b'{"api": "0.1"}'), (404, b""), (201, UPLOADED)]) as server:
+        code, out, err = run(capsys, "gallery:sphere", "--host",
+                             f"http://127.0.0.1:{server.server_port}", "--jobs", "2")
+    assert code == 0, err
+    assert "gallery:sphere: 100 layers" in out and "uploaded part.gcode (" in out
+    assert [m for m, _, _ in server.seen] == ["GET", "GET", "POST"]
