@@ -86,8 +86,11 @@ def skin_areas(regions: list[BaseGeometry], i: int, top: int,
     above = covered(range(i + 1, i + 1 + top)) if top else here
     below = covered(range(i - bottom, i)) if bottom else here
     solid = _areal(here.difference(_areal(above.intersection(below))))
-    exposed = _areal(here.difference(regions[i + 1])) if i + 1 < n else here
-    return exposed.intersection(solid) if top else _EMPTY, solid
+    if not top:
+        return _EMPTY, solid
+    # What the next layer lacks is solid already (``above`` lies within the next
+    # layer), so it is the exposed part as it stands: no overlay with ``solid``.
+    return (_areal(here.difference(regions[i + 1])) if i + 1 < n else here), solid
 
 
 def bridge_direction(area: BaseGeometry, anchors: BaseGeometry, spacing: float) -> float:
@@ -183,9 +186,9 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
                                                0.5 * proc.min_line_width
                                                if proc.narrow_skins == "concentric" else w / 2)
     if proc.solid_infill_overlap < max(grown):
-        bridge, solid, top = (a.intersection(grown[proc.solid_infill_overlap])
+        bridge, solid, top = (a if a.is_empty else a.intersection(grown[proc.solid_infill_overlap])
                               for a in (bridge, solid, top))
-    if proc.infill_overlap < max(grown):
+    if proc.infill_overlap < max(grown) and not sparse.is_empty:
         sparse = sparse.intersection(grown[proc.infill_overlap])
     angle = proc.infill_angle + 90.0 * (ctx.index % 2)
     last = out[-1].points[-1] if out else np.asarray(start)
@@ -253,10 +256,12 @@ def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeo
 
 def _order_regions(regions: Sequence[Polygon], pos: tuple[float, float]) -> list[Polygon]:
     left = list(regions)
+    rings = [r.exterior for r in left]
     out = []
     while left:
-        dists = [r.exterior.distance(shapely.Point(pos)) for r in left]
-        r = left.pop(int(np.argmin(dists)))
+        k = int(np.argmin(shapely.distance(rings, shapely.Point(pos)))) if len(left) > 1 else 0
+        r = left.pop(k)
+        rings.pop(k)
         out.append(r)
         c = r.exterior.coords[0]
         pos = (c[0], c[1])

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
@@ -50,9 +50,14 @@ def _shared_edges(c: np.ndarray) -> np.ndarray:
     _, ids = np.unique(z, return_inverse=True)
     ids = ids.reshape(-1, 3)
     a, b = ids, np.roll(ids, -1, axis=1)
-    keys = np.minimum(a, b).astype(np.int64) * (int(ids.max()) + 1) + np.maximum(a, b)
-    _, inv, counts = np.unique(keys.ravel(), return_inverse=True, return_counts=True)
-    return (counts[inv] > 1).reshape(-1, 3)
+    keys = (np.minimum(a, b).astype(np.int64) * (int(ids.max()) + 1) + np.maximum(a, b)).ravel()
+    # An edge is shared when its key has an equal neighbour once sorted.
+    order = np.argsort(keys)
+    same = keys[order[1:]] == keys[order[:-1]]
+    shared = np.zeros(len(keys), dtype=bool)
+    shared[order[1:]] = same
+    shared[order[:-1]] |= same
+    return shared.reshape(-1, 3)
 
 
 def _medians(values: np.ndarray, group: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -61,6 +66,46 @@ def _medians(values: np.ndarray, group: np.ndarray, starts: np.ndarray) -> np.nd
     ordered = values[np.lexsort((values, group))]
     counts = np.diff(np.r_[starts, len(values)])
     return (ordered[starts + (counts - 1) // 2] + ordered[starts + counts // 2]) / 2
+
+
+def _segments(segs: np.ndarray) -> BaseGeometry:
+    """The (s, 2, 2) segments as one MultiLineString, made in one call."""
+    n = len(segs)
+    return shapely.from_ragged_array(shapely.GeometryType.MULTILINESTRING,
+                                     segs.reshape(-1, 2),
+                                     (np.arange(0, 2 * n + 1, 2), np.array([0, n])))[0]
+
+
+#: Point-segment pairs above which distances to a boundary are found through a tree.
+_TREE_PAIRS = 400_000
+
+
+def _boundary_distance(poly: Polygon, xy: np.ndarray) -> np.ndarray:
+    """Distance (n,) of the points ``xy`` (n, 2) to the boundary of ``poly``, mm.
+
+    GEOS measures a point against every segment of a line; on long boundaries a
+    tree of the segments finds the nearest one instead, with the same numbers (the
+    distance to the nearest segment is that to the line).
+    """
+    boundary = poly.boundary
+    rings = shapely.get_parts(boundary)
+    if len(xy) * (shapely.get_num_coordinates(boundary) - len(rings)) <= _TREE_PAIRS:
+        return shapely.distance(boundary, shapely.points(xy))
+    c, r = shapely.get_coordinates(rings, return_index=True)
+    keep = r[1:] == r[:-1]  # segments within one ring
+    pairs = np.stack((c[:-1][keep], c[1:][keep]), axis=1)
+    tree = shapely.STRtree(_segment_lines(pairs))
+    (i, _), d = tree.query_nearest(shapely.points(xy), return_distance=True)
+    out = np.full(len(xy), np.inf)
+    np.minimum.at(out, i, d)
+    return out
+
+
+def _segment_lines(pairs: np.ndarray) -> np.ndarray:
+    """(s,) two-point lines of the (s, 2, 2) segments."""
+    n = len(pairs)
+    return shapely.from_ragged_array(shapely.GeometryType.LINESTRING, pairs.reshape(-1, 2),
+                                     (np.arange(0, 2 * n + 1, 2),))
 
 
 def centerlines(area: BaseGeometry, min_width: float, max_width: float,
@@ -82,7 +127,6 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
         tris = shapely.get_parts(shapely.constrained_delaunay_triangles(dense))
         if len(tris) == 0:
             continue
-        boundary = dense.boundary
         c = shapely.get_coordinates(tris).reshape(len(tris), 4, 2)[:, :3]
         mids = (c + np.roll(c, -1, axis=1)) / 2  # (t, 3, 2): edges 01, 12, 20
         inner = _shared_edges(c)
@@ -94,24 +138,26 @@ def centerlines(area: BaseGeometry, min_width: float, max_width: float,
         segs = np.concatenate((two, spokes))
         if not len(segs):
             continue
-        merged = shapely.get_parts(shapely.line_merge(
-            shapely.multilinestrings(shapely.linestrings(segs))))
+        merged = shapely.get_parts(shapely.line_merge(_segments(segs)))
         coords, which = shapely.get_coordinates(merged, return_index=True)
         starts = np.flatnonzero(np.r_[True, which[1:] != which[:-1]])
-        cuts = [*starts.tolist(), len(coords)]
-        lines = [coords[a:b] for a, b in zip(cuts, cuts[1:])]
-        widths = list(2.0 * _medians(shapely.distance(boundary, shapely.points(coords)),
-                                     which, starts) + extra)
+        widths = list(2.0 * _medians(_boundary_distance(dense, coords), which, starts)
+                      + extra)
         lengths = list(shapely.length(merged))
         # Branches towards corners are shorter than the strip is wide: not worth a line,
         # unless nothing else would print the area.
         main = max(widths)
-        keep = [i for i in range(len(lines)) if lengths[i] >= main and widths[i] >= min_width]
+        keep = [i for i in range(len(lengths)) if lengths[i] >= main and widths[i] >= min_width]
         if not keep and main >= min_width:
             keep = [int(np.argmax(lengths))]
-        for i in keep:
-            pts = np.asarray(LineString(lines[i]).simplify(0.01).coords)[:, :2]
-            out.append(Path(feature, pts, False, max(min(widths[i], max_width), min_width)))
+        if not keep:
+            continue
+        simple = shapely.simplify(merged[keep], 0.01)
+        pts, at = shapely.get_coordinates(simple, return_index=True)
+        cuts = np.searchsorted(at, np.arange(len(keep) + 1))
+        for j, i in enumerate(keep):
+            out.append(Path(feature, pts[cuts[j]:cuts[j + 1]], False,
+                            max(min(widths[i], max_width), min_width)))
     return out
 
 
