@@ -34,7 +34,10 @@ def hatch_rows(area: BaseGeometry, spacing: float, angle: float) -> list[tuple[i
     ks = ks[(ks * spacing > y0) & (ks * spacing < y1)]
     if ks.size == 0:
         return []
-    lines = shapely.linestrings([[(x0 - 1, k * spacing), (x1 + 1, k * spacing)] for k in ks])
+    ends = np.zeros((ks.size, 2, 2))  # each row's line from x0 - 1 to x1 + 1, in one call
+    ends[:, 0, 0], ends[:, 1, 0] = x0 - 1, x1 + 1
+    ends[:, :, 1] = (ks * spacing)[:, None]
+    lines = shapely.linestrings(ends)
     clipped = shapely.intersection(lines, rotated)
     c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
     rot = np.array([[c, s], [-s, c]])
@@ -78,20 +81,17 @@ def order_lines(lines: list[np.ndarray], start: tuple[float, float]) -> list[np.
     # Heads then tails, by coordinate: one distance call a step for both ends.
     ends = np.array([ln[0] for ln in lines] + [ln[-1] for ln in lines])
     xs, ys = ends[:, 0].copy(), ends[:, 1].copy()
-    done = np.zeros(2 * n, dtype=bool)
-    pos = np.asarray(start, dtype=float)
+    px, py = float(start[0]), float(start[1])
     out = []
     for _ in range(n):
-        d = np.hypot(xs - pos[0], ys - pos[1])
-        d[done] = np.inf
-        i_h, i_t = int(np.argmin(d[:n])), int(np.argmin(d[n:]))
-        if d[i_h] <= d[n + i_t]:
-            line, i = lines[i_h], i_h
-        else:
-            line, i = lines[i_t][::-1], i_t
-        done[i] = done[n + i] = True
+        # The first nearest end: a head before a tail at the same distance. Lines
+        # taken are moved to infinity, out of reach.
+        j = int(np.argmin(np.hypot(xs - px, ys - py)))
+        i = j if j < n else j - n
+        line = lines[i] if j < n else lines[i][::-1]
+        xs[i] = xs[n + i] = np.inf
         out.append(line)
-        pos = line[-1]
+        px, py = float(line[-1][0]), float(line[-1][1])
     return out
 
 
