@@ -117,11 +117,24 @@ def narrow_features(polys: list[Polygon], width: float) -> list[Polygon]:
         The narrow parts, largest first.
     """
     out: list[Polygon] = []
+    least = width * width / 2
+    grow = width / 2 * (1 + 1e-6)
     for p in polys:
         core = p.buffer(-width / 2)
-        opened = core.buffer(width / 2 * (1 + 1e-6)) if not core.is_empty else core
-        rest = p if core.is_empty else p.difference(opened)
-        out.extend(q for q in polygons_of(rest) if q.area > width * width / 2)
+        if core.is_empty:
+            out.extend(q for q in polygons_of(p) if q.area > least)
+            continue
+        opened = core.buffer(grow)
+        # The difference's area is at most area(p) - area(opened) plus what the opening
+        # sticks out of p: under its outline's length times the 1e-6 growth, and the
+        # chords GEOS puts for the inward offset's arcs at p's concave corners (caps of
+        # at most d^2 theta^2 / 12 per radian turned, theta = 11.25 degrees: thousandths
+        # of a mm^2 a layer; a tenth of the least reported area is kept for them). Under
+        # the least area no part can be reported, and the difference of two nearly
+        # equal polygons (most of the cost) is not needed.
+        if p.area - opened.area + opened.length * grow * 2e-6 <= 0.9 * least:
+            continue
+        out.extend(q for q in polygons_of(p.difference(opened)) if q.area > least)
     return sorted(out, key=lambda q: -q.area)
 
 

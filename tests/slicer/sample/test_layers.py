@@ -6,10 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import Polygon
 
 import frep
 from slicer.errors import SlicingError
-from slicer.sample.layers import slice_layers
+from slicer.sample.layers import narrow_features, slice_layers
 from slicer.sample.section import section
 
 BED = (250.0, 210.0, 210.0)
@@ -105,3 +108,39 @@ def test_first_layer_height_reaches_the_gcode():
     k = extrusion_per_mm(width, 0.3, profile.filament.diameter)
     ratios = [m.de / math.hypot(m.x - m.x0, m.y - m.y0) for m in first]
     assert np.median(ratios) == pytest.approx(k, rel=0.02)
+
+
+def _narrow_by_definition(polys, width):
+    """The region minus its opening, every piece over width^2 / 2 (no shortcut)."""
+    from frep.contours import polygons_of
+
+    out = []
+    for p in polys:
+        core = p.buffer(-width / 2)
+        rest = p if core.is_empty else p.difference(core.buffer(width / 2 * (1 + 1e-6)))
+        out.extend(q for q in polygons_of(rest) if q.area > width * width / 2)
+    return sorted(out, key=lambda q: -q.area)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), width=st.sampled_from([0.3, 0.45, 1.0]))
+def test_narrow_features_equal_their_definition(seed, width):
+    # Blobs with thin arms and necks of random widths, some just under and just over the
+    # extrusion width, and wavy outlines with many concave corners.
+    from shapely.geometry import LineString, Point
+    from shapely.ops import unary_union
+
+    rng = np.random.default_rng(seed)
+    parts = [Point(rng.uniform(-10, 10, 2)).buffer(rng.uniform(1, 4))
+             for _ in range(int(rng.integers(1, 4)))]
+    for _ in range(int(rng.integers(1, 5))):
+        a, b = rng.uniform(-12, 12, (2, 2))
+        parts.append(LineString([a, b]).buffer(width * rng.uniform(0.3, 1.4) / 2))
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    r = 6 + rng.uniform(0.1, 1.0) * np.sin(rng.integers(5, 40) * t)
+    parts.append(Polygon(np.c_[r * np.cos(t) + 20, r * np.sin(t)]))
+    merged = unary_union(parts)
+    polys = list(getattr(merged, "geoms", [merged]))
+    got, want = narrow_features(polys, width), _narrow_by_definition(polys, width)
+    assert [q.area for q in got] == [q.area for q in want]
+    assert all(a.equals(b) for a, b in zip(got, want, strict=True))
