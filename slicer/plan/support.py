@@ -13,7 +13,8 @@ from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
 from slicer.parallel import Job, Workers, as_executor
-from slicer.plan.infill import hatch_rows, order_lines
+from slicer.plan.lines import SLIVER_AREA
+from slicer.plan.support_lines import link_lines, scan_rows
 from slicer.plan.toolpaths import Feature, Island, Path
 from slicer.plan.walls import opening
 from slicer.settings.fdm import Process
@@ -29,6 +30,11 @@ _MITRE = {"cap_style": shapely.BufferCapStyle.round, "join_style": shapely.Buffe
 #: model's contours carry a vertex per sampling pitch, which support, held
 #: ``support_xy_gap`` away, has no use for, and every offset pays for.
 TOLERANCE = 0.02
+
+#: A new overhang is closed with the column within this many closing radii of it:
+#: a gap narrower than two radii between them lies within two radii of the
+#: overhang, and the margin keeps the closing's erosion off the cut.
+_NEAR = 2.5
 
 
 @dataclass(frozen=True)
@@ -80,6 +86,20 @@ def _closed(area: BaseGeometry, radius: float) -> BaseGeometry:
     """``area`` with its notches and holes narrower than ``2 radius`` filled (dilate,
     then erode)."""
     return area.buffer(radius, **_MITRE).buffer(-radius, **_MITRE)
+
+
+def _joined(column: BaseGeometry, overhang: BaseGeometry, radius: float) -> BaseGeometry:
+    """``column`` and ``overhang`` as one area, closed by ``radius`` where they meet.
+
+    The column was closed when each earlier overhang joined it, so new notches
+    and holes narrower than ``2 radius`` can only lie between it and the new
+    overhang: only the column's part near the overhang is closed with it, not
+    the whole column again (which grows with every layer).
+    """
+    if column.is_empty:
+        return _closed(overhang, radius)
+    near = column.intersection(overhang.buffer(_NEAR * radius, quad_segs=2))
+    return column.union(_closed(near.union(overhang), radius))
 
 
 def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
@@ -145,7 +165,7 @@ def support_columns(regions: Sequence[BaseGeometry], height: float | Sequence[fl
     for k in range(n - 1, -1, -1):
         j = k + 1 + gap
         if j < n and not over[j].is_empty:
-            col = _closed(col.union(over[j]), w / 2)
+            col = _joined(col, over[j], w / 2)
         if col.is_empty:
             continue
         col = col.difference(regions[k])  # a column ends on the model
@@ -192,22 +212,26 @@ def support_islands(layer: SupportLayer, proc: Process, index: int, width: float
     """Support paths of one layer, by connected area, in print order.
 
     The body is hatched at ``support_spacing`` (``grid``: both directions); the
-    interface at ``support_interface_spacing``, across the body's lines.
+    interface at ``support_interface_spacing``, across the body's lines. The
+    lines of each area are joined into zigzags where the link stays within it
+    (:func:`~slicer.plan.support_lines.link_lines`).
     """
     out = []
-    pos = np.asarray(start, dtype=float)
+    pos = (float(start[0]), float(start[1]))
     for geom, feature in ((layer.body, Feature.SUPPORT),
                           (layer.interface, Feature.SUPPORT_INTERFACE)):
+        if feature is Feature.SUPPORT:
+            angles = [0.0, 90.0] if proc.support_pattern == "grid" else [0.0]
+            spacing = proc.support_spacing
+        else:
+            angles = [90.0 if index % 2 == 0 else 0.0]
+            spacing = proc.support_interface_spacing
         for poly in polygons_of(geom):
-            if feature is Feature.SUPPORT:
-                angles = [0.0, 90.0] if proc.support_pattern == "grid" else [0.0]
-                spacing = proc.support_spacing
-            else:
-                angles = [90.0 if index % 2 == 0 else 0.0]
-                spacing = proc.support_interface_spacing
-            rows = [seg for a in angles for _, seg in hatch_rows(poly, spacing, a)]
-            lines = order_lines(rows, (float(pos[0]), float(pos[1])))
+            if poly.area <= SLIVER_AREA:
+                continue
+            rows = [seg for a in angles for seg in scan_rows(poly, spacing, a)]
+            lines = link_lines(rows, poly, spacing, pos)
             if lines:
                 out.append(Island(poly, tuple(Path(feature, ln, False, width) for ln in lines)))
-                pos = lines[-1][-1]
+                pos = (float(lines[-1][-1][0]), float(lines[-1][-1][1]))
     return out
