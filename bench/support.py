@@ -24,8 +24,9 @@ from pathlib import Path
 
 from peers import cpu_seconds
 
-#: A G-code line that extrudes: its E value (relative extrusion, mm of filament).
-_E = re.compile(r"^G1 .*E(-?[0-9.]+)")
+#: A G-code move that extrudes: its E value (relative extrusion, mm of filament);
+#: moves without X or Y (retraction and its recovery) are left out.
+_E = re.compile(r"^G1 (?=[^;]*[XY])[^;]*E([0-9.]+)")
 
 
 def slice_cpu(model: str, out: Path, sets: list[str]) -> float:
@@ -51,7 +52,7 @@ def gcode_summary(path: Path) -> tuple[int, int, float, float]:
                 in_support = line.startswith(";TYPE:Support")
                 continue
             m = _E.match(line)
-            if m and float(m.group(1)) > 0:
+            if m:
                 total += float(m.group(1))
                 if in_support:
                     sup += float(m.group(1))

@@ -13,8 +13,9 @@ from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
 from slicer.parallel import Job, Workers, as_executor
+from slicer.plan.infill import order_lines
 from slicer.plan.lines import SLIVER_AREA
-from slicer.plan.support_lines import link_lines, scan_rows
+from slicer.plan.support_lines import scan_rows
 from slicer.plan.toolpaths import Feature, Island, Path
 from slicer.plan.walls import opening
 from slicer.settings.fdm import Process
@@ -207,14 +208,27 @@ def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> l
     return [columns.layer(k) for k in range(len(regions))]
 
 
+def _travel_outline(poly: Polygon, width: float) -> Polygon:
+    """``poly`` within a third of ``width``, as the outline the G-code's travel keeps to.
+
+    Support's outlines step like the overhangs above them, a vertex every few
+    tenths of a millimetre, and the travel areas (the outline grown and shrunk)
+    cost more than the support's lines: simplified, they cost half (the Rind).
+    The lines are cut to the exact area; travel near the outline stays at least
+    ``support_xy_gap`` less a third of a line from the model.
+    """
+    simple = poly.simplify(width / 3, preserve_topology=True)
+    return simple if isinstance(simple, Polygon) and simple.is_valid and not simple.is_empty \
+        else poly
+
+
 def support_islands(layer: SupportLayer, proc: Process, index: int, width: float,
                     start: tuple[float, float]) -> list[Island]:
     """Support paths of one layer, by connected area, in print order.
 
     The body is hatched at ``support_spacing`` (``grid``: both directions); the
-    interface at ``support_interface_spacing``, across the body's lines. The
-    lines of each area are joined into zigzags where the link stays within it
-    (:func:`~slicer.plan.support_lines.link_lines`).
+    interface at ``support_interface_spacing``, across the body's lines. Each
+    island's outline is its area simplified (:func:`_travel_outline`).
     """
     out = []
     pos = (float(start[0]), float(start[1]))
@@ -230,8 +244,9 @@ def support_islands(layer: SupportLayer, proc: Process, index: int, width: float
             if poly.area <= SLIVER_AREA:
                 continue
             rows = [seg for a in angles for seg in scan_rows(poly, spacing, a)]
-            lines = link_lines(rows, poly, spacing, pos)
+            lines = order_lines(rows, pos)
             if lines:
-                out.append(Island(poly, tuple(Path(feature, ln, False, width) for ln in lines)))
+                out.append(Island(_travel_outline(poly, width),
+                                  tuple(Path(feature, ln, False, width) for ln in lines)))
                 pos = (float(lines[-1][-1][0]), float(lines[-1][-1][1]))
     return out
