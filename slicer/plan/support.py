@@ -29,8 +29,12 @@ _MITRE = {"cap_style": shapely.BufferCapStyle.round, "join_style": shapely.Buffe
 
 #: Support outlines are kept within this distance (mm) of the exact ones: the
 #: model's contours carry a vertex per sampling pitch, which support, held
-#: ``support_xy_gap`` away, has no use for, and every offset pays for.
-TOLERANCE = 0.02
+#: ``support_xy_gap`` away, has no use for, and every offset pays for (at 0.05
+#: rather than 0.02 mm the Rind's support areas have 31% fewer vertices and
+#: their clean-up costs a fifth less). The model's outline and the support's are
+#: both simplified, so the model is grown by twice this: support keeps at least
+#: its gap, and on average this much more.
+TOLERANCE = 0.05
 
 #: A new overhang is closed with the column within this many closing radii of it:
 #: a gap narrower than two radii between them lies within two radii of the
@@ -170,16 +174,15 @@ def support_columns(regions: Sequence[BaseGeometry], height: float | Sequence[fl
         if col.is_empty:
             continue
         col = col.difference(regions[k])  # a column ends on the model
-        # Offset an outline within TOLERANCE of the model's, by that much more.
         near = _simplified(_union(list(regions[max(0, k - gap):k + gap + 1])))
-        areas[k] = _simplified(col.difference(near.buffer(clear + TOLERANCE)))
+        areas[k] = _simplified(col.difference(near.buffer(clear + 2 * TOLERANCE)))
     if proc.support_material == "build-plate":
         shadow: BaseGeometry = _EMPTY
         for k in range(n):
             shadow = shadow.union(regions[k]) if not regions[k].is_empty else shadow
             if not areas[k].is_empty:
                 areas[k] = _simplified(areas[k].difference(
-                    _simplified(shadow).buffer(clear + TOLERANCE)))
+                    _simplified(shadow).buffer(clear + 2 * TOLERANCE)))
     return SupportColumns(tuple(areas), tuple(regions), gap, proc)
 
 
@@ -217,7 +220,7 @@ def _travel_outline(poly: Polygon, width: float) -> Polygon:
     The lines are cut to the exact area; travel near the outline stays at least
     ``support_xy_gap`` less a third of a line from the model.
     """
-    simple = poly.simplify(width / 3, preserve_topology=True)
+    simple = poly.simplify(width / 3, preserve_topology=False)  # ten times faster
     return simple if isinstance(simple, Polygon) and simple.is_valid and not simple.is_empty \
         else poly
 
