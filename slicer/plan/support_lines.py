@@ -9,6 +9,9 @@ from shapely.geometry import Polygon
 
 __all__ = ["scan_rows"]
 
+#: Rows this close (mm) to the outline's lowest or highest point count as on it.
+_EPS = 1e-9
+
 
 def _rings(poly: Polygon) -> list[np.ndarray]:
     return [np.asarray(r.coords)[:, :2] for r in (poly.exterior, *poly.interiors)]
@@ -22,6 +25,9 @@ def scan_rows(poly: Polygon, spacing: float, angle: float) -> list[np.ndarray]:
     support stacks from layer to layer; each runs in the direction of ``angle``.
     Found by crossing every edge with every row at once (each row's crossings,
     sorted along it, pair into inside stretches) instead of clipping each line.
+    A row that runs along an edge inside the outline (rows are exact multiples,
+    outlines of boxes can be too) keeps only the stretches with area on its far
+    side, where clipping keeps the edge too.
     """
     if poly.is_empty or spacing <= 0:
         return []
@@ -34,9 +40,13 @@ def scan_rows(poly: Polygon, spacing: float, angle: float) -> list[np.ndarray]:
         b_list.append(q[1:])
     a, b = np.concatenate(a_list), np.concatenate(b_list)
     lo, hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
-    # Rows k with lo <= k spacing < hi: a vertex on a row is counted once.
-    k0 = np.ceil(lo / spacing).astype(np.int64)
-    count = np.maximum(np.ceil(hi / spacing).astype(np.int64) - k0, 0)
+    # Rows k with lo <= k spacing < hi: a vertex on a row is counted once. Rows
+    # through the lowest or highest point (within rounding of the rotation) are
+    # left out, as clipping leaves them out: a line along an edge there covers no
+    # area.
+    bottom, top = lo.min() + _EPS, hi.max() - _EPS
+    k0 = np.ceil(np.maximum(lo, bottom) / spacing).astype(np.int64)
+    count = np.maximum(np.ceil(np.minimum(hi, top) / spacing).astype(np.int64) - k0, 0)
     if not count.any():
         return []
     edge = np.repeat(np.arange(len(a)), count)
@@ -46,10 +56,13 @@ def scan_rows(poly: Polygon, spacing: float, angle: float) -> list[np.ndarray]:
     x = ea[:, 0] + (y - ea[:, 1]) * (eb[:, 0] - ea[:, 0]) / (eb[:, 1] - ea[:, 1])
     order = np.lexsort((x, k))
     k, x, y = k[order], x[order], y[order]
-    # A valid polygon crosses each row an even number of times: pair them up.
-    k, x, y = k[: len(k) // 2 * 2], x[: len(x) // 2 * 2], y[: len(y) // 2 * 2]
-    x0, x1, yy = x[0::2], x[1::2], y[0::2]
-    keep = (k[0::2] == k[1::2]) & (x1 - x0 > 1e-6)
+    # Along each row, crossings 0-1, 2-3, ... bound the stretches inside (a valid
+    # polygon crosses a row an even number of times; an odd last one is dropped).
+    _, first, per_row = np.unique(k, return_index=True, return_counts=True)
+    rank = np.arange(len(k)) - np.repeat(first, per_row)
+    i = np.flatnonzero((rank % 2 == 0) & (rank + 1 < np.repeat(per_row, per_row)))
+    x0, x1, yy = x[i], x[i + 1], y[i]
+    keep = x1 - x0 > 1e-6
     x0, x1, yy = x0[keep], x1[keep], yy[keep]
     ends = np.stack((np.column_stack((x0, yy)), np.column_stack((x1, yy))), axis=1) @ rot
     return list(ends)
