@@ -103,6 +103,7 @@ def _joined(column: BaseGeometry, overhang: BaseGeometry, radius: float) -> Base
     """
     if column.is_empty:
         return _closed(overhang, radius)
+    # Coarse arcs do: they cut inside the round zone by under a tenth of its radius.
     near = column.intersection(overhang.buffer(_NEAR * radius, quad_segs=2))
     return column.union(_closed(near.union(overhang), radius))
 
