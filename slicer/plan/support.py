@@ -13,7 +13,9 @@ from shapely.geometry.base import BaseGeometry
 
 from frep.contours import polygons_of
 from slicer.parallel import Job, Workers, as_executor
-from slicer.plan.infill import hatch_rows, order_lines
+from slicer.plan.infill import order_lines
+from slicer.plan.lines import SLIVER_AREA
+from slicer.plan.support_lines import scan_rows
 from slicer.plan.toolpaths import Feature, Island, Path
 from slicer.plan.walls import opening
 from slicer.settings.fdm import Process
@@ -27,8 +29,17 @@ _MITRE = {"cap_style": shapely.BufferCapStyle.round, "join_style": shapely.Buffe
 
 #: Support outlines are kept within this distance (mm) of the exact ones: the
 #: model's contours carry a vertex per sampling pitch, which support, held
-#: ``support_xy_gap`` away, has no use for, and every offset pays for.
-TOLERANCE = 0.02
+#: ``support_xy_gap`` away, has no use for, and every offset pays for (at 0.05
+#: rather than 0.02 mm the Rind's support areas have 31% fewer vertices and
+#: their clean-up costs a fifth less). The model's outline and the support's are
+#: both simplified, so the model is grown by twice this: support keeps at least
+#: its gap, and on average this much more.
+TOLERANCE = 0.05
+
+#: A new overhang is closed with the column within this many closing radii of it:
+#: a gap narrower than two radii between them lies within two radii of the
+#: overhang, and the margin keeps the closing's erosion off the cut.
+_NEAR = 2.5
 
 
 @dataclass(frozen=True)
@@ -80,6 +91,21 @@ def _closed(area: BaseGeometry, radius: float) -> BaseGeometry:
     """``area`` with its notches and holes narrower than ``2 radius`` filled (dilate,
     then erode)."""
     return area.buffer(radius, **_MITRE).buffer(-radius, **_MITRE)
+
+
+def _joined(column: BaseGeometry, overhang: BaseGeometry, radius: float) -> BaseGeometry:
+    """``column`` and ``overhang`` as one area, closed by ``radius`` where they meet.
+
+    The column was closed when each earlier overhang joined it, so new notches
+    and holes narrower than ``2 radius`` can only lie between it and the new
+    overhang: only the column's part near the overhang is closed with it, not
+    the whole column again (which grows with every layer).
+    """
+    if column.is_empty:
+        return _closed(overhang, radius)
+    # Coarse arcs do: they cut inside the round zone by under a tenth of its radius.
+    near = column.intersection(overhang.buffer(_NEAR * radius, quad_segs=2))
+    return column.union(_closed(near.union(overhang), radius))
 
 
 def _union(geoms: list[BaseGeometry]) -> BaseGeometry:
@@ -145,20 +171,19 @@ def support_columns(regions: Sequence[BaseGeometry], height: float | Sequence[fl
     for k in range(n - 1, -1, -1):
         j = k + 1 + gap
         if j < n and not over[j].is_empty:
-            col = _closed(col.union(over[j]), w / 2)
+            col = _joined(col, over[j], w / 2)
         if col.is_empty:
             continue
         col = col.difference(regions[k])  # a column ends on the model
-        # Offset an outline within TOLERANCE of the model's, by that much more.
         near = _simplified(_union(list(regions[max(0, k - gap):k + gap + 1])))
-        areas[k] = _simplified(col.difference(near.buffer(clear + TOLERANCE)))
+        areas[k] = _simplified(col.difference(near.buffer(clear + 2 * TOLERANCE)))
     if proc.support_material == "build-plate":
         shadow: BaseGeometry = _EMPTY
         for k in range(n):
             shadow = shadow.union(regions[k]) if not regions[k].is_empty else shadow
             if not areas[k].is_empty:
                 areas[k] = _simplified(areas[k].difference(
-                    _simplified(shadow).buffer(clear + TOLERANCE)))
+                    _simplified(shadow).buffer(clear + 2 * TOLERANCE)))
     return SupportColumns(tuple(areas), tuple(regions), gap, proc)
 
 
@@ -187,27 +212,45 @@ def plan_support(regions: list[BaseGeometry], height: float, proc: Process) -> l
     return [columns.layer(k) for k in range(len(regions))]
 
 
+def _travel_outline(poly: Polygon, width: float) -> Polygon:
+    """``poly`` within a third of ``width``, as the outline the G-code's travel keeps to.
+
+    Support's outlines step like the overhangs above them, a vertex every few
+    tenths of a millimetre, and the travel areas (the outline grown and shrunk)
+    cost more than the support's lines: simplified, they cost half (the Rind).
+    The lines are cut to the exact area; travel near the outline stays at least
+    ``support_xy_gap`` less a third of a line from the model.
+    """
+    simple = poly.simplify(width / 3, preserve_topology=False)  # ten times faster
+    return simple if isinstance(simple, Polygon) and simple.is_valid and not simple.is_empty \
+        else poly
+
+
 def support_islands(layer: SupportLayer, proc: Process, index: int, width: float,
                     start: tuple[float, float]) -> list[Island]:
     """Support paths of one layer, by connected area, in print order.
 
     The body is hatched at ``support_spacing`` (``grid``: both directions); the
-    interface at ``support_interface_spacing``, across the body's lines.
+    interface at ``support_interface_spacing``, across the body's lines. Each
+    island's outline is its area simplified (:func:`_travel_outline`).
     """
     out = []
-    pos = np.asarray(start, dtype=float)
+    pos = (float(start[0]), float(start[1]))
     for geom, feature in ((layer.body, Feature.SUPPORT),
                           (layer.interface, Feature.SUPPORT_INTERFACE)):
+        if feature is Feature.SUPPORT:
+            angles = [0.0, 90.0] if proc.support_pattern == "grid" else [0.0]
+            spacing = proc.support_spacing
+        else:
+            angles = [90.0 if index % 2 == 0 else 0.0]
+            spacing = proc.support_interface_spacing
         for poly in polygons_of(geom):
-            if feature is Feature.SUPPORT:
-                angles = [0.0, 90.0] if proc.support_pattern == "grid" else [0.0]
-                spacing = proc.support_spacing
-            else:
-                angles = [90.0 if index % 2 == 0 else 0.0]
-                spacing = proc.support_interface_spacing
-            rows = [seg for a in angles for _, seg in hatch_rows(poly, spacing, a)]
-            lines = order_lines(rows, (float(pos[0]), float(pos[1])))
+            if poly.area <= SLIVER_AREA:
+                continue
+            rows = [seg for a in angles for seg in scan_rows(poly, spacing, a)]
+            lines = order_lines(rows, pos)
             if lines:
-                out.append(Island(poly, tuple(Path(feature, ln, False, width) for ln in lines)))
-                pos = lines[-1][-1]
+                out.append(Island(_travel_outline(poly, width),
+                                  tuple(Path(feature, ln, False, width) for ln in lines)))
+                pos = (float(lines[-1][-1][0]), float(lines[-1][-1][1]))
     return out
