@@ -16,6 +16,7 @@ first (second) value argument, 3 (4) only its sign is.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
@@ -23,12 +24,12 @@ from typing import Literal
 import numpy as np
 
 from frep import jit
-from frep.eval_interval import finish_bounds, prepare, step
-from frep.jit.opcodes import KEEP_A, KEEP_B, SIGN_A, SIGN_B
+from frep.eval_interval import evaluate_interval, finish_bounds, prepare, step
+from frep.jit.opcodes import KEEP_A, KEEP_B, SIGN_A, SIGN_B, SIGN_REL
 from frep.tape import Instr, Tape
 
-__all__ = ["MIN_LENGTH", "Mode", "group", "has_choices", "interval_choices", "shorten",
-           "worth_it"]
+__all__ = ["MIN_LENGTH", "POINT_REL", "Mode", "group", "has_choices", "interval_choices",
+           "shorten", "sign_scale", "worth_it"]
 
 Mode = Literal["exact", "sign"]
 #: Tapes shorter than this are evaluated whole: shortening costs more than it saves
@@ -37,6 +38,11 @@ Mode = Literal["exact", "sign"]
 MIN_LENGTH = 1024
 #: A shortened program is used only if at most this fraction of its parent's length.
 KEEP_RATIO = 0.75
+
+#: Where a sign-shortened value is within this fraction of :func:`sign_scale` of 0, the
+#: whole program decides the sign: the R-functions dropped there round by about
+#: 1e-16 of their arguments' size, which could turn 0 into a tiny value or back.
+POINT_REL = 1e-9
 
 _CHOICE = frozenset({"min", "max", "r_union", "r_intersection", "select"})
 # Ops through which the strict sign (-, 0, +) of the output depends only on the
@@ -99,8 +105,11 @@ def _rfunc(union: bool, al: Arr, ah: Arr, an: Arr | None, bl: Arr, bh: Arr,
         a_ok = a_ok & ~an
     if bn is not None:
         b_ok = b_ok & ~bn
-    keep_a = b_ok & ((bh < 0) if union else (bl > 0))
-    keep_b = a_ok & ((ah < 0) if union else (al > 0))
+    # The dropped side's margin from 0 against the kept side's size (SIGN_REL).
+    ma = SIGN_REL * np.maximum(np.abs(al), np.abs(ah))
+    mb = SIGN_REL * np.maximum(np.abs(bl), np.abs(bh))
+    keep_a = b_ok & ((bh < -ma) if union else (bl > ma))
+    keep_b = a_ok & ((ah < -mb) if union else (al > mb))
     return np.where(keep_a, SIGN_A, np.where(keep_b, SIGN_B, 0))
 
 
@@ -267,3 +276,34 @@ def _shorten(tape: Tape, key: bytes) -> Tape:
     if last != len(out) - 1:
         out.append(Instr("copy", (last,)))
     return Tape(tuple(out), tape.dispatch_length)
+
+
+@lru_cache(maxsize=64)
+def _scale_tape(tape: Tape) -> Tape | None:
+    """``tape`` extended to output the largest |argument| of its R-functions that sign mode
+    may drop (alpha in (-1, 1)); None if it has none."""
+    args = sorted({a for ins in tape.instrs
+                   if ins.op in ("r_union", "r_intersection") and -1.0 < ins.value < 1.0
+                   for a in ins.args[:2]})
+    if not args:
+        return None
+    instrs = list(tape.instrs)
+    acc = -1
+    for a in args:
+        instrs.append(Instr("abs", (a,)))
+        if acc >= 0:
+            instrs.append(Instr("max", (acc, len(instrs) - 1)))
+        acc = len(instrs) - 1
+    return Tape(tuple(instrs), tape.dispatch_length)
+
+
+def sign_scale(tape: Tape, xlo: float, xhi: float, ylo: float, yhi: float, zlo: float,
+               zhi: float) -> float:
+    """A bound over the box on |value| of every argument of an R-function that sign mode
+    may drop: 0 if there is none, inf if intervals cannot bound them."""
+    aux = _scale_tape(tape)
+    if aux is None:
+        return 0.0
+    _, hi = evaluate_interval(aux, xlo, xhi, ylo, yhi, zlo, zhi)
+    b = float(np.asarray(hi).reshape(-1)[0])
+    return b if math.isfinite(b) else math.inf

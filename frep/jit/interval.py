@@ -48,6 +48,7 @@ from frep.jit.opcodes import (
     SIGN,
     SIGN_A,
     SIGN_B,
+    SIGN_REL,
     SIN,
     SQRT,
     SQUARE,
@@ -281,15 +282,17 @@ def _rfunc_choice(union: bool, al: float, ah: float, an: bool, bl: float, bh: fl
     sign (negative for a union, positive for an intersection), finite, never NaN."""
     b_ok = not bn and math.isfinite(bl) and math.isfinite(bh)
     a_ok = not an and math.isfinite(al) and math.isfinite(ah)
+    # The dropped side's margin from 0 against the kept side's size (SIGN_REL).
+    ma, mb = SIGN_REL * fmax(abs(al), abs(ah)), SIGN_REL * fmax(abs(bl), abs(bh))
     if union:
-        if b_ok and bh < 0:
+        if b_ok and bh < -ma:
             return SIGN_A
-        if a_ok and ah < 0:
+        if a_ok and ah < -mb:
             return SIGN_B
     else:
-        if b_ok and bl > 0:
+        if b_ok and bl > ma:
             return SIGN_A
-        if a_ok and al > 0:
+        if a_ok and al > mb:
             return SIGN_B
     return 0
 

@@ -13,3 +13,7 @@ ADDC, SUBC, RSUBC, MULC, DIVC, RDIVC, POWC = range(50, 57)
 # Choice codes recorded by the interval kernels (see frep.simplify): the value equals
 # its first (second) argument over the box; or only its sign does (R-functions).
 KEEP_A, KEEP_B, SIGN_A, SIGN_B = 1, 2, 3, 4
+# A side of an R-function is dropped for its sign only if its bound keeps this far from
+# 0, relative to the kept side's magnitude: where it is smaller, rounding can make the
+# whole R-function 0 (inside) although the kept side is negative (-1 and -1e-20 give 0).
+SIGN_REL = 1e-6

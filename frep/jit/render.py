@@ -129,7 +129,11 @@ def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: i
 
 
 @njit(cache=True)
-def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img):
+def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img, root,
+          near):
+    """Samples ``[i0, i1) x [j0, j1)`` into ``img``. Values of the shortened program with
+    magnitude at most ``near`` (or not finite) are taken again from the ``root`` program:
+    a sign-shortened program's sign is the root's only away from 0 (rounding)."""
     m = (i1 - i0) * (j1 - j0)
     x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
     p = 0
@@ -138,6 +142,13 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
             x[p], y[p] = (gi0 + i) * pitch, (gj0 + j) * pitch
             p += 1
     run_dense(code, value, creg, cval, nregs, out, x, y, zz, v)
+    if near >= 0 and code.shape[0] != root[0].shape[0]:
+        redo = np.flatnonzero(~(np.abs(v) > near))
+        if redo.size:
+            v2 = np.empty(redo.size)
+            run_dense(root[0], root[1], root[2], root[3], root[4], root[5], x[redo], y[redo],
+                      zz[redo], v2)
+            v[redo] = v2
     p = 0
     found = 0
     for j in range(j0, j1):
@@ -150,11 +161,11 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
 
 @njit(cache=True)
 def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
-          sign_mode, leaf, split, long_leaf, stop):
+          sign_mode, leaf, split, long_leaf, stop, root, near):
     ny, nx = img.shape
     if size <= leaf and (code.shape[0] <= long_leaf or size <= split):
         return _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
-                     min(j0 + size, ny), gi0, gj0, pitch, z, img)
+                     min(j0 + size, ny), gi0, gj0, pitch, z, img, root, near)
     half = size // split
     ci = np.empty(split * split, dtype=np.int64)
     cj = np.empty(split * split, dtype=np.int64)
@@ -184,14 +195,19 @@ def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z,
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
             found |= _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0,
-                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop)
+                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop, root,
+                           near)
         if found and stop:
             return found
     return found
 
 
+def _root(prog) -> tuple:
+    return (prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out)
+
+
 def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-               sign_mode: bool) -> bool:
+               sign_mode: bool, near: float = math.inf) -> bool:
     """Whether any sample of the lattice of :func:`render_signs` is inside; stops at the
     first one found."""
     img = np.zeros((ny, nx), dtype=np.bool_)
@@ -200,15 +216,19 @@ def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: floa
         size *= SPLIT
     return bool(_tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs,
                       prog.out, 0, 0, size, gi0, gj0, float(pitch), float(z), img,
-                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True))
+                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True, _root(prog),
+                      float(near) if sign_mode else -1.0))
 
 
 def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
                  sign_mode: bool, leaf: int = LEAF, split: int = SPLIT,
-                 long_leaf: int = 1 << 30) -> np.ndarray:
+                 long_leaf: int = 1 << 30, near: float = math.inf) -> np.ndarray:
     """Inside (field >= 0) of lattice samples ``((gi0 + i) pitch, (gj0 + j) pitch, z)``.
 
     Tiles of ``leaf * split**k`` samples are split in ``split`` x ``split`` children.
+    With ``sign_mode``, samples whose shortened value is within ``near`` of 0 (or not
+    finite) are evaluated again with the whole program (see
+    :data:`frep.simplify.POINT_REL`).
 
     ``prog`` is a single-assignment program (:func:`frep.jit.ssa.encode_ssa`).
 
@@ -222,7 +242,7 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
         size *= split
     _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
           size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
-          False)
+          False, _root(prog), float(near) if sign_mode else -1.0)
     return img
 
 
@@ -294,9 +314,11 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
 
 
 def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                 leaf: int, split: int = 2):
+                 leaf: int, split: int = 2, sign_mode: bool = False):
     """The cell quadtree of :func:`slicer.sample.adaptive.settle`, compiled and shortened
-    (value-exact) per tile: undecided leaves of ``leaf`` cells and their samples.
+    per tile (value-exact, or with ``sign_mode`` sign-exact away from 0: the samples'
+    signs, not their values, are the whole program's): undecided leaves of ``leaf``
+    cells and their samples.
 
     Returns
     -------
@@ -322,8 +344,8 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
         if size <= leaf:  # a lattice of one leaf: sample it whole
             break
         if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
-                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split, False,
-                  origins, vals, count, flags, prog.code.shape[0]):
+                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split,
+                  bool(sign_mode), origins, vals, count, flags, prog.code.shape[0]):
             k = int(count[0])
             return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
                     bool(flags[0]), bool(flags[1]))
@@ -333,7 +355,7 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
 
 @njit(cache=True)
 def _probe(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
-           split, depth, acc):
+           split, depth, acc, sign_mode):
     """Add (rows of the shortened program, 1) of every undecided tile ``depth`` levels down
     to ``acc``."""
     half = size // split
@@ -352,18 +374,18 @@ def _probe(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
             if lo[0] >= 0 or hi[0] < 0:
                 continue
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
-                                                                choice, 0, False)
+                                                                choice, 0, sign_mode)
             if depth <= 1 or half <= split:
                 acc[0] += code2.shape[0]
                 acc[1] += 1
             else:
                 _probe(code2, value2, creg2, cval2, nregs2, out2, i0, j0, half, gi0, gj0, pitch,
-                       z, ncx, ncy, split, depth - 1, acc)
+                       z, ncx, ncy, split, depth - 1, acc, sign_mode)
     return 0
 
 
 def shortening_gain(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                    leaf: int, split: int, depth: int = 2) -> float:
+                    leaf: int, split: int, depth: int = 2, sign_mode: bool = False) -> float:
     """Mean length of the programs of the undecided tiles ``depth`` levels below the
     root of :func:`sample_cells`, as a fraction of the whole program (1: nothing
     shortened); 0 when every such tile is decided."""
@@ -373,7 +395,7 @@ def shortening_gain(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z:
         size *= split
     acc = np.zeros(2, dtype=np.int64)
     _probe(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
-           size, gi0, gj0, float(pitch), float(z), ncx, ncy, split, depth, acc)
+           size, gi0, gj0, float(pitch), float(z), ncx, ncy, split, depth, acc, bool(sign_mode))
     if acc[1] == 0:
         return 0.0
     return float(acc[0]) / float(acc[1]) / max(prog.code.shape[0], 1)

@@ -12,12 +12,21 @@ from skimage import measure
 from frep import jit
 from frep.eval_array import evaluate_xyz
 from frep.eval_interval import IntervalProgram, interval_sign, prepare
-from frep.simplify import Mode, group, has_choices, interval_choices, worth_it
+from frep.simplify import (
+    POINT_REL,
+    Mode,
+    group,
+    has_choices,
+    interval_choices,
+    sign_scale,
+    worth_it,
+)
 from frep.tape import Tape
 from frep.values import finite_field
+from slicer.sample.signfirst import sign_first_samples
 
 __all__ = ["LEAF", "ROOT", "GridSpec", "Leaves", "PlaneSample", "leaf_samples", "link_rings",
-           "plane_occupied", "refine_crossings", "sample_adaptive", "settle"]
+           "near_zero", "plane_occupied", "refine_crossings", "sample_adaptive", "settle"]
 
 #: Root tile edge, in cells; tiles of this size are tested first.
 ROOT = 64
@@ -37,6 +46,9 @@ CELL_SPLIT = 4
 #: faster per layer; bear.vm 10% and day-and-night 24% slower, their programs barely
 #: shortened).
 PROBE_RATIO = 0.6
+#: Where value-exact shortening does not pay, sign first (:mod:`slicer.sample.signfirst`)
+#: is used if its programs two levels down are at most this fraction of the whole.
+SIGN_PROBE_RATIO = 0.6
 #: Smallest tile edge (cells) whose program is shortened; smaller tiles keep their parent's.
 SHORTEN_MIN_SIZE = 8
 #: Most sub-pitch boxes searched per leaf sample (see :func:`_subpitch_leaves`).
@@ -371,7 +383,8 @@ def _compiled_leaves(tape: Tape, grid: GridSpec,
                      ) -> tuple[Leaves, np.ndarray, bool, bool] | None:
     """The leaves and their samples by the compiled, shortened quadtree
     (:func:`frep.jit.render.sample_cells`), for programs the kernels run that have
-    choices; None otherwise."""
+    choices; value-exact where that shortens enough, else sign first
+    (:mod:`slicer.sample.signfirst`) where that does; None otherwise."""
     if not (has_choices(tape) and jit.enabled() and jit.applies(tape)):
         return None
     from frep.jit.render import sample_cells, shortening_gain
@@ -380,12 +393,12 @@ def _compiled_leaves(tape: Tape, grid: GridSpec,
     prog = encode_ssa(tape)
     if prog is None:
         return None
-    gain = shortening_gain(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z, LEAF,
-                           CELL_SPLIT)
-    if gain > PROBE_RATIO:
-        return None  # small calls of barely shorter programs: the batched levels are faster
-    got = sample_cells(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z, LEAF,
-                       CELL_SPLIT)
+    at = (grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z)
+    if shortening_gain(prog, *at, LEAF, CELL_SPLIT) > PROBE_RATIO:
+        # Small calls of barely shorter programs: the batched levels are faster.
+        return _sign_first(tape, prog, grid) if shortening_gain(
+            prog, *at, LEAF, CELL_SPLIT, sign_mode=True) <= SIGN_PROBE_RATIO else None
+    got = sample_cells(prog, *at, LEAF, CELL_SPLIT)
     if got is None:
         return None
     ti, tj, raw, pending, border_inside, any_inside = got
@@ -395,6 +408,25 @@ def _compiled_leaves(tape: Tape, grid: GridSpec,
                       (tape,))
         raw[pending] = leaf_samples(rest, grid)[0]
     return leaves, finite_field(raw), border_inside, any_inside
+
+
+def _sign_first(tape: Tape, prog, grid: GridSpec) -> tuple[Leaves, np.ndarray, bool, bool] | None:
+    near = near_zero(tape, grid)
+    if not math.isfinite(near):
+        return None
+    got = sign_first_samples(tape, prog, grid, LEAF, CELL_SPLIT, near)
+    if got is None:
+        return None
+    ti, tj, vals, border_inside, any_inside = got
+    return Leaves(ti, tj, np.zeros(ti.size, dtype=np.int64), (tape,)), vals, border_inside, \
+        any_inside
+
+
+def near_zero(tape: Tape, grid: GridSpec) -> float:
+    """Below this magnitude a sign-shortened value's sign is left to the whole program
+    (:data:`frep.simplify.POINT_REL` of the R-functions' arguments over the plane)."""
+    return POINT_REL * sign_scale(tape, grid.x(0), grid.x(grid.nx - 1), grid.y(0),
+                                  grid.y(grid.ny - 1), grid.z, grid.z)
 
 
 def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool:
@@ -411,7 +443,7 @@ def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool
         prog = encode_ssa(tape)
         if prog is not None:
             return compiled_any_inside(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch,
-                                       grid.z, True)
+                                       grid.z, True, near_zero(tape, grid))
     leaves, _, any_inside, _ = settle(tape, grid, mode)
     if any_inside:
         return True

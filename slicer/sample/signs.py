@@ -7,7 +7,7 @@ import numpy as np
 from frep import jit
 from frep.simplify import Mode
 from frep.tape import Tape
-from slicer.sample.adaptive import GridSpec, leaf_samples, settle
+from slicer.sample.adaptive import GridSpec, leaf_samples, near_zero, settle
 
 __all__ = ["sign_image"]
 
@@ -33,7 +33,7 @@ def sign_image(tape: Tape, grid: GridSpec, mode: Mode | None = "sign") -> np.nda
         prog = encode_ssa(tape)
         if prog is not None:
             return render_signs(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z,
-                                mode == "sign")
+                                mode == "sign", near=near_zero(tape, grid))
     out = np.zeros((grid.ny, grid.nx), dtype=bool)
     leaves, _, _, decided = settle(tape, grid, mode)
     for ti, tj, size, sign in decided:
