@@ -16,7 +16,6 @@ first (second) value argument, 3 (4) only its sign is.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
@@ -297,13 +296,22 @@ def _scale_tape(tape: Tape) -> Tape | None:
     return Tape(tuple(instrs), tape.dispatch_length)
 
 
-def sign_scale(tape: Tape, xlo: float, xhi: float, ylo: float, yhi: float, zlo: float,
-               zhi: float) -> float:
-    """A bound over the box on |value| of every argument of an R-function that sign mode
-    may drop: 0 if there is none, inf if intervals cannot bound them."""
+def sign_scale(tape: Tape, xlo: Arr, xhi: Arr, ylo: Arr, yhi: Arr, zlo: Arr, zhi: Arr) -> Arr:
+    """Bounds over boxes on |value| of every argument of an R-function that sign mode may
+    drop: 0 if there is none, inf where intervals cannot bound them.
+
+    Parameters
+    ----------
+    xlo, xhi, ylo, yhi, zlo, zhi : (n,) float
+        Box corners, mm; scalars broadcast.
+
+    Returns
+    -------
+    (n,) float64
+    """
+    n = np.broadcast(*(np.asarray(v) for v in (xlo, xhi, ylo, yhi, zlo, zhi))).shape
     aux = _scale_tape(tape)
     if aux is None:
-        return 0.0
+        return np.zeros(n)
     _, hi = evaluate_interval(aux, xlo, xhi, ylo, yhi, zlo, zhi)
-    b = float(np.asarray(hi).reshape(-1)[0])
-    return b if math.isfinite(b) else math.inf
+    return np.where(np.isfinite(hi), hi, np.inf)

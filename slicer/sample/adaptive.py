@@ -411,10 +411,7 @@ def _compiled_leaves(tape: Tape, grid: GridSpec,
 
 
 def _sign_first(tape: Tape, prog, grid: GridSpec) -> tuple[Leaves, np.ndarray, bool, bool] | None:
-    near = near_zero(tape, grid)
-    if not math.isfinite(near):
-        return None
-    got = sign_first_samples(tape, prog, grid, LEAF, CELL_SPLIT, near)
+    got = sign_first_samples(tape, prog, grid, LEAF, CELL_SPLIT)
     if got is None:
         return None
     ti, tj, vals, border_inside, any_inside = got
@@ -425,8 +422,8 @@ def _sign_first(tape: Tape, prog, grid: GridSpec) -> tuple[Leaves, np.ndarray, b
 def near_zero(tape: Tape, grid: GridSpec) -> float:
     """Below this magnitude a sign-shortened value's sign is left to the whole program
     (:data:`frep.simplify.POINT_REL` of the R-functions' arguments over the plane)."""
-    return POINT_REL * sign_scale(tape, grid.x(0), grid.x(grid.nx - 1), grid.y(0),
-                                  grid.y(grid.ny - 1), grid.z, grid.z)
+    return float(POINT_REL * sign_scale(tape, grid.x(0), grid.x(grid.nx - 1), grid.y(0),
+                                        grid.y(grid.ny - 1), grid.z, grid.z))
 
 
 def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool:

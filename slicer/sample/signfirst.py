@@ -7,8 +7,9 @@ which value-exact shortening must keep. Contours need values only at the corners
 of cells whose corners differ in sign, so the leaves are sampled with the
 sign-shortened programs, and the whole program is evaluated again only
 
-- where a shortened value is within ``near`` of 0 or not finite (rounding in the
-  dropped R-functions could give the whole program the other sign there), and
+- where a shortened value is within :data:`frep.simplify.POINT_REL` of the
+  R-functions' argument bound of 0, or not finite (rounding in the dropped
+  R-functions could give the whole program the other sign there), and
 - at the corners of the cells whose corners then differ in sign.
 
 Marching squares and the crossing refinement thus see the values the whole
@@ -22,13 +23,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from frep.eval_array import evaluate_xyz
+from frep.simplify import POINT_REL, sign_scale
 from frep.tape import Tape
 from frep.values import finite_field
 
 if TYPE_CHECKING:
     from slicer.sample.adaptive import GridSpec
 
-__all__ = ["sign_first_samples"]
+__all__ = ["BLOCKS", "sign_first_samples"]
+
+#: The plane is cut in BLOCKS x BLOCKS blocks, each with its own bound for ``near``.
+BLOCKS = 8
 
 
 def _corner_indices(ti: np.ndarray, tj: np.ndarray, leaf: int,
@@ -66,7 +71,22 @@ def _straddling(inside: np.ndarray, si: np.ndarray, sj: np.ndarray, grid: GridSp
     return need
 
 
-def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int, near: float,
+def _near(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray, leaf: int) -> np.ndarray:
+    """Per leaf, the magnitude below which its shortened values are evaluated again:
+    POINT_REL of the R-functions' argument bound over its block of the plane (BLOCKS x
+    BLOCKS blocks of whole leaves: one interval call, and bounds that stay finite where
+    the plane's one would not)."""
+    ncx, ncy = grid.nx - 1, grid.ny - 1
+    bs = leaf * max(1, -(-max(ncx, ncy) // (BLOCKS * leaf)))
+    bi, bj = np.meshgrid(np.arange(0, ncx, bs), np.arange(0, ncy, bs))
+    bi, bj = bi.ravel(), bj.ravel()
+    scale = sign_scale(tape, grid.x(bi), grid.x(bi + bs), grid.y(bj), grid.y(bj + bs), grid.z,
+                       grid.z)
+    per_row = -(-ncx // bs)
+    return POINT_REL * scale[(tj // bs) * per_row + ti // bs]
+
+
+def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int,
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, bool] | None:
     """The undecided leaves of the compiled sign-shortened quadtree and their samples.
 
@@ -74,8 +94,6 @@ def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int, 
     ----------
     prog
         ``tape`` as single-assignment code (:func:`frep.jit.ssa.encode_ssa`).
-    near : float
-        Shortened values of at most this magnitude are evaluated again with ``tape``.
 
     Returns
     -------
@@ -100,8 +118,9 @@ def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int, 
     si, sj = _corner_indices(ti, tj, leaf)
     exact = np.zeros(raw.shape, dtype=bool)
     exact[pending] = True  # left to the caller: the whole program, in one batch
+    near = _near(tape, grid, ti, tj, leaf)
     with np.errstate(invalid="ignore"):
-        exact |= ~(np.abs(raw) > near)
+        exact |= ~(np.abs(raw) > near[:, None, None])
     _whole(tape, grid, raw, si, sj, exact)
     real = (si < grid.nx) & (sj < grid.ny)
     inside = (finite_field(raw) >= 0) & real
