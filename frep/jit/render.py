@@ -128,6 +128,19 @@ def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: i
     return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[rep[out]]
 
 
+@njit(cache=True, inline="always")
+def _inside(lo: float, near: float) -> bool:
+    """Whether a tile's lower bound proves it inside; with sign mode's ``near`` >= 0, only
+    more than ``near`` from 0 (a sign-shortened program's bound near 0 proves nothing)."""
+    return lo >= 0 if near < 0 else lo > near
+
+
+@njit(cache=True, inline="always")
+def _outside(hi: float, near: float) -> bool:
+    """Whether a tile's upper bound proves it outside (see :func:`_inside`)."""
+    return hi < 0 if near < 0 else hi < -near
+
+
 @njit(cache=True)
 def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img, root,
           near):
@@ -188,10 +201,10 @@ def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z,
     run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
     found = 0
     for c in range(n):
-        if lo[c] >= 0:
+        if _inside(lo[c], near):
             img[cj[c]:min(cj[c] + half, ny), ci[c]:min(ci[c] + half, nx)] = True
             found = 1
-        elif hi[c] >= 0:
+        elif not _outside(hi[c], near):
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
             found |= _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0,
@@ -248,7 +261,7 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
 
 @njit(cache=True)
 def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
-           leaf, split, sign_mode, origins, vals, count, flags, full):
+           leaf, split, sign_mode, origins, vals, count, flags, full, near):
     """The tile of ``size`` cells at cell ``(ti, tj)``: its children bounded, undecided leaves
     sampled on their (leaf + 1)^2 samples into ``vals``, except those whose program is
     still over half of ``full`` rows (marked in ``origins[:, 2]``: they are sampled in one
@@ -275,18 +288,18 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
     run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
     side = leaf + 1
     for c in range(n):
-        if lo[c] >= 0:
+        if _inside(lo[c], near):
             flags[1] = True
             if ci[c] == 0 or cj[c] == 0 or min(ci[c] + half, ncx) == ncx \
                     or min(cj[c] + half, ncy) == ncy:
                 flags[0] = True
-        elif hi[c] >= 0:
+        elif not _outside(hi[c], near):
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
             if half > leaf:
                 if not _cells(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half,
                               gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode, origins,
-                              vals, count, flags, full):
+                              vals, count, flags, full, near):
                     return False
                 continue
             k = count[0]
@@ -314,11 +327,12 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
 
 
 def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                 leaf: int, split: int = 2, sign_mode: bool = False):
+                 leaf: int, split: int = 2, sign_mode: bool = False, near: float = math.inf):
     """The cell quadtree of :func:`slicer.sample.adaptive.settle`, compiled and shortened
     per tile (value-exact, or with ``sign_mode`` sign-exact away from 0: the samples'
     signs, not their values, are the whole program's): undecided leaves of ``leaf``
-    cells and their samples.
+    cells and their samples. In sign mode, tiles are decided only by bounds more than
+    ``near`` away from 0.
 
     Returns
     -------
@@ -345,7 +359,8 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
             break
         if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
                   0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split,
-                  bool(sign_mode), origins, vals, count, flags, prog.code.shape[0]):
+                  bool(sign_mode), origins, vals, count, flags, prog.code.shape[0],
+                  float(near) if sign_mode else -1.0):
             k = int(count[0])
             return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
                     bool(flags[0]), bool(flags[1]))

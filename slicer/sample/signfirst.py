@@ -18,6 +18,7 @@ program gives wherever they read one, and the same signs everywhere else.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -71,11 +72,11 @@ def _straddling(inside: np.ndarray, si: np.ndarray, sj: np.ndarray, grid: GridSp
     return need
 
 
-def _near(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray, leaf: int) -> np.ndarray:
-    """Per leaf, the magnitude below which its shortened values are evaluated again:
-    POINT_REL of the R-functions' argument bound over its block of the plane (BLOCKS x
-    BLOCKS blocks of whole leaves: one interval call, and bounds that stay finite where
-    the plane's one would not)."""
+def _near(tape: Tape, grid: GridSpec, leaf: int) -> tuple[np.ndarray, Callable]:
+    """The magnitude below which shortened values are evaluated again, per block: POINT_REL
+    of the R-functions' argument bound over each of BLOCKS x BLOCKS blocks of whole leaves
+    (one interval call, and bounds that stay finite where the plane's would not); and
+    the block of leaves at cell origins ``(ti, tj)``."""
     ncx, ncy = grid.nx - 1, grid.ny - 1
     bs = leaf * max(1, -(-max(ncx, ncy) // (BLOCKS * leaf)))
     bi, bj = np.meshgrid(np.arange(0, ncx, bs), np.arange(0, ncy, bs))
@@ -83,7 +84,7 @@ def _near(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray, leaf: int)
     scale = sign_scale(tape, grid.x(bi), grid.x(bi + bs), grid.y(bj), grid.y(bj + bs), grid.z,
                        grid.z)
     per_row = -(-ncx // bs)
-    return POINT_REL * scale[(tj // bs) * per_row + ti // bs]
+    return POINT_REL * scale, lambda ti, tj: (tj // bs) * per_row + ti // bs
 
 
 def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int,
@@ -110,15 +111,18 @@ def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int,
     """
     from frep.jit.render import sample_cells
 
+    near, block = _near(tape, grid, leaf)
+    if not np.isfinite(near).all():
+        return None
     got = sample_cells(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z, leaf,
-                       split, sign_mode=True)
+                       split, sign_mode=True, near=float(near.max()))
     if got is None:
         return None
     ti, tj, raw, pending, border_inside, any_inside = got
+    near = near[block(ti, tj)]
     si, sj = _corner_indices(ti, tj, leaf)
     exact = np.zeros(raw.shape, dtype=bool)
-    exact[pending] = True  # left to the caller: the whole program, in one batch
-    near = _near(tape, grid, ti, tj, leaf)
+    exact[pending] = True  # sampled below with the whole program, in one batch
     with np.errstate(invalid="ignore"):
         exact |= ~(np.abs(raw) > near[:, None, None])
     _whole(tape, grid, raw, si, sj, exact)
