@@ -6,7 +6,8 @@ Renders prospero.vm's N x N sign image on the +-1 square (pixel centres) with th
 interval quadtree and shortened programs, and with the challenge's reference
 algorithm (numpy, one array per clause) on the same pixels in the same run; prints
 CPU seconds, the ratio and the pixels that differ. ``--layers`` adds per-layer
-CPU times of the 3D .vm models and the gallery with and without shortening.
+CPU times of the 3D .vm models and the gallery: whole programs, value-exact
+shortening only, and with sign first (slicer.sample.signfirst) where it applies.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 from frep import gallery, vm
 from frep.box import Box
+from slicer.sample import adaptive
 from slicer.sample.adaptive import GridSpec, sample_adaptive
 from slicer.sample.plane import lattice
 from slicer.sample.signs import sign_image
@@ -106,23 +108,34 @@ def prospero(size: int) -> None:
               f"{t_ref / (min(times) + t_load):.0f}; {diff} pixels differ", flush=True)
 
 
+def _per_layer(shape, shorten: bool, sign_first: bool) -> float:
+    """Mean CPU ms of sample_adaptive over five planes at 0.05 mm."""
+    bb = shape.bbox
+    zs = np.linspace(bb.lo[2] + 0.3, bb.hi[2] - 0.3, 5)
+    old = adaptive.SIGN_PROBE_RATIO
+    adaptive.SIGN_PROBE_RATIO = old if sign_first else -1.0
+    try:
+        sample_adaptive(shape.tape, lattice(bb, float(zs[0]), 0.05), shorten=shorten)
+        t = cpu()
+        for z in zs:
+            sample_adaptive(shape.tape, lattice(bb, float(z), 0.05), shorten=shorten)
+        return (cpu() - t) / zs.size * 1e3
+    finally:
+        adaptive.SIGN_PROBE_RATIO = old
+
+
 def layers() -> None:
     box = Box.of((-1.2, -1.2, -1.2), (1.2, 1.2, 1.2))
     shapes = {f"{n}.vm": vm.load(MODELS / f"{n}.vm", bbox=box).scale(40.0)
               for n in ("bear", "colonnade", "tanglecube")}
     shapes.update({n: gallery.get(n).build() for n in gallery.names()})
-    print(f"{'model':<22} {'tape':>6} {'whole ms':>9} {'shortened ms':>13}  (0.05 mm, CPU)")
+    print(f"{'model':<22} {'tape':>6} {'whole ms':>9} {'exact ms':>9} {'sign-first ms':>14}"
+          "  (0.05 mm, CPU; exact: value-exact shortening only)")
     for name, shape in shapes.items():
-        bb = shape.bbox
-        row = []
-        for sh in (False, True):
-            zs = np.linspace(bb.lo[2] + 0.3, bb.hi[2] - 0.3, 5)
-            sample_adaptive(shape.tape, lattice(bb, float(zs[0]), 0.05), shorten=sh)
-            t = cpu()
-            for z in zs:
-                sample_adaptive(shape.tape, lattice(bb, float(z), 0.05), shorten=sh)
-            row.append((cpu() - t) / zs.size * 1e3)
-        print(f"{name:<22} {len(shape.tape):>6} {row[0]:>9.1f} {row[1]:>13.1f}", flush=True)
+        row = [_per_layer(shape, False, False), _per_layer(shape, True, False),
+               _per_layer(shape, True, True)]
+        print(f"{name:<22} {len(shape.tape):>6} {row[0]:>9.1f} {row[1]:>9.1f} {row[2]:>14.1f}",
+              flush=True)
 
 
 def main() -> None:

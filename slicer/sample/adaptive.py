@@ -459,7 +459,9 @@ def sample_adaptive(tape: Tape, grid: GridSpec, tol: float = REFINE_TOL,
     With ``subpitch``, leaves whose samples all agree but whose interval does not
     are searched below the pitch, and what is found goes to ``add`` / ``cut``.
     With ``shorten``, long programs are shortened per tile where intervals decide
-    a min, max or select (:mod:`frep.simplify`, value-exact): the same rings.
+    a min, max or select (:mod:`frep.simplify`, value-exact), or where that gains
+    little, R-function unions and intersections by sign first
+    (:mod:`slicer.sample.signfirst`): the same rings.
     """
     fast = _compiled_leaves(tape, grid) if shorten else None
     if fast is not None:
