@@ -81,34 +81,37 @@ def _sign_safe(code: np.ndarray, nregs: int, out: int) -> np.ndarray:
 def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: int, out: int,
             choice: np.ndarray, col: int, sign_mode: bool):
     """The single-assignment program with the choices ``choice[:, col]`` taken and dead rows
-    and constants dropped, renumbered: (code, value, const_reg, const_val, nregs, out)."""
+    and constants dropped, renumbered: (code, value, const_reg, const_val, nregs, out).
+
+    One backward pass finds what reaches the output, a taken choice passing its register
+    on to the argument it takes; one forward pass renumbers what is kept."""
     k, nc = code.shape[0], const_val.shape[0]
-    rep = np.arange(nregs)
     safe = _sign_safe(code, nregs, out) if sign_mode else np.zeros(0, dtype=np.bool_)
-    for r in range(k):
+    live = np.zeros(nregs, dtype=np.bool_)
+    alias = np.full(nregs, -1, dtype=np.int64)  # a taken choice's register: the one it takes
+    live[out] = True
+    k2 = 0
+    for r in range(k - 1, -1, -1):  # every reader of a register comes after it
+        d = code[r, 1]
+        if not live[d]:
+            continue
         c = choice[r, col]
         if c >= SIGN_A:
-            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[code[r, 1]] else 0
-        if c == 0:
-            continue
-        src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
-        rep[code[r, 1]] = rep[src]
-    live = np.zeros(nregs, dtype=np.bool_)
-    live[rep[out]] = True
-    keep = np.zeros(k, dtype=np.bool_)
-    for r in range(k - 1, -1, -1):
-        d = code[r, 1]
-        if live[d] and rep[d] == d:
-            keep[r] = True
+            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[d] else 0
+        if c != 0:
+            src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
+            alias[d] = src
+            live[src] = True
+        else:
+            k2 += 1
             for q in range(_arity(code[r, 0])):
-                live[rep[code[r, 2 + q]]] = True
-    newreg = np.full(nregs, -1, dtype=np.int64)
+                live[code[r, 2 + q]] = True
+    newreg = np.empty(nregs, dtype=np.int64)
     nc2 = 0
     for g in range(nc):
         if live[g]:
             newreg[g] = nc2
             nc2 += 1
-    k2 = int(keep.sum())
     code2 = np.zeros((k2, 5), dtype=np.int64)
     value2 = np.empty(k2)
     cval2 = np.empty(nc2)
@@ -117,15 +120,20 @@ def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: i
             cval2[newreg[g]] = const_val[g]
     j = 0
     for r in range(k):
-        if keep[r]:
-            newreg[code[r, 1]] = nc2 + j
-            code2[j, 0] = code[r, 0]
-            code2[j, 1] = nc2 + j
-            for q in range(_arity(code[r, 0])):
-                code2[j, 2 + q] = newreg[rep[code[r, 2 + q]]]
-            value2[j] = value[r]
-            j += 1
-    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[rep[out]]
+        d = code[r, 1]
+        if not live[d]:
+            continue
+        if alias[d] >= 0:  # its source comes earlier: already renumbered
+            newreg[d] = newreg[alias[d]]
+            continue
+        newreg[d] = nc2 + j
+        code2[j, 0] = code[r, 0]
+        code2[j, 1] = nc2 + j
+        for q in range(_arity(code[r, 0])):
+            code2[j, 2 + q] = newreg[code[r, 2 + q]]
+        value2[j] = value[r]
+        j += 1
+    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[out]
 
 
 @njit(cache=True, inline="always")
