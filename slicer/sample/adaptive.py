@@ -439,8 +439,9 @@ def plane_occupied(tape: Tape, grid: GridSpec, mode: Mode | None = None) -> bool
 
         prog = encode_ssa(tape)
         if prog is not None:
+            near = near_zero(tape, grid)  # none finite: value-exact shortening only
             return compiled_any_inside(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch,
-                                       grid.z, True, near_zero(tape, grid))
+                                       grid.z, math.isfinite(near), near)
     leaves, _, any_inside, _ = settle(tape, grid, mode)
     if any_inside:
         return True

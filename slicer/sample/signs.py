@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from frep import jit
@@ -32,8 +34,11 @@ def sign_image(tape: Tape, grid: GridSpec, mode: Mode | None = "sign") -> np.nda
 
         prog = encode_ssa(tape)
         if prog is not None:
+            near = near_zero(tape, grid) if mode == "sign" else math.inf
+            # Without a finite bound no sign-shortened value could be trusted: value-exact.
+            sign = mode == "sign" and math.isfinite(near)
             return render_signs(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z,
-                                mode == "sign", near=near_zero(tape, grid))
+                                sign, near=near)
     out = np.zeros((grid.ny, grid.nx), dtype=bool)
     leaves, _, _, decided = settle(tape, grid, mode)
     for ti, tj, size, sign in decided:
