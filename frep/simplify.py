@@ -39,9 +39,10 @@ MIN_LENGTH = 1024
 KEEP_RATIO = 0.75
 
 #: Where a sign-shortened value is within this fraction of :func:`sign_scale` of 0, the
-#: whole program decides the sign: the R-functions dropped there round by about
-#: 1e-16 of their arguments' size, which could turn 0 into a tiny value or back.
-POINT_REL = 1e-9
+#: whole program decides the sign: each R-function dropped there rounds by a few 1e-16
+#: of its arguments' size, which could turn 0 into a tiny value or back (chains of a
+#: thousand stay below 1e-12).
+POINT_REL = 1e-12
 
 _CHOICE = frozenset({"min", "max", "r_union", "r_intersection", "select"})
 # Ops through which the strict sign (-, 0, +) of the output depends only on the

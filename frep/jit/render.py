@@ -150,6 +150,29 @@ def _outside(hi: float, near: float) -> bool:
 
 
 @njit(cache=True)
+def _margin(nears: np.ndarray, block: int, i0: int, j0: int, size: int) -> float:
+    """The largest of ``nears`` over the blocks of ``block`` cells that tile
+    ``[i0, i0 + size]^2`` meets (its last sample may start the next block)."""
+    nby, nbx = nears.shape
+    b0, b1 = min(i0 // block, nbx - 1), min((i0 + size - 1) // block, nbx - 1)
+    c0, c1 = min(j0 // block, nby - 1), min((j0 + size - 1) // block, nby - 1)
+    m = -1.0
+    for bj in range(c0, c1 + 1):
+        for bi in range(b0, b1 + 1):
+            m = max(m, nears[bj, bi])
+    return m
+
+
+def _nears(nears, sign_mode: bool) -> np.ndarray:
+    """Margins for :func:`_cells`: none (-1) outside sign mode; infinite if none given."""
+    if not sign_mode:
+        return np.full((1, 1), -1.0)
+    if nears is None:
+        return np.full((1, 1), math.inf)
+    return np.ascontiguousarray(nears, dtype=np.float64)
+
+
+@njit(cache=True)
 def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img, root,
           near):
     """Samples ``[i0, i1) x [j0, j1)`` into ``img``. Values of the shortened program with
@@ -269,7 +292,7 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
 
 @njit(cache=True)
 def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
-           leaf, split, sign_mode, origins, vals, count, flags, full, near):
+           leaf, split, sign_mode, origins, vals, count, flags, full, nears, block):
     """The tile of ``size`` cells at cell ``(ti, tj)``: its children bounded, undecided leaves
     sampled on their (leaf + 1)^2 samples into ``vals``, except those whose program is
     still over half of ``full`` rows (marked in ``origins[:, 2]``: they are sampled in one
@@ -296,6 +319,7 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
     run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
     side = leaf + 1
     for c in range(n):
+        near = _margin(nears, block, ci[c], cj[c], half)
         if _inside(lo[c], near):
             flags[1] = True
             if ci[c] == 0 or cj[c] == 0 or min(ci[c] + half, ncx) == ncx \
@@ -307,7 +331,7 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
             if half > leaf:
                 if not _cells(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half,
                               gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode, origins,
-                              vals, count, flags, full, near):
+                              vals, count, flags, full, nears, block):
                     return False
                 continue
             k = count[0]
@@ -335,12 +359,14 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
 
 
 def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                 leaf: int, split: int = 2, sign_mode: bool = False, near: float = math.inf):
+                 leaf: int, split: int = 2, sign_mode: bool = False, nears=None,
+                 block: int = 1 << 30):
     """The cell quadtree of :func:`slicer.sample.adaptive.settle`, compiled and shortened
     per tile (value-exact, or with ``sign_mode`` sign-exact away from 0: the samples'
     signs, not their values, are the whole program's): undecided leaves of ``leaf``
     cells and their samples. In sign mode, tiles are decided only by bounds more than
-    ``near`` away from 0.
+    ``nears[bj, bi]`` away from 0 (the largest of the blocks of ``block`` cells a tile
+    meets; None: no tile is decided by a sign-shortened bound).
 
     Returns
     -------
@@ -368,7 +394,7 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
         if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
                   0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split,
                   bool(sign_mode), origins, vals, count, flags, prog.code.shape[0],
-                  float(near) if sign_mode else -1.0):
+                  _nears(nears, sign_mode), int(block)):
             k = int(count[0])
             return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
                     bool(flags[0]), bool(flags[1]))

@@ -18,7 +18,6 @@ program gives wherever they read one, and the same signs everywhere else.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,10 +30,15 @@ from frep.values import finite_field
 if TYPE_CHECKING:
     from slicer.sample.adaptive import GridSpec
 
-__all__ = ["BLOCKS", "sign_first_samples"]
+__all__ = ["BLOCKS", "NEAR_MAX", "sign_first_samples"]
 
 #: The plane is cut in BLOCKS x BLOCKS blocks, each with its own bound for ``near``.
 BLOCKS = 8
+#: Sign first is used only where every block's ``near`` is at most this fraction of the
+#: pitch: tiles whose sign-shortened bounds come closer to 0 are not decided, and the
+#: intervals of long R0 chains can be loose enough to leave most tiles so (a union of
+#: 64 discs: 10x slower without this limit).
+NEAR_MAX = 1e-3
 
 
 def _corner_indices(ti: np.ndarray, tj: np.ndarray, leaf: int,
@@ -72,19 +76,17 @@ def _straddling(inside: np.ndarray, si: np.ndarray, sj: np.ndarray, grid: GridSp
     return need
 
 
-def _near(tape: Tape, grid: GridSpec, leaf: int) -> tuple[np.ndarray, Callable]:
-    """The magnitude below which shortened values are evaluated again, per block: POINT_REL
-    of the R-functions' argument bound over each of BLOCKS x BLOCKS blocks of whole leaves
-    (one interval call, and bounds that stay finite where the plane's would not); and
-    the block of leaves at cell origins ``(ti, tj)``."""
+def _near(tape: Tape, grid: GridSpec, leaf: int) -> tuple[np.ndarray, int]:
+    """The magnitude below which shortened values are evaluated again, per block
+    ``[bj, bi]`` of cells: POINT_REL of the R-functions' argument bound over each of
+    BLOCKS x BLOCKS blocks of whole leaves (one interval call; bounds that stay small and
+    finite where the plane's would not); and the block edge in cells."""
     ncx, ncy = grid.nx - 1, grid.ny - 1
     bs = leaf * max(1, -(-max(ncx, ncy) // (BLOCKS * leaf)))
     bi, bj = np.meshgrid(np.arange(0, ncx, bs), np.arange(0, ncy, bs))
-    bi, bj = bi.ravel(), bj.ravel()
-    scale = sign_scale(tape, grid.x(bi), grid.x(bi + bs), grid.y(bj), grid.y(bj + bs), grid.z,
-                       grid.z)
-    per_row = -(-ncx // bs)
-    return POINT_REL * scale, lambda ti, tj: (tj // bs) * per_row + ti // bs
+    scale = sign_scale(tape, grid.x(bi.ravel()), grid.x(bi.ravel() + bs), grid.y(bj.ravel()),
+                       grid.y(bj.ravel() + bs), grid.z, grid.z)
+    return POINT_REL * scale.reshape(bi.shape), bs
 
 
 def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int,
@@ -111,15 +113,15 @@ def sign_first_samples(tape: Tape, prog, grid: GridSpec, leaf: int, split: int,
     """
     from frep.jit.render import sample_cells
 
-    near, block = _near(tape, grid, leaf)
-    if not np.isfinite(near).all():
-        return None
+    near, bs = _near(tape, grid, leaf)
+    if not near.max() <= NEAR_MAX * grid.pitch:
+        return None  # tiles this close to 0 stay undecided: too many (or no bound at all)
     got = sample_cells(prog, grid.i0, grid.j0, grid.nx, grid.ny, grid.pitch, grid.z, leaf,
-                       split, sign_mode=True, near=float(near.max()))
+                       split, sign_mode=True, nears=near, block=bs)
     if got is None:
         return None
     ti, tj, raw, pending, border_inside, any_inside = got
-    near = near[block(ti, tj)]
+    near = near[tj // bs, ti // bs]
     si, sj = _corner_indices(ti, tj, leaf)
     exact = np.zeros(raw.shape, dtype=bool)
     exact[pending] = True  # sampled below with the whole program, in one batch
