@@ -84,34 +84,37 @@ def _sign_safe(code: np.ndarray, nregs: int, out: int) -> np.ndarray:
 def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: int, out: int,
             choice: np.ndarray, col: int, sign_mode: bool):
     """The single-assignment program with the choices ``choice[:, col]`` taken and dead rows
-    and constants dropped, renumbered: (code, value, const_reg, const_val, nregs, out)."""
+    and constants dropped, renumbered: (code, value, const_reg, const_val, nregs, out).
+
+    One backward pass finds what reaches the output, a taken choice passing its register
+    on to the argument it takes; one forward pass renumbers what is kept."""
     k, nc = code.shape[0], const_val.shape[0]
-    rep = np.arange(nregs)
     safe = _sign_safe(code, nregs, out) if sign_mode else np.zeros(0, dtype=np.bool_)
-    for r in range(k):
+    live = np.zeros(nregs, dtype=np.bool_)
+    alias = np.full(nregs, -1, dtype=np.int64)  # a taken choice's register: the one it takes
+    live[out] = True
+    k2 = 0
+    for r in range(k - 1, -1, -1):  # every reader of a register comes after it
+        d = code[r, 1]
+        if not live[d]:
+            continue
         c = choice[r, col]
         if c >= SIGN_A:
-            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[code[r, 1]] else 0
-        if c == 0:
-            continue
-        src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
-        rep[code[r, 1]] = rep[src]
-    live = np.zeros(nregs, dtype=np.bool_)
-    live[rep[out]] = True
-    keep = np.zeros(k, dtype=np.bool_)
-    for r in range(k - 1, -1, -1):
-        d = code[r, 1]
-        if live[d] and rep[d] == d:
-            keep[r] = True
+            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[d] else 0
+        if c != 0:
+            src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
+            alias[d] = src
+            live[src] = True
+        else:
+            k2 += 1
             for q in range(_arity(code[r, 0])):
-                live[rep[code[r, 2 + q]]] = True
-    newreg = np.full(nregs, -1, dtype=np.int64)
+                live[code[r, 2 + q]] = True
+    newreg = np.empty(nregs, dtype=np.int64)
     nc2 = 0
     for g in range(nc):
         if live[g]:
             newreg[g] = nc2
             nc2 += 1
-    k2 = int(keep.sum())
     code2 = np.zeros((k2, 5), dtype=np.int64)
     value2 = np.empty(k2)
     cval2 = np.empty(nc2)
@@ -120,19 +123,64 @@ def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: i
             cval2[newreg[g]] = const_val[g]
     j = 0
     for r in range(k):
-        if keep[r]:
-            newreg[code[r, 1]] = nc2 + j
-            code2[j, 0] = code[r, 0]
-            code2[j, 1] = nc2 + j
-            for q in range(_arity(code[r, 0])):
-                code2[j, 2 + q] = newreg[rep[code[r, 2 + q]]]
-            value2[j] = value[r]
-            j += 1
-    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[rep[out]]
+        d = code[r, 1]
+        if not live[d]:
+            continue
+        if alias[d] >= 0:  # its source comes earlier: already renumbered
+            newreg[d] = newreg[alias[d]]
+            continue
+        newreg[d] = nc2 + j
+        code2[j, 0] = code[r, 0]
+        code2[j, 1] = nc2 + j
+        for q in range(_arity(code[r, 0])):
+            code2[j, 2 + q] = newreg[code[r, 2 + q]]
+        value2[j] = value[r]
+        j += 1
+    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[out]
+
+
+@njit(cache=True, inline="always")
+def _inside(lo: float, near: float) -> bool:
+    """Whether a tile's lower bound proves it inside; with sign mode's ``near`` >= 0, only
+    more than ``near`` from 0 (a sign-shortened program's bound near 0 proves nothing)."""
+    return lo >= 0 if near < 0 else lo > near
+
+
+@njit(cache=True, inline="always")
+def _outside(hi: float, near: float) -> bool:
+    """Whether a tile's upper bound proves it outside (see :func:`_inside`)."""
+    return hi < 0 if near < 0 else hi < -near
 
 
 @njit(cache=True)
-def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img):
+def _margin(nears: np.ndarray, block: int, i0: int, j0: int, size: int) -> float:
+    """The largest of ``nears`` over the blocks of ``block`` cells that tile
+    ``[i0, i0 + size]^2`` meets (its last sample may start the next block)."""
+    nby, nbx = nears.shape
+    b0, b1 = min(i0 // block, nbx - 1), min((i0 + size - 1) // block, nbx - 1)
+    c0, c1 = min(j0 // block, nby - 1), min((j0 + size - 1) // block, nby - 1)
+    m = -1.0
+    for bj in range(c0, c1 + 1):
+        for bi in range(b0, b1 + 1):
+            m = max(m, nears[bj, bi])
+    return m
+
+
+def _nears(nears, sign_mode: bool) -> np.ndarray:
+    """Margins for :func:`_cells`: none (-1) outside sign mode; infinite if none given."""
+    if not sign_mode:
+        return np.full((1, 1), -1.0)
+    if nears is None:
+        return np.full((1, 1), math.inf)
+    return np.ascontiguousarray(nears, dtype=np.float64)
+
+
+@njit(cache=True)
+def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img, root,
+          near):
+    """Samples ``[i0, i1) x [j0, j1)`` into ``img``. Values of the shortened program with
+    magnitude at most ``near`` (or not finite) are taken again from the ``root`` program:
+    a sign-shortened program's sign is the root's only away from 0 (rounding)."""
     m = (i1 - i0) * (j1 - j0)
     x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
     p = 0
@@ -141,6 +189,13 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
             x[p], y[p] = (gi0 + i) * pitch, (gj0 + j) * pitch
             p += 1
     run_dense(code, value, creg, cval, nregs, out, x, y, zz, v)
+    if near >= 0 and code.shape[0] != root[0].shape[0]:
+        redo = np.flatnonzero(~(np.abs(v) > near))
+        if redo.size:
+            v2 = np.empty(redo.size)
+            run_dense(root[0], root[1], root[2], root[3], root[4], root[5], x[redo], y[redo],
+                      zz[redo], v2)
+            v[redo] = v2
     p = 0
     found = 0
     for j in range(j0, j1):
@@ -153,11 +208,11 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
 
 @njit(cache=True)
 def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
-          sign_mode, leaf, split, long_leaf, stop):
+          sign_mode, leaf, split, long_leaf, stop, root, near):
     ny, nx = img.shape
     if size <= leaf and (code.shape[0] <= long_leaf or size <= split):
         return _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
-                     min(j0 + size, ny), gi0, gj0, pitch, z, img)
+                     min(j0 + size, ny), gi0, gj0, pitch, z, img, root, near)
     half = size // split
     ci = np.empty(split * split, dtype=np.int64)
     cj = np.empty(split * split, dtype=np.int64)
@@ -180,21 +235,26 @@ def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z,
     run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
     found = 0
     for c in range(n):
-        if lo[c] >= 0:
+        if _inside(lo[c], near):
             img[cj[c]:min(cj[c] + half, ny), ci[c]:min(ci[c] + half, nx)] = True
             found = 1
-        elif hi[c] >= 0:
+        elif not _outside(hi[c], near):
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
             found |= _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0,
-                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop)
+                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop, root,
+                           near)
         if found and stop:
             return found
     return found
 
 
+def _root(prog) -> tuple:
+    return (prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out)
+
+
 def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-               sign_mode: bool) -> bool:
+               sign_mode: bool, near: float = math.inf) -> bool:
     """Whether any sample of the lattice of :func:`render_signs` is inside; stops at the
     first one found."""
     img = np.zeros((ny, nx), dtype=np.bool_)
@@ -203,15 +263,19 @@ def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: floa
         size *= SPLIT
     return bool(_tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs,
                       prog.out, 0, 0, size, gi0, gj0, float(pitch), float(z), img,
-                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True))
+                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True, _root(prog),
+                      float(near) if sign_mode else -1.0))
 
 
 def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
                  sign_mode: bool, leaf: int = LEAF, split: int = SPLIT,
-                 long_leaf: int = 1 << 30) -> np.ndarray:
+                 long_leaf: int = 1 << 30, near: float = math.inf) -> np.ndarray:
     """Inside (field >= 0) of lattice samples ``((gi0 + i) pitch, (gj0 + j) pitch, z)``.
 
     Tiles of ``leaf * split**k`` samples are split in ``split`` x ``split`` children.
+    With ``sign_mode``, samples whose shortened value is within ``near`` of 0 (or not
+    finite) are evaluated again with the whole program (see
+    :data:`frep.simplify.POINT_REL`).
 
     ``prog`` is a single-assignment program (:func:`frep.jit.ssa.encode_ssa`).
 
@@ -225,13 +289,13 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
         size *= split
     _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
           size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
-          False)
+          False, _root(prog), float(near) if sign_mode else -1.0)
     return img
 
 
 @njit(cache=True)
 def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
-           leaf, split, sign_mode, origins, vals, count, flags, full):
+           leaf, split, sign_mode, origins, vals, count, flags, full, nears, block):
     """The tile of ``size`` cells at cell ``(ti, tj)``: its children bounded, undecided leaves
     sampled on their (leaf + 1)^2 samples into ``vals``, except those whose program is
     still over half of ``full`` rows (marked in ``origins[:, 2]``: they are sampled in one
@@ -258,18 +322,19 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
     run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
     side = leaf + 1
     for c in range(n):
-        if lo[c] >= 0:
+        near = _margin(nears, block, ci[c], cj[c], half)
+        if _inside(lo[c], near):
             flags[1] = True
             if ci[c] == 0 or cj[c] == 0 or min(ci[c] + half, ncx) == ncx \
                     or min(cj[c] + half, ncy) == ncy:
                 flags[0] = True
-        elif hi[c] >= 0:
+        elif not _outside(hi[c], near):
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
                                                                 choice, c, sign_mode)
             if half > leaf:
                 if not _cells(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half,
                               gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode, origins,
-                              vals, count, flags, full):
+                              vals, count, flags, full, nears, block):
                     return False
                 continue
             k = count[0]
@@ -297,9 +362,14 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
 
 
 def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                 leaf: int, split: int = 2):
+                 leaf: int, split: int = 2, sign_mode: bool = False, nears=None,
+                 block: int = 1 << 30):
     """The cell quadtree of :func:`slicer.sample.adaptive.settle`, compiled and shortened
-    (value-exact) per tile: undecided leaves of ``leaf`` cells and their samples.
+    per tile (value-exact, or with ``sign_mode`` sign-exact away from 0: the samples'
+    signs, not their values, are the whole program's): undecided leaves of ``leaf``
+    cells and their samples. In sign mode, tiles are decided only by bounds more than
+    ``nears[bj, bi]`` away from 0 (the largest of the blocks of ``block`` cells a tile
+    meets; None: no tile is decided by a sign-shortened bound).
 
     Returns
     -------
@@ -325,8 +395,9 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
         if size <= leaf:  # a lattice of one leaf: sample it whole
             break
         if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
-                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split, False,
-                  origins, vals, count, flags, prog.code.shape[0]):
+                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split,
+                  bool(sign_mode), origins, vals, count, flags, prog.code.shape[0],
+                  _nears(nears, sign_mode), int(block)):
             k = int(count[0])
             return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
                     bool(flags[0]), bool(flags[1]))
@@ -336,7 +407,7 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
 
 @njit(cache=True)
 def _probe(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
-           split, depth, acc):
+           split, depth, acc, sign_mode):
     """Add (rows of the shortened program, 1) of every undecided tile ``depth`` levels down
     to ``acc``."""
     half = size // split
@@ -355,18 +426,18 @@ def _probe(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
             if lo[0] >= 0 or hi[0] < 0:
                 continue
             code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
-                                                                choice, 0, False)
+                                                                choice, 0, sign_mode)
             if depth <= 1 or half <= split:
                 acc[0] += code2.shape[0]
                 acc[1] += 1
             else:
                 _probe(code2, value2, creg2, cval2, nregs2, out2, i0, j0, half, gi0, gj0, pitch,
-                       z, ncx, ncy, split, depth - 1, acc)
+                       z, ncx, ncy, split, depth - 1, acc, sign_mode)
     return 0
 
 
 def shortening_gain(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
-                    leaf: int, split: int, depth: int = 2) -> float:
+                    leaf: int, split: int, depth: int = 2, sign_mode: bool = False) -> float:
     """Mean length of the programs of the undecided tiles ``depth`` levels below the
     root of :func:`sample_cells`, as a fraction of the whole program (1: nothing
     shortened); 0 when every such tile is decided."""
@@ -376,7 +447,7 @@ def shortening_gain(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z:
         size *= split
     acc = np.zeros(2, dtype=np.int64)
     _probe(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
-           size, gi0, gj0, float(pitch), float(z), ncx, ncy, split, depth, acc)
+           size, gi0, gj0, float(pitch), float(z), ncx, ncy, split, depth, acc, bool(sign_mode))
     if acc[1] == 0:
         return 0.0
     return float(acc[0]) / float(acc[1]) / max(prog.code.shape[0], 1)
