@@ -69,13 +69,20 @@ def applies(tape: Tape) -> bool:
 def needs_compiling(tape: Tape) -> bool:
     """Whether evaluating ``tape`` now would first compile the kernels: they apply to it
     and numba's disk cache holds no fresh copy for this machine (the first use after
-    installing; about 12 s). Imports numba when the kernels apply."""
+    installing; about 30 s). Imports numba when the kernels apply."""
     if not applies(tape):
         return False
+    return not all(_cached(kernel) for kernel in _kernels())
+
+
+def _kernels() -> tuple[object, ...]:
+    """The compiled entry points: the dense and interval interpreters, and the tile tree
+    over a plane (:mod:`frep.jit.render`) that contours and sign images use."""
+    from frep.jit import render
     from frep.jit.dense import run_dense
     from frep.jit.interval import run_interval
 
-    return not all(_cached(kernel) for kernel in (run_dense, run_interval))
+    return (run_dense, run_interval, render._tile, render._cells, render._probe)
 
 
 def _cached(kernel: object) -> bool:
@@ -91,6 +98,8 @@ def _cached(kernel: object) -> bool:
 def prepare() -> None:
     """Compile the kernels now (or load them from numba's cache), as a first evaluation
     would: for installers and images, so no user waits for it. Needs numba."""
+    from frep.jit import render
+    from frep.jit.ssa import encode_ssa
     from frep.primitives import sphere
 
     tape = sphere(1.0).tape
@@ -98,6 +107,17 @@ def prepare() -> None:
         pts = np.zeros(1)
         evaluate_points(tape, pts, pts, pts)
         evaluate_boxes(tape, np.array([[-1.0], [1.0]] * 3).reshape(6, 1))
+        # The tile tree, each entry point with the argument types the sampler gives it.
+        prog = encode_ssa(tape)
+        assert prog is not None
+        plane = (-30, -30, 61, 61, 0.05, 0.0)
+        for sign_mode in (False, True):
+            render.any_inside(prog, *plane, sign_mode, 1e-9)
+            render.render_signs(prog, *plane, sign_mode, near=1e-9)
+            render.shortening_gain(prog, *plane, 8, 4, sign_mode=sign_mode)
+        render.sample_cells(prog, *plane, 8, 4)
+        render.sample_cells(prog, *plane, 8, 4, sign_mode=True, nears=np.full((1, 1), 1e-9),
+                            block=64)
 
 
 def evaluate_points(tape: Tape, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray | None:

@@ -40,16 +40,13 @@ def run_fdm(args: argparse.Namespace, spec: str, profile: Profile, shape: Shape,
             hf: HyperFunOptions) -> SliceResult:
     """Slice on the workers the options ask for, with the progress bar; a slicing error
     comes back explained for this model."""
-    from frep import jit
     from slicer.cli.models import explain
-    from slicer.cli.terminal import ProgressBar
+    from slicer.cli.terminal import ProgressBar, compile_notice
     from slicer.cli.workers import open_workers
     from slicer.errors import SlicingError
     from slicer.pipeline import slice_model
 
-    if jit.needs_compiling(shape.tape):
-        print("frepslice: compiling the evaluator once for this machine (about 15 s; later "
-              "runs load it)", file=sys.stderr, flush=True)
+    compile_notice(shape.tape)
     try:
         with open_workers(args, spec, shape, hf) as workers:
             return slice_model(shape, profile, keep_position=args.keep_position, name=name,

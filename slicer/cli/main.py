@@ -114,7 +114,7 @@ def _check_preview(folder: Path, spec: str, size: int) -> None:
 def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     """Slice for a powder-bed (sls) or resin (msla) profile; the extension picks the format."""
     from slicer.cli.models import ModelError, explain, hyperfun_options, load_model
-    from slicer.cli.terminal import ProgressBar
+    from slicer.cli.terminal import ProgressBar, compile_notice
     from slicer.cli.workers import open_workers, worker_settings
     from slicer.errors import SlicingError
     from slicer.raster.run import default_extension, output_format, slice_raster
@@ -138,6 +138,7 @@ def _slice_raster(args: argparse.Namespace, data: dict, source: str) -> int:
     output_format(profile.process, out, binary=args.binary, antialias=args.antialias)
     if out.parent and not out.parent.exists():
         raise ModelError(f"{out}: the output folder does not exist")
+    compile_notice(shape.tape)
     epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
     stamp = datetime.fromtimestamp(int(epoch), UTC) if epoch.isdigit() else None
     try:
