@@ -15,11 +15,15 @@ SLICE_ARGS = ["--bbox=-3,-3,-3,3,3,3", "--set", "min_layer_time=0"]
 
 @pytest.fixture(scope="session")
 def work(tmp_path_factory) -> Path:
-    """A folder with the model and its local slice, ``tiny.gcode``."""
+    """A folder with the model, its local slice ``tiny.gcode`` and ``slow.gcode``."""
     folder = tmp_path_factory.mktemp("send")
     (folder / "tiny.hf").write_text(TINY_HF, encoding="ascii")
     assert main(["slice", str(folder / "tiny.hf"), *SLICE_ARGS,
                  "-o", str(folder / "tiny.gcode")]) == 0
+    # The same print after half a minute of dwells, for tests that act on a job while it
+    # runs: tiny.gcode alone can end before a signal or a command reaches it on a busy
+    # machine.
+    (folder / "slow.gcode").write_bytes(b"G4 P500\n" * 60 + (folder / "tiny.gcode").read_bytes())
     return folder
 
 

@@ -64,7 +64,7 @@ def test_a_model_is_sliced_in_memory_and_uploaded_byte_for_byte(server, work, ca
     assert f"{server.url}: uploaded frepslice/tiny.gcode" in out
     assert client(server).download("frepslice/tiny.gcode") == (work / "tiny.gcode").read_bytes()
     assert not list(work.glob("*.gcode.*")) and sorted(p.name for p in work.glob("*.gcode")) \
-        == ["tiny.gcode"]  # nothing written beside the local slice
+        == ["slow.gcode", "tiny.gcode"]  # nothing written beside the local slices
     assert server.job()["job"]["file"]["path"] != "frepslice/tiny.gcode"  # not selected
 
 
@@ -155,7 +155,7 @@ def test_ctrl_c_without_a_terminal_stops_watching_and_leaves_the_job(server, wor
     server.wait_until_idle()
     config = settings_file(work, server.url)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+        [sys.executable, "-m", "slicer", "send", str(work / "slow.gcode"), "--config",
          str(config), "--name", "interrupted.gcode", "--watch"],
         cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True)
@@ -183,7 +183,7 @@ def test_a_job_cancelled_on_the_server_ends_the_watch_with_an_error(server, work
     server.wait_until_idle()
     config = settings_file(work, server.url)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+        [sys.executable, "-m", "slicer", "send", str(work / "slow.gcode"), "--config",
          str(config), "--name", "elsewhere.gcode", "--watch"],
         cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True)
@@ -204,7 +204,7 @@ def test_a_printer_error_ends_the_watch_as_failed(server, work):
     server.wait_until_idle()
     config = settings_file(work, server.url)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+        [sys.executable, "-m", "slicer", "send", str(work / "slow.gcode"), "--config",
          str(config), "--name", "halted.gcode", "--watch"],
         cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True)
@@ -231,7 +231,7 @@ def test_ctrl_c_on_a_terminal_asks_and_cancels_the_job_on_the_server(server, wor
     config = settings_file(work, server.url)
     master, slave = pty.openpty()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "slicer", "send", str(work / "tiny.gcode"), "--config",
+        [sys.executable, "-m", "slicer", "send", str(work / "slow.gcode"), "--config",
          str(config), "--name", "asked.gcode", "--watch"],
         cwd=ROOT, stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     os.close(slave)
