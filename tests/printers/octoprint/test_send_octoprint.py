@@ -151,6 +151,12 @@ def test_a_busy_printer_refuses_print_and_nothing_is_left_selected(server, work,
         server.wait_until_idle()
 
 
+def interruptible() -> None:
+    """Ctrl-C's default in the child: a suite started in the background (where the shell
+    ignores SIGINT, and children inherit that) must still see the command handle it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_without_a_terminal_stops_watching_and_leaves_the_job(server, work):
     server.wait_until_idle()
     config = settings_file(work, server.url)
@@ -158,7 +164,7 @@ def test_ctrl_c_without_a_terminal_stops_watching_and_leaves_the_job(server, wor
         [sys.executable, "-m", "slicer", "send", str(work / "slow.gcode"), "--config",
          str(config), "--name", "interrupted.gcode", "--watch"],
         cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True)
+        text=True, preexec_fn=interruptible)
     try:
         assert "uploaded interrupted.gcode" in proc.stdout.readline()
         first = proc.stderr.readline()  # a status line: it is watching
@@ -233,7 +239,8 @@ def test_ctrl_c_on_a_terminal_asks_and_cancels_the_job_on_the_server(server, wor
     proc = subprocess.Popen(
         [sys.executable, "-m", "slicer", "send", str(work / "slow.gcode"), "--config",
          str(config), "--name", "asked.gcode", "--watch"],
-        cwd=ROOT, stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        cwd=ROOT, stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=interruptible)
     os.close(slave)
     try:
         assert b"uploaded asked.gcode" in proc.stdout.readline()
