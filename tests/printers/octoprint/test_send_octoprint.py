@@ -134,8 +134,9 @@ def test_a_busy_printer_refuses_print_and_nothing_is_left_selected(server, work,
     status, _ = server.api("POST", "/api/job", {"command": "pause", "action": "pause"})
     assert status == 204
     try:
-        # OctoPrint pauses asynchronously (Pausing, then Paused): wait for it to settle.
-        deadline = time.monotonic() + 30
+        # OctoPrint pauses asynchronously (Pausing, then Paused): wait for it to settle,
+        # which took over 30 s once on a loaded machine.
+        deadline = time.monotonic() + 90
         while server.job()["state"] != "Paused":
             assert time.monotonic() < deadline, server.job()["state"]
             time.sleep(0.1)
