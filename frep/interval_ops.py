@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from frep.ratios import RATIO_SLACK
+from frep.ratios import FORM_SLACK, RATIO_SLACK, TINY_QUOTIENT, TINY_REST, TINY_ROOT
 
 Arr = np.ndarray
 #: ``(lo, hi, maybe_nan)``; ``maybe_nan`` is None when no point can be NaN.
@@ -170,14 +170,6 @@ def interval_div(al: Arr, ah: Arr, bl: Arr, bh: Arr) -> tuple[Arr, Arr, Arr | No
     return np.where(zero, -INF, lo), np.where(zero, INF, hi), nan
 
 
-# An ndiv's bounds from ``t`` are its own formula at the ends up to a few roundings when
-# (a / L)^2 rounds to a normal number or t is not tiny: that rule applies only there.
-_FORM_SLACK = 1e-9
-_TINY_QUOTIENT = 1e-150
-_TINY_ROOT = 1e-152
-_TINY_REST = 1e-290
-
-
 def _ndiv_form(a: Arr, t: Arr, scale: float) -> Arr:
     """``a / sqrt((a / scale)^2 + t)`` as the point evaluator computes it; ``+-scale`` at
     infinite ``a``, 0 at ``a = 0``."""
@@ -196,7 +188,7 @@ def interval_ndiv(al: Arr, ah: Arr, dl: Arr, dh: Arr, tl: Arr, th: Arr,
     NaN or infinite, ``a = d = 0``, or ``a`` and ``d`` are tiny.
     """
     scale = abs(value)
-    away = (al >= scale * _TINY_QUOTIENT) | (ah <= -scale * _TINY_QUOTIENT)
+    away = (al >= scale * TINY_QUOTIENT) | (ah <= -scale * TINY_QUOTIENT)
     cap = scale * RATIO_SLACK
     # The largest magnitudes are a / dl (a / 0 is +-inf); for a of one sign the
     # smallest is a / dh (a / inf is 0). inf / inf and 0 / 0 are read as the bound.
@@ -208,13 +200,13 @@ def interval_ndiv(al: Arr, ah: Arr, dl: Arr, dh: Arr, tl: Arr, th: Arr,
                   np.minimum(np.where(np.isnan(qh), INF, qh), cap))
     if value > 0:
         tl0 = np.maximum(tl, 0.0)
-        exact = ((tl0 >= _TINY_REST) | away) & ~np.isnan(tl) & ~np.isnan(th)
+        exact = ((tl0 >= TINY_REST) | away) & ~np.isnan(tl) & ~np.isnan(th)
         f_lo = _ndiv_form(al, np.where(al > 0, th, tl0), scale)
         f_hi = _ndiv_form(ah, np.where(ah > 0, tl0, th), scale)
-        lo = np.where(exact, np.maximum(lo, f_lo - np.abs(f_lo) * _FORM_SLACK), lo)
-        hi = np.where(exact, np.minimum(hi, f_hi + np.abs(f_hi) * _FORM_SLACK), hi)
+        lo = np.where(exact, np.maximum(lo, f_lo - np.abs(f_lo) * FORM_SLACK), lo)
+        hi = np.where(exact, np.minimum(hi, f_hi + np.abs(f_hi) * FORM_SLACK), hi)
     nan = (((dl <= 0) & (al <= 0) & (ah >= 0)) | is_unbounded(al, ah)
-           | ~((dl >= _TINY_ROOT) | away))
+           | ~((dl >= TINY_ROOT) | away))
     return lo, hi, nan
 
 

@@ -19,11 +19,21 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-__all__ = ["RATIO_SLACK", "mark_bounded_ratios"]
+__all__ = ["FORM_SLACK", "RATIO_SLACK", "TINY_QUOTIENT", "TINY_REST", "TINY_ROOT",
+           "mark_bounded_ratios"]
 
 #: An ``ndiv`` is at most ``L`` times this in size: the formula's roundings stay within
 #: L(1 + 4 eps) when no term underflows; evaluators make larger quotients NaN.
 RATIO_SLACK = 1.0 + 1e-12
+# The interval rules of both back ends (frep.interval_ops, frep.jit.interval). The
+# bounds from the rest ``t`` are the formula at the ends, widened by FORM_SLACK of
+# their size, and hold when (a / L)^2 rounds to a normal number (|a| >= TINY_QUOTIENT L)
+# or t is not tiny (>= TINY_REST); a denominator under TINY_ROOT next to such a tiny a
+# may exceed the bound (NaN).
+FORM_SLACK = 1e-9
+TINY_QUOTIENT = 1e-150
+TINY_ROOT = 1e-152
+TINY_REST = 1e-290
 
 # The walk through a denominator's sum stops after this many terms: the patterns
 # built by normalize() and gradient() have a handful.
@@ -85,7 +95,7 @@ def _bound(instrs: tuple[Any, ...], a: int, d: int) -> tuple[float, int] | None:
             terms.append(s)
         if len(terms) + len(stack) > _MAX_TERMS:
             return None
-    best = None
+    found = []  # (rest slot or None, L) of each square of a / c with the others >= 0
     for k, s in enumerate(terms):
         x = _square_of(instrs, s)
         scale = None if x is None else _scale(instrs, x, a)
@@ -96,11 +106,11 @@ def _bound(instrs: tuple[Any, ...], a: int, d: int) -> tuple[float, int] | None:
             rest = None
             if ins.op == "add" and s in ins.args and len(terms) > 1:
                 rest = ins.args[1] if ins.args[0] == s else ins.args[0]
-            if best is None or (rest is not None and best[1] is None) or scale < best[0]:
-                best = (scale, rest)
-    if best is None:
+            found.append((rest, scale))
+    if not found:
         return None
-    scale, rest = best
+    # A known rest gives the tight rule; then the smallest bound.
+    rest, scale = min(found, key=lambda f: (f[0] is None, f[1]))
     return (scale, rest) if rest is not None else (-scale, d)
 
 

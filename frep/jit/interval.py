@@ -59,7 +59,7 @@ from frep.jit.opcodes import (
     TAN,
     VAR,
 )
-from frep.ratios import RATIO_SLACK
+from frep.ratios import FORM_SLACK, RATIO_SLACK, TINY_QUOTIENT, TINY_REST, TINY_ROOT
 
 __all__ = ["run_interval"]
 
@@ -181,10 +181,6 @@ def _div(al: float, ah: float, bl: float, bh: float) -> tuple[float, float, bool
 
 
 # As frep.interval_ops.interval_ndiv (see there).
-_FORM_SLACK = 1e-9
-_TINY_QUOTIENT = 1e-150
-_TINY_ROOT = 1e-152
-_TINY_REST = 1e-290
 
 
 @njit(cache=True, inline="always")
@@ -200,7 +196,7 @@ def _ndiv(al: float, ah: float, dl: float, dh: float, tl: float, th: float,
           value: float) -> tuple[float, float, bool]:
     """Bounds of ``a / d``, ``d = sqrt((a / L)^2 + t)``, ``t >= 0``: sign of a, |.| <= L."""
     scale = abs(value)
-    away = al >= scale * _TINY_QUOTIENT or ah <= -scale * _TINY_QUOTIENT
+    away = al >= scale * TINY_QUOTIENT or ah <= -scale * TINY_QUOTIENT
     cap = scale * RATIO_SLACK
     if al > 0:
         q = al / dh
@@ -216,13 +212,13 @@ def _ndiv(al: float, ah: float, dl: float, dh: float, tl: float, th: float,
         hi = min(_INF if math.isnan(q) else q, cap)
     if value > 0 and not (math.isnan(tl) or math.isnan(th)):
         tl0 = max(tl, 0.0)
-        if tl0 >= _TINY_REST or away:
+        if tl0 >= TINY_REST or away:
             f = _ndiv_form(al, th if al > 0 else tl0, scale)
-            lo = max(lo, f - abs(f) * _FORM_SLACK)
+            lo = max(lo, f - abs(f) * FORM_SLACK)
             f = _ndiv_form(ah, tl0 if ah > 0 else th, scale)
-            hi = min(hi, f + abs(f) * _FORM_SLACK)
+            hi = min(hi, f + abs(f) * FORM_SLACK)
     nan = (dl <= 0 and al <= 0 and ah >= 0) or not (math.isfinite(al) and math.isfinite(ah)) \
-        or not (dl >= _TINY_ROOT or away)
+        or not (dl >= TINY_ROOT or away)
     return lo, hi, nan
 
 

@@ -8,17 +8,18 @@ import time
 from typing import TYPE_CHECKING, TextIO
 
 if TYPE_CHECKING:  # only a print's progress is drawn from the host's type
+    from frep.tape import Tape
     from printers.host.settings import Progress
 
 __all__ = ["ProgressBar", "clock", "compile_notice", "render"]
 
 
-def compile_notice(tape: object) -> None:
+def compile_notice(tape: Tape) -> None:
     """Say on stderr when evaluating ``tape`` will first compile the kernels (once per
     machine and version: they are then cached)."""
     from frep import jit
 
-    if jit.needs_compiling(tape):  # type: ignore[arg-type]
+    if jit.needs_compiling(tape):
         print("frepslice: compiling the evaluator once for this machine (about 30 s; later "
               "runs load it)", file=sys.stderr, flush=True)
 
