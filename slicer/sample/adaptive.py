@@ -565,16 +565,24 @@ def _subpitch_leaves(prog: IntervalProgram, grid: GridSpec, ti: np.ndarray, tj: 
     size = LEAF * p
     most = SUBPITCH_BUDGET * ti.size * (LEAF + 1) ** 2
     while True:
+        last = size <= p / SUB
+        # A box an interval decides has its points' sign, so where the next level is
+        # the last and cannot be cut short by the budget, the centres of all its boxes
+        # give the same leaves as intervals here and there: a point costs a few times
+        # less than an interval on the long programs that get this far.
+        if last or (size / 2 <= p / SUB and 4 * owner.size <= most):
+            if not last:
+                owner, x0, y0, x1, y1 = _quarters(owner, x0, y0, x1, y1)
+            cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            v = evaluate_xyz(prog.tape, cx, cy, np.full(cx.size, grid.z))
+            other = (finite_field(v) >= 0) != (sign > 0)
+            return np.unique(owner[other]).astype(np.int64), int(cx.size)
         sg = interval_sign(prog, x0, x1, y0, y1, grid.z, grid.z)
         hit = sg == -sign
-        if size <= p / SUB or not np.any(sg != sign) or 4 * np.count_nonzero(sg != sign) > most:
+        if not np.any(sg != sign) or 4 * np.count_nonzero(sg != sign) > most:
             break
         keep = sg != sign
-        owner, x0, y0, x1, y1 = (a[keep] for a in (owner, x0, y0, x1, y1))
-        xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-        owner = np.tile(owner, 4)
-        x0, x1 = np.concatenate((x0, xm, x0, xm)), np.concatenate((xm, x1, xm, x1))
-        y0, y1 = np.concatenate((y0, y0, ym, ym)), np.concatenate((ym, ym, y1, y1))
+        owner, x0, y0, x1, y1 = _quarters(*(a[keep] for a in (owner, x0, y0, x1, y1)))
         size /= 2
     undecided = sg == 0
     cx, cy = 0.5 * (x0 + x1)[undecided], 0.5 * (y0 + y1)[undecided]
@@ -582,6 +590,14 @@ def _subpitch_leaves(prog: IntervalProgram, grid: GridSpec, ti: np.ndarray, tj: 
     other = (finite_field(v) >= 0) != (sign > 0)
     found = np.union1d(owner[hit], owner[undecided][other])
     return found.astype(np.int64), int(cx.size)
+
+
+def _quarters(owner: np.ndarray, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray,
+              y1: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Each box ``[x0, x1] x [y0, y1]`` split in four, with its owner repeated."""
+    xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    return (np.tile(owner, 4), np.concatenate((x0, xm, x0, xm)), np.concatenate((y0, y0, ym, ym)),
+            np.concatenate((xm, x1, xm, x1)), np.concatenate((ym, ym, y1, y1)))
 
 
 def _fine_pieces(tape: Tape, grid: GridSpec, ti: np.ndarray, tj: np.ndarray,

@@ -8,13 +8,26 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import MultiPolygon
 
 import frep
 from frep import jit
+from frep.eval_array import evaluate_xyz
+from frep.eval_interval import prepare
 from frep.expr import BinOp, UnOp, X, Y, binary, unary
 from frep.shape import Shape
-from slicer.sample.adaptive import GridSpec, link_rings, refine_crossings, sample_adaptive
+from frep.values import finite_field
+from slicer.sample.adaptive import (
+    LEAF,
+    SUB,
+    GridSpec,
+    _subpitch_leaves,
+    link_rings,
+    refine_crossings,
+    sample_adaptive,
+)
 from slicer.sample.layers import narrow_features, slice_layers
 from slicer.sample.plane import lattice
 from slicer.sample.section import section
@@ -115,6 +128,30 @@ def test_subpitch_wall_found_below_the_pitch() -> None:
     s = frep.box((0.03, 4, 4), (0.01, 0, 0))
     polys = section(s, s.bbox, 0.0, 0.05)
     assert polys and MultiPolygon(polys).area == pytest.approx(0.03 * 4, rel=0.2)
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(width=st.floats(0.004, 0.045), offset=st.floats(-1.0, 1.0), angle=st.floats(0.0, 180.0),
+       sign=st.sampled_from([-1, 1]))
+def test_subpitch_search_finds_what_the_fine_lattice_shows(width: float, offset: float,
+                                                           angle: float, sign: int) -> None:
+    # A slab thinner than the pitch (sign -1: searching outside leaves for it) or a slot
+    # of that width (sign 1: searching inside leaves): the leaves found are those where a
+    # centre of the pitch / SUB lattice has the other sign, as a brute-force search says.
+    slab = frep.box((width, 20.0, 4.0), (offset, 0.0, 0.0)).rotate_z(angle)
+    shape = slab if sign < 0 else frep.box((20.0, 20.0, 4.0)) - slab
+    grid = GridSpec(-40, -40, 81, 81, 0.05, 0.0)
+    tj, ti = (a.ravel() * LEAF for a in np.mgrid[0:10, 0:10])
+    found, _ = _subpitch_leaves(prepare(shape.tape), grid, ti, tj, sign)
+    n = LEAF * SUB
+    c = (np.arange(n) + 0.5) * grid.pitch / SUB
+    want = []
+    for k, (i, j) in enumerate(zip(ti.tolist(), tj.tolist(), strict=True)):
+        gx, gy = np.meshgrid(grid.x(i) + c, grid.y(j) + c)
+        v = finite_field(evaluate_xyz(shape.tape, gx.ravel(), gy.ravel(), np.zeros(gx.size)))
+        if np.any((v >= 0) != (sign > 0)):
+            want.append(k)
+    assert found.tolist() == want
 
 
 def test_refined_crossings_hit_the_surface() -> None:
