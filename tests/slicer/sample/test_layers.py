@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+import shapely
+import shapely.affinity
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
@@ -144,3 +146,29 @@ def test_narrow_features_equal_their_definition(seed, width):
     got, want = narrow_features(polys, width), _narrow_by_definition(polys, width)
     assert [q.area for q in got] == [q.area for q in want]
     assert all(a.equals(b) for a, b in zip(got, want, strict=True))
+
+
+def test_a_prism_is_cut_once_and_its_layers_are_its_profile() -> None:
+    from frep.operations import extrude
+    from slicer.sample.layers import _profile_layers
+
+    pts = [(0, 0), (20, 0), (20, 8), (6, 15), (0, 15)]
+    plate = extrude(pts, 0.0, 2.0) - frep.cylinder(2.0, 9.0, (10.0, 5.0, 0.0)).bounded(
+        ((8, 3, -5), (12, 7, 5)))
+    assert _profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, False, False, False]
+    hole = frep.shape.Shape(4.0 - (frep.expr.X - 10.0) ** 2 - (frep.expr.Y - 5.0) ** 2)
+    plate = extrude(pts, 0.0, 2.0) - hole
+    assert _profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, True, True, False]
+    stack = slice_layers(plate, layer_height=0.2, pitch=0.05, bed=BED)
+    assert len(stack.layers) == 10
+    first = stack.layers[0].regions
+    assert len(first) == 1 and len(first[0].interiors) == 1
+    exact = Polygon(pts).area - math.pi * 4.0
+    assert first[0].area == pytest.approx(exact, rel=2e-4)
+    for layer in stack.layers[1:]:
+        assert [p.wkb for p in layer.regions] == [p.wkb for p in first]
+    # The whole field cut at one height gives the same contour to within the sampling.
+    mid = section(plate, plate.bbox, 1.0, 0.05)[0]
+    placed = shapely.affinity.translate(mid, *(np.asarray(first[0].centroid.coords[0])
+                                               - np.asarray(mid.centroid.coords[0])))
+    assert placed.symmetric_difference(first[0]).area < 0.002 * first[0].length
