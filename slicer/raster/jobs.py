@@ -14,6 +14,7 @@ from slicer.errors import SlicingError
 from slicer.raster.archive import png_bytes
 from slicer.raster.bitmap import Grid, Rasterizer, RasterStats
 from slicer.raster.hatch import LayerScan, scan_layer
+from slicer.sample.prisms import profile_shape
 from slicer.sample.section import section
 from slicer.settings.raster import Scan
 
@@ -59,14 +60,21 @@ class ImageJob:
         """The rasteriser, made once per process and reused for its layers."""
         return Rasterizer(self.shape, antialias=self.antialias, tile=self.tile)
 
+    @cached_property
+    def profile_raster(self) -> Rasterizer:
+        """The rasteriser of a prism's profile (:mod:`slicer.sample.prisms`)."""
+        return Rasterizer(profile_shape(self.shape), antialias=self.antialias, tile=self.tile)
+
     def __getstate__(self) -> dict[str, Any]:
-        # The rasteriser is rebuilt where the job runs, not sent.
-        return {k: v for k, v in self.__dict__.items() if k != "raster"}
+        # The rasterisers are rebuilt where the job runs, not sent.
+        return {k: v for k, v in self.__dict__.items() if k not in ("raster", "profile_raster")}
 
 
-def image_layer(job: ImageJob, z: float) -> LayerImage:
-    """The layer at model height ``z``, encoded for the writer."""
-    raster = job.raster
+def image_layer(job: ImageJob, item: tuple[float, bool]) -> LayerImage:
+    """The layer at model height ``z``, encoded for the writer; ``item`` is ``(z,
+    profile)``, ``profile`` when a prism's profile gives the layer."""
+    z, profile = item
+    raster = job.profile_raster if profile else job.raster
     before = astuple(raster.stats)
     bmp = raster.layer(job.grid, z)
     # Only the centre's sign is exact: antialiased greys below 128 are estimates.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from frep.shape import Shape
@@ -14,6 +14,7 @@ from slicer.raster.archive import ZipWriter
 from slicer.raster.bitmap import Grid, RasterStats
 from slicer.raster.jobs import ImageJob, LayerImage, add_stats, image_layer
 from slicer.raster.placement import LayerPlan
+from slicer.sample import prisms
 
 __all__ = ["StackResult", "check_image_size", "layer_images", "write_png_stack"]
 
@@ -44,14 +45,18 @@ def layer_images(job: ImageJob, plan: LayerPlan, progress: Progress | None = Non
     (an executor or a number of local processes) a bounded number ahead; the
     layers do not depend on who made them."""
     _ = job.shape.tape  # compile once, before forking
-    made = as_executor(workers).map(Job(image_layer, job), plan.z_model)
+    zs = [float(z) for z in plan.z_model]
+    # A prism's layers between its caps are one image: made once (no work counted again).
+    flat = prisms.profile_layers(job.shape, zs)
+    made = as_executor(workers).map(Job(image_layer, job), prisms.items(zs, flat))
+    images = prisms.spread(made, flat, lambda im: replace(im, stats=(0,) * len(im.stats)))
     try:
-        for i, image in enumerate(made):
+        for i, image in enumerate(images):
             yield image
             if progress is not None:
                 progress(i + 1, plan.count)
     finally:
-        made.close()  # type: ignore[attr-defined]
+        images.close()  # type: ignore[attr-defined]
 
 
 def _r(v: float) -> float:

@@ -13,13 +13,10 @@ from shapely.geometry import Polygon
 
 from frep.box import Box
 from frep.contours import polygons_of
-from frep.eval_array import evaluate_xyz
-from frep.expr import Expr
-from frep.prism import split_prism
 from frep.shape import Shape
-from frep.tape import compile_expr
 from slicer.errors import SlicingError
 from slicer.parallel import Job, Workers, as_executor
+from slicer.sample import prisms
 from slicer.sample.extent import (
     check_bbox,
     check_fits,
@@ -305,47 +302,18 @@ def _sections(shape: Shape, bbox: Box, zs: list[float], pitch: float, sampler: S
     """
     _ = shape.tape  # compile once, before forking
     job = Job(_cut, (shape, bbox, pitch, sampler), encode=_encode, decode=_decode)
-    flat = _profile_layers(shape, zs)
+    flat = prisms.profile_layers(shape, zs)
     if not any(flat):
         return as_executor(workers).map(job, [(z, False) for z in zs])
     # A prism's layers between its caps are one section: cut it once, first.
-    items = [(zs[flat.index(True)], True)] + [(z, False) for z, f in zip(zs, flat) if not f]
-    return _spread(as_executor(workers).map(job, items), flat)
-
-
-def _profile_layers(shape: Shape, zs: list[float]) -> list[bool]:
-    """Which heights ``zs`` cut ``shape`` where it is a prism strictly inside its caps."""
-    if isinstance(shape, SelfSectioning) or not isinstance(shape.field, Expr):
-        return [False] * len(zs)
-    prism = split_prism(shape.field)
-    if prism is None:
-        return [False] * len(zs)
-    z = np.asarray(zs, dtype=np.float64)
-    ok = np.ones(z.size, dtype=bool)
-    for cap in prism.caps:
-        v = evaluate_xyz(compile_expr(cap), np.zeros(z.size), np.zeros(z.size), z)
-        ok &= np.isfinite(v) & (v > 0)
-    return ok.tolist()
-
-
-def _spread(sections: Iterator[Section], flat: list[bool]) -> Iterator[Section]:
-    """The layers' sections in order: the profile's where ``flat``, the next one made
-    otherwise."""
-    try:
-        profile = next(sections)
-        for f in flat:
-            yield profile if f else next(sections)
-    finally:
-        sections.close()  # type: ignore[attr-defined]
+    return prisms.spread(as_executor(workers).map(job, prisms.items(zs, flat)), flat)
 
 
 def _cut(context: tuple[Shape, Box, float, Sampler], item: tuple[float, bool]) -> Section:
     shape, bbox, pitch, sampler = context
     z, profile = item
     if profile:
-        prism = split_prism(shape.field)
-        assert prism is not None  # the parent found it in the same tree
-        shape = Shape(prism.profile, shape.bbox)
+        shape = prisms.profile_shape(shape)
     return cut_section(shape, bbox, z, pitch, sampler=sampler)
 
 

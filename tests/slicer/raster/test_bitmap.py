@@ -148,3 +148,23 @@ def test_keep_position_keeps_model_coordinates(tmp_path):
     gx, gy = _centres(man)
     assert gx[img].min() == pytest.approx(25.025) and gx[img].max() == pytest.approx(34.975)
     assert gy[img].min() == pytest.approx(37.025) and gy[img].max() == pytest.approx(42.975)
+
+
+@pytest.mark.parametrize("antialias", [False, True])
+def test_a_prism_is_drawn_once_and_every_layer_is_its_disc(tmp_path, antialias):
+    # A cylinder is a disc between z caps: one image for every layer, the analytic disc.
+    from slicer.sample.prisms import profile_layers
+
+    cyl = frep.cylinder(R, 2.0)
+    assert all(profile_layers(cyl, [-0.9, 0.0, 0.9]))
+    out, man, imgs = _stack(tmp_path, cyl, antialias=antialias)
+    with zipfile.ZipFile(out) as z:
+        pngs = [z.read(layer["file"]) for layer in man["layers"]]
+    assert len(pngs) == 20 and len(set(pngs)) == 1
+    p = man["pixel_pitch_mm"]
+    cx, cy, _ = man["model_offset_mm"]
+    gx, gy = _centres(man)
+    inside = np.hypot(gx - cx, gy - cy) <= R
+    a = np.asarray(imgs[0]).astype(float) / (255.0 if antialias else 1.0)
+    assert np.array_equal(a >= 0.5, inside)
+    assert a.sum() * p * p == pytest.approx(np.pi * R * R, rel=0.01)

@@ -150,15 +150,15 @@ def test_narrow_features_equal_their_definition(seed, width):
 
 def test_a_prism_is_cut_once_and_its_layers_are_its_profile() -> None:
     from frep.operations import extrude
-    from slicer.sample.layers import _profile_layers
+    from slicer.sample.prisms import profile_layers
 
     pts = [(0, 0), (20, 0), (20, 8), (6, 15), (0, 15)]
     plate = extrude(pts, 0.0, 2.0) - frep.cylinder(2.0, 9.0, (10.0, 5.0, 0.0)).bounded(
         ((8, 3, -5), (12, 7, 5)))
-    assert _profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, False, False, False]
+    assert profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, False, False, False]
     hole = frep.shape.Shape(4.0 - (frep.expr.X - 10.0) ** 2 - (frep.expr.Y - 5.0) ** 2)
     plate = extrude(pts, 0.0, 2.0) - hole
-    assert _profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, True, True, False]
+    assert profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, True, True, False]
     stack = slice_layers(plate, layer_height=0.2, pitch=0.05, bed=BED)
     assert len(stack.layers) == 10
     first = stack.layers[0].regions
