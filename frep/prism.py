@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frep.eval_array import evaluate_xyz
-from frep.expr import Binary, BinOp, Expr, Remap, RFunc, RKind, Select, Unary, Var
+from frep.expr import Binary, BinOp, Expr, Remap, RFunc, RKind, Select, Unary, UnOp, Var
 from frep.tape import Extern, compile_expr
 
 __all__ = ["Prism", "axes_of", "split_prism"]
@@ -15,145 +15,162 @@ __all__ = ["Prism", "axes_of", "split_prism"]
 
 @dataclass(frozen=True)
 class Prism:
-    """A field ``F`` whose top-level intersections split into ``profile`` (x, y only)
-    and ``caps`` (z only): ``F >= 0`` exactly where ``profile >= 0`` and every cap
-    ``>= 0``. So where every cap is positive, a section of ``F`` is a section of
-    ``profile``, the same at every such height.
+    """A field ``F`` split into a ``profile`` in x and y and ``caps`` in z alone: at a
+    height where every cap is positive, ``F``'s sign at each point is the profile's,
+    so its section is the profile's, the same at every such height.
     """
 
     profile: Expr
     caps: tuple[Expr, ...]
 
 
-def _is_and(node: Expr) -> bool:
-    """Whether ``node`` is an intersection whose sign is the conjunction of its arguments'."""
+def _kind(node: Expr) -> str | None:
+    """``"and"`` / ``"or"`` for an intersection / union whose sign is the conjunction /
+    disjunction of its arguments' signs, ``"neg"`` for a negation, else None."""
     if isinstance(node, RFunc):
-        # R_alpha for -1 < alpha <= 1 is >= 0 exactly where both arguments are.
-        return node.kind is RKind.INTERSECTION and -1.0 < node.alpha <= 1.0
-    return isinstance(node, Binary) and node.op is BinOp.MIN
+        # R_alpha for -1 < alpha <= 1 is >= 0 exactly where both (either) arguments are.
+        if not -1.0 < node.alpha <= 1.0:
+            return None
+        return "and" if node.kind is RKind.INTERSECTION else "or"
+    if isinstance(node, Binary):
+        return {BinOp.MIN: "and", BinOp.MAX: "or"}.get(node.op)
+    if isinstance(node, Unary) and node.op is UnOp.NEG:
+        return "neg"
+    return None
 
 
-def axes_of(root: Expr) -> frozenset[int]:
-    """The coordinates (0 x, 1 y, 2 z) the field ``root`` depends on.
+class _Axes:
+    """The coordinates (0 x, 1 y, 2 z) fields depend on, remembered across calls.
 
     Iterative, so trees deeper than Python's recursion limit are fine; shared
     subtrees are visited once.
     """
-    memo: dict[int, frozenset[int]] = {}
-    keep: list[Expr] = []  # keeps the ids in ``memo`` alive
-    stack: list[tuple[Expr, bool]] = [(root, False)]
-    while stack:
-        node, done = stack.pop()
-        if id(node) in memo:
-            continue
-        if isinstance(node, Remap):
-            kids: tuple[Expr, ...] = (node.a, node.x, node.y, node.z)
-        elif isinstance(node, Extern):
-            kids = tuple(s for s in (node.x, node.y, node.z) if s is not None)
-        elif isinstance(node, Unary):
-            kids = (node.a,)
-        elif isinstance(node, Binary | RFunc):
-            kids = (node.a, node.b)
-        elif isinstance(node, Select):
-            kids = (node.cond, node.a, node.b)
-        else:
-            kids = ()
-        if not done and kids:
-            stack.append((node, True))
-            stack.extend((k, False) for k in kids if id(k) not in memo)
-            continue
-        if isinstance(node, Var):
-            out = frozenset((node.axis,))
-        elif isinstance(node, Remap):
-            maps = (node.x, node.y, node.z)
-            out = frozenset().union(*(memo[id(maps[k])] for k in memo[id(node.a)]))
-        elif isinstance(node, Extern):
-            # The function reads all three coordinates, each given or the point's own.
-            subs = (node.x, node.y, node.z)
-            out = frozenset().union(*(memo[id(s)] if s is not None else {k}
-                                      for k, s in enumerate(subs)))
-        else:
-            out = frozenset().union(*(memo[id(k)] for k in kids))
-        memo[id(node)] = out
-        keep.append(node)
-    return memo[id(root)]
+
+    def __init__(self) -> None:
+        self.memo: dict[int, frozenset[int]] = {}
+        self.keep: list[Expr] = []  # keeps the ids in ``memo`` alive
+
+    def __call__(self, root: Expr) -> frozenset[int]:
+        memo = self.memo
+        stack: list[tuple[Expr, bool]] = [(root, False)]
+        while stack:
+            node, done = stack.pop()
+            if id(node) in memo:
+                continue
+            kids = _operands(node)
+            if not done and kids:
+                stack.append((node, True))
+                stack.extend((k, False) for k in kids if id(k) not in memo)
+                continue
+            if isinstance(node, Var):
+                out = frozenset((node.axis,))
+            elif isinstance(node, Remap):
+                maps = (node.x, node.y, node.z)
+                out = frozenset().union(*(memo[id(maps[k])] for k in memo[id(node.a)]))
+            elif isinstance(node, Extern):
+                # The function reads all three coordinates, each given or the point's own.
+                subs = (node.x, node.y, node.z)
+                out = frozenset().union(*(memo[id(s)] if s is not None else {k}
+                                          for k, s in enumerate(subs)))
+            else:
+                out = frozenset().union(*(memo[id(k)] for k in kids))
+            memo[id(node)] = out
+            self.keep.append(node)
+        return memo[id(root)]
+
+
+def _operands(node: Expr) -> tuple[Expr, ...]:
+    if isinstance(node, Remap):
+        return (node.a, node.x, node.y, node.z)
+    if isinstance(node, Extern):
+        return tuple(s for s in (node.x, node.y, node.z) if s is not None)
+    if isinstance(node, Unary):
+        return (node.a,)
+    if isinstance(node, Binary | RFunc):
+        return (node.a, node.b)
+    if isinstance(node, Select):
+        return (node.cond, node.a, node.b)
+    return ()
+
+
+def axes_of(root: Expr) -> frozenset[int]:
+    """The coordinates (0 x, 1 y, 2 z) the field ``root`` depends on."""
+    return _Axes()(root)
 
 
 def split_prism(field: Expr) -> Prism | None:
     """The profile and z caps of ``field``, or None when it is not a prism.
 
-    The intersections at the top of the tree (R-function intersections, ``min``,
-    through changes of coordinates, and through choices in the plane between a
-    branch without z and one with it) are walked; each operand that is not one
-    is a conjunct. Every conjunct must use z alone or not use z; the profile
-    keeps the tree's own operations with the z conjuncts taken out, so its
-    values are those of the same formula. A field without z-only conjuncts but
-    also without z is a prism with no caps (its box gives the heights).
+    The tree is walked down from the top while a part uses both z and another
+    coordinate, through intersections and unions (R-functions, ``min``,
+    ``max``), negations, changes of coordinates, conditions on constants and
+    choices in the plane between a branch without z and one with it; any other
+    such part refuses. A part of an intersection that uses z alone is a cap
+    (it must be positive), of a union a cap negated (it must be negative);
+    the profile keeps the tree's own operations without those parts, so its
+    values come from the same formula.
     """
+    axes = _Axes()
     caps: list[Expr] = []
-    # Post-order over the intersection skeleton; each entry yields the node's profile
-    # (None: nothing but caps) and appends its z-only conjuncts to ``caps``.
+    # Post-order; each entry yields the part's profile, None for a cap.
     out: list[Expr | None] = []
-    stack: list[tuple[Expr, tuple[Remap, ...], int]] = [(field, (), 0)]
+    stack: list[tuple[Expr, tuple[Remap, ...], int, str | None]] = [(field, (), 0, None)]
     while stack:
-        node, wraps, stage = stack.pop()
-        if isinstance(node, Remap) and _skeleton(node):
-            stack.append((node.a, wraps + (node,), 0))
+        node, wraps, stage, parent = stack.pop()
+        if stage == 0:
+            part = _wrap(node, wraps)
+            used = axes(part)
+            if 2 not in used:
+                out.append(part)
+                continue
+            if used == {2}:
+                if parent is None:
+                    return None  # a part in z alone only caps an intersection or union
+                caps.append(part if parent == "and" else Unary(UnOp.NEG, part))
+                out.append(None)
+                continue
+        if isinstance(node, Remap):
+            stack.append((node.a, wraps + (node,), 0, parent))
             continue
-        if isinstance(node, Select) and 2 not in axes_of(_wrap(node.cond, wraps)):
-            if not axes_of(node.cond):
+        if isinstance(node, Select):
+            if 2 in axes(_wrap(node.cond, wraps)):
+                return None
+            if not axes(node.cond):
                 # A constant condition (HyperFun's ``if`` on numbers) picks one branch.
-                stack.append((node.a if _constant(node.cond) != 0 else node.b, wraps, 0))
+                stack.append((node.a if _constant(node.cond) != 0 else node.b, wraps, 0, parent))
                 continue
-            # A choice in the plane between a branch without z and one with it: the
-            # field is the first wherever the choice makes it, the second elsewhere.
-            plain_a = 2 not in axes_of(_wrap(node.a, wraps))
-            plain_b = 2 not in axes_of(_wrap(node.b, wraps))
-            if stage == 1:
-                kept = out.pop()
-                if kept is None:
-                    return None
-                cond = _wrap(node.cond, wraps)
-                out.append(Select(cond, _wrap(node.a, wraps), kept) if plain_a
-                           else Select(cond, kept, _wrap(node.b, wraps)))
-                continue
-            if plain_a != plain_b:
-                stack.append((node, wraps, 1))
-                stack.append((node.b if plain_a else node.a, wraps, 0))
-                continue
-        if _is_and(node):
+            # A choice in the plane: the plain branch wherever it is chosen, else the other.
+            plain_a = 2 not in axes(_wrap(node.a, wraps))
             if stage == 0:
-                stack.append((node, wraps, 1))
-                stack.append((node.b, wraps, 0))  # type: ignore[attr-defined]
-                stack.append((node.a, wraps, 0))  # type: ignore[attr-defined]
+                stack.append((node, wraps, 1, parent))
+                stack.append((node.b if plain_a else node.a, wraps, 0, None))
                 continue
-            b, a = out.pop(), out.pop()
-            if a is None or b is None:
-                out.append(a if b is None else b)
-            else:
-                out.append(_rebuild(node, a, b))
+            kept = out.pop()
+            cond = _wrap(node.cond, wraps)
+            out.append(Select(cond, _wrap(node.a, wraps), kept) if plain_a
+                       else Select(cond, kept, _wrap(node.b, wraps)))
             continue
-        leaf = _wrap(node, wraps)
-        axes = axes_of(leaf)
-        if 2 not in axes:
-            out.append(leaf)
-        elif axes == {2}:
-            caps.append(leaf)
-            out.append(None)
-        else:
+        kind = _kind(node)
+        if kind is None:
             return None
+        if kind == "neg":
+            if stage == 0:
+                stack.append((node, wraps, 1, parent))
+                stack.append((node.a, wraps, 0, None))  # type: ignore[attr-defined]
+                continue
+            out.append(Unary(UnOp.NEG, out.pop()))  # type: ignore[arg-type]
+            continue
+        if stage == 0:
+            stack.append((node, wraps, 1, parent))
+            stack.append((node.b, wraps, 0, kind))  # type: ignore[attr-defined]
+            stack.append((node.a, wraps, 0, kind))  # type: ignore[attr-defined]
+            continue
+        b, a = out.pop(), out.pop()
+        out.append(a if b is None else b if a is None else _rebuild(node, a, b))
     profile = out.pop()
     if profile is None:
-        return None  # nothing in x and y: not bounded in the plane
+        return None
     return Prism(profile, tuple(caps))
-
-
-def _skeleton(node: Remap) -> bool:
-    """Whether the skeleton walk passes through the change of coordinates ``node``."""
-    inner = node.a
-    while isinstance(inner, Remap):
-        inner = inner.a
-    return _is_and(inner) or isinstance(inner, Select)
 
 
 def _constant(node: Expr) -> float:
@@ -170,11 +187,9 @@ def _wrap(node: Expr, wraps: tuple[Remap, ...]) -> Expr:
 
 
 def _rebuild(node: Expr, a: Expr, b: Expr) -> Expr:
-    """The intersection ``node`` (an R-function or ``min``) of new operands.
-
-    Operands already carry their changes of coordinates; this node's own are
-    applied to them (the walk passed them down).
-    """
+    """The intersection or union ``node`` of new operands (which already carry their
+    changes of coordinates)."""
     if isinstance(node, RFunc):
         return RFunc(node.kind, a, b, node.alpha)
-    return Binary(BinOp.MIN, a, b)
+    assert isinstance(node, Binary)
+    return Binary(node.op, a, b)

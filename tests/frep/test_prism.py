@@ -48,7 +48,12 @@ def _signs_agree(shape: Shape, n: int = 4000, seed: int = 0) -> tuple[int, int]:
     extrude(9.0 - X * X - Y * Y, 0.0, 1.0, bounds=(-3, -3, 3, 3)) & frep.box((4.0, 4.0, 9.0)),
     _PLATE - Shape(binary(BinOp.MIN, 1.0 - unary(UnOp.ABS, X - 5.0),
                           1.0 - unary(UnOp.ABS, Y - 3.0))),
-], ids=["plate", "moved", "box", "cylinder", "and-box", "minus-column"])
+    # A column through the plate: its cut is a union with a part in z alone.
+    _PLATE - frep.box((2.0, 2.0, 9.0), (5.0, 3.0, 0.0)),
+    _PLATE - frep.cylinder(1.0, 4.0, (4.0, 4.0, 0.0)).rotate_z(10.0),
+    frep.shape.union(_PLATE, frep.cylinder(1.0, 2.0, (12.0, 4.0, 1.0)), 0.5),
+], ids=["plate", "moved", "box", "cylinder", "and-box", "minus-column", "column-cut",
+        "drilled", "r-alpha-union"])
 def test_prism_sign_is_the_profile_sign_inside_the_caps(shape: Shape) -> None:
     tested, differ = _signs_agree(shape)
     assert tested > 500 and differ == 0
@@ -61,9 +66,7 @@ def test_prism_sign_is_the_profile_sign_inside_the_caps(shape: Shape) -> None:
     _PLATE.rotate_x(20.0),  # tilted: every part uses z
     _PLATE | frep.sphere(1.0, (0, 0, 5)),  # a union is no intersection
     _PLATE - frep.sphere(1.0, (2, 2, 1)),  # a cut that varies with z
-    # A column through the plate: a prism in fact, but its cut is a union with a z part.
-    _PLATE - frep.box((2.0, 2.0, 9.0), (5.0, 3.0, 0.0)),
-], ids=["sphere", "torus", "tilted", "union", "ball-cut", "column-cut"])
+], ids=["sphere", "torus", "tilted", "union", "ball-cut"])
 def test_fields_that_vary_with_z_are_not_prisms(shape: Shape) -> None:
     assert split_prism(shape.field) is None
 
@@ -87,11 +90,11 @@ def test_a_choice_in_the_plane_keeps_its_plain_branch() -> None:
     assert split_prism(g) is None
 
 
-def test_a_2d_vm_file_is_a_prism_with_two_caps() -> None:
+def test_a_2d_vm_file_is_a_prism_with_one_cap() -> None:
     s = vm.loads("_0 var-x\n_1 var-y\n_2 square _0\n_3 square _1\n_4 add _2 _3\n"
                  "_5 const 0.25\n_6 sub _4 _5\n")
     prism = split_prism(s.field)
-    assert prism is not None and len(prism.caps) == 2
+    assert prism is not None and len(prism.caps) == 1  # its slab, min of two planes
     tested, differ = _signs_agree(s)
     assert tested > 100 and differ == 0
 
@@ -101,7 +104,8 @@ _PLANAR = [k for k, e in {**COMPILED, **EXTERNS}.items() if 2 not in axes_of(e)]
 
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(names=st.lists(st.sampled_from(_PLANAR), min_size=1, max_size=3),
-       joins=st.lists(st.sampled_from(["min", "r0", "ralpha"]), min_size=1, max_size=2),
+       joins=st.lists(st.sampled_from(["min", "r0", "ralpha", "max", "r0-or", "neg"]),
+                      min_size=1, max_size=3),
        z0=st.floats(-1.5, 0.5), dz=st.floats(0.1, 2.0))
 def test_random_profiles_between_caps(names: list[str], joins: list[str], z0: float,
                                       dz: float) -> None:
@@ -113,11 +117,16 @@ def test_random_profiles_between_caps(names: list[str], joins: list[str], z0: fl
         plane = plane | Shape(nodes[name])
     join = {"min": lambda a, b: Shape(binary(BinOp.MIN, a.field, b.field)),
             "r0": lambda a, b: a & b,
-            "ralpha": lambda a, b: frep.intersection(a, b, 0.5)}
+            "ralpha": lambda a, b: frep.intersection(a, b, 0.5),
+            "max": lambda a, b: Shape(binary(BinOp.MAX, a.field, b.field)),
+            "r0-or": lambda a, b: a | b,
+            "neg": lambda a, b: ~(~a & ~b)}
     for k, how in enumerate(joins):
         lo = z0 + 0.3 * k
         slab = binary(BinOp.SUB, dz / 2, unary(UnOp.ABS, Z - (lo + dz / 2)))
-        plane = join[how](plane, Shape(slab))
+        # A union is joined with what lies outside a slab: the caps hold inside it.
+        part = Shape(slab) if how in ("min", "r0", "ralpha") else ~Shape(slab)
+        plane = join[how](plane, part)
     shape = Shape(plane.field, frep.box((2.0, 2.0, 2.0)).bbox)
     prism = split_prism(shape.field)
     assert prism is not None and len(prism.caps) == len(joins)

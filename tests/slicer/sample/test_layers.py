@@ -153,12 +153,13 @@ def test_a_prism_is_cut_once_and_its_layers_are_its_profile() -> None:
     from slicer.sample.prisms import profile_layers
 
     pts = [(0, 0), (20, 0), (20, 8), (6, 15), (0, 15)]
-    plate = extrude(pts, 0.0, 2.0) - frep.cylinder(2.0, 9.0, (10.0, 5.0, 0.0)).bounded(
-        ((8, 3, -5), (12, 7, 5)))
-    assert profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, False, False, False]
+    # Drilled by a cylinder taller than the plate, or cut by a disc in the plane.
     hole = frep.shape.Shape(4.0 - (frep.expr.X - 10.0) ** 2 - (frep.expr.Y - 5.0) ** 2)
-    plate = extrude(pts, 0.0, 2.0) - hole
-    assert profile_layers(plate, [-0.1, 0.1, 1.9, 2.1]) == [False, True, True, False]
+    disc_cut = extrude(pts, 0.0, 2.0) - hole
+    assert profile_layers(disc_cut, [-0.1, 0.1, 1.9, 2.1]) == [False, True, True, False]
+    plate = extrude(pts, 0.0, 2.0) - frep.cylinder(2.0, 3.0, (10.0, 5.0, 1.5))
+    assert profile_layers(plate, [-0.1, 0.1, 1.9, 2.1, 3.1]) == [False] + [True] * 2 + [False] * 2
+    assert profile_layers(frep.sphere(3.0), [0.0]) == [False]
     stack = slice_layers(plate, layer_height=0.2, pitch=0.05, bed=BED)
     assert len(stack.layers) == 10
     first = stack.layers[0].regions
