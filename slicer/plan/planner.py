@@ -80,17 +80,28 @@ def skin_areas(regions: list[BaseGeometry], i: int, top: int,
         for k in ks:
             if k < 0 or k >= n:
                 return _EMPTY
-            acc = _areal(acc.intersection(regions[k]))
+            if not _same(acc, regions[k]):
+                acc = _areal(acc.intersection(regions[k]))
         return acc
 
     above = covered(range(i + 1, i + 1 + top)) if top else here
     below = covered(range(i - bottom, i)) if bottom else here
-    solid = _areal(here.difference(_areal(above.intersection(below))))
+    both = above if _same(above, below) else _areal(above.intersection(below))
+    solid = _EMPTY if _same(here, both) else _areal(here.difference(both))
     if not top:
         return _EMPTY, solid
     # What the next layer lacks is solid already (``above`` lies within the next
     # layer), so it is the exposed part as it stands: no overlay with ``solid``.
-    return (_areal(here.difference(regions[i + 1])) if i + 1 < n else here), solid
+    if i + 1 >= n:
+        return here, solid
+    return (_EMPTY if _same(here, regions[i + 1]) else _areal(here.difference(regions[i + 1]))), \
+        solid
+
+
+def _same(a: BaseGeometry, b: BaseGeometry) -> bool:
+    """Whether ``a`` and ``b`` are the same geometry, vertex for vertex (a prism's layers
+    are: then their overlay is either one, and costs nothing)."""
+    return a is b or shapely.equals_exact(a, b, 0.0)
 
 
 def bridge_direction(area: BaseGeometry, anchors: BaseGeometry, spacing: float) -> float:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shapely
+import shapely.affinity
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry.base import BaseGeometry
@@ -69,3 +70,19 @@ def test_a_cylinder_is_solid_only_at_its_ends():
     areas = [skin_areas(regions, i, 3, 3)[1].area for i in range(8)]
     full = regions[0].area
     assert [a > full / 2 for a in areas] == [True] * 3 + [False] * 2 + [True] * 3
+
+
+@settings(derandomize=True, max_examples=15, deadline=None)
+@given(runs=st.lists(st.tuples(st.floats(2.0, 10.0), st.integers(1, 5)), min_size=1, max_size=4))
+def test_runs_of_equal_layers_follow_the_definition(runs: list[tuple[float, int]]):
+    # A prism's layers are equal vertex for vertex (copies, not the same object): the
+    # overlays they skip must not change the areas.
+    regions = []
+    for r, count in runs:
+        disc = shapely.Point(0.0, 0.0).buffer(r, quad_segs=16)
+        regions += [shapely.affinity.translate(disc, 0.0, 0.0) for _ in range(count)]
+    for top, bottom in ((2, 2), (3, 1), (0, 2)):
+        for i in range(len(regions)):
+            exposed, solid = skin_areas(regions, i, top, bottom)
+            want_exposed, want_solid = _reference(regions, i, top, bottom)
+            assert _same(solid, want_solid) and _same(exposed, want_exposed)
