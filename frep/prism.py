@@ -141,6 +141,8 @@ def split_prism(field: Expr) -> Prism | None:
                 continue
             # A choice in the plane: the plain branch wherever it is chosen, else the other.
             plain_a = 2 not in axes(_wrap(node.a, wraps))
+            if not plain_a and 2 in axes(_wrap(node.b, wraps)):
+                return None  # z on both sides of the choice
             if stage == 0:
                 stack.append((node, wraps, 1, parent))
                 stack.append((node.b if plain_a else node.a, wraps, 0, None))

@@ -85,9 +85,13 @@ def test_a_choice_in_the_plane_keeps_its_plain_branch() -> None:
                _PLATE.field)
     tested, differ = _signs_agree(Shape(f, _PLATE.bbox))
     assert tested > 500 and differ == 0
-    # A choice that depends on z is a conjunct with z and x: no prism.
+    # A choice that depends on z, or with z on both sides, is no prism.
     g = Select(binary(BinOp.GT, Z, 1.0), unary(UnOp.NEG, 1.0 + 0.0 * X), _PLATE.field)
     assert split_prism(g) is None
+    h = Select(binary(BinOp.GT, X, 1.0), frep.sphere(2.0).field, _PLATE.field)
+    assert split_prism(h) is None
+    k = Select(binary(BinOp.GT, X, 1.0), _PLATE.rotate_z(5.0).field, _PLATE.field)
+    assert split_prism(k) is None
 
 
 def test_a_2d_vm_file_is_a_prism_with_one_cap() -> None:
