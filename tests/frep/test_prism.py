@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 import frep
 from frep import vm
 from frep.eval_array import evaluate_xyz
-from frep.expr import BinOp, Expr, Select, UnOp, X, Y, Z, binary, unary
+from frep.expr import BinOp, Expr, RFunc, RKind, Select, UnOp, X, Y, Z, binary, unary
 from frep.operations import extrude
 from frep.prism import axes_of, split_prism
 from frep.shape import Shape
@@ -135,4 +135,48 @@ def test_random_profiles_between_caps(names: list[str], joins: list[str], z0: fl
     prism = split_prism(shape.field)
     assert prism is not None and len(prism.caps) == len(joins)
     _, differ = _signs_agree(shape, n=500, seed=len(names))
+    assert differ == 0
+
+
+_LEAVES = {
+    "disc": 1.0 - X * X - Y * Y,
+    "strip": 0.5 - unary(UnOp.ABS, X - 0.3 * Y),
+    "wave": unary(UnOp.SIN, X * 3.0) + Y,
+    "slab": 0.6 - unary(UnOp.ABS, Z - 0.2),
+    "below": 0.4 - Z,
+    "above": Z + 0.7,
+    "ball": 1.0 - X * X - Y * Y - Z * Z,
+    "tilted": X + Z - 0.1,
+}
+
+
+def _tree(depth: int) -> st.SearchStrategy[Expr]:
+    leaves = st.sampled_from(sorted(_LEAVES)).map(_LEAVES.__getitem__)
+
+    def grow(kids: st.SearchStrategy[Expr]) -> st.SearchStrategy[Expr]:
+        two = st.tuples(kids, kids)
+        return st.one_of(
+            two.map(lambda ab: RFunc(RKind.INTERSECTION, *ab)),
+            two.map(lambda ab: RFunc(RKind.UNION, *ab, 0.5)),
+            two.map(lambda ab: binary(BinOp.MIN, *ab)),
+            two.map(lambda ab: binary(BinOp.MAX, *ab)),
+            kids.map(lambda a: unary(UnOp.NEG, a)),
+            two.map(lambda ab: Select(binary(BinOp.GT, X, 0.2), *ab)),
+            two.map(lambda ab: Select(binary(BinOp.LT, 1.0, 2.0), *ab)),
+            kids.map(lambda a: Shape(a).rotate_z(25.0).translate(0.1, -0.2, 0.3).field),
+            kids.map(lambda a: Shape(a).rotate_x(15.0).field),
+        )
+
+    return st.recursive(leaves, grow, max_leaves=depth)
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(field=_tree(8))
+def test_any_prism_found_has_the_field_sign_inside_its_caps(field: Expr) -> None:
+    prism = split_prism(field)
+    if prism is None:
+        return
+    assert 2 not in axes_of(prism.profile)
+    assert all(axes_of(cap) <= {2} for cap in prism.caps)
+    _, differ = _signs_agree(Shape(field, frep.box((2.0, 2.0, 2.0)).bbox), n=800, seed=1)
     assert differ == 0
