@@ -147,6 +147,8 @@ _LEAVES = {
     "above": Z + 0.7,
     "ball": 1.0 - X * X - Y * Y - Z * Z,
     "tilted": X + Z - 0.1,
+    "plate": RFunc(RKind.INTERSECTION, 1.0 - X * X - Y * Y, 0.6 - unary(UnOp.ABS, Z - 0.2)),
+    "post": binary(BinOp.MIN, 0.3 - unary(UnOp.ABS, X - 0.4), 0.9 - Z),
 }
 
 
@@ -170,7 +172,7 @@ def _tree(depth: int) -> st.SearchStrategy[Expr]:
     return st.recursive(leaves, grow, max_leaves=depth)
 
 
-@settings(max_examples=200, deadline=None, derandomize=True)
+@settings(max_examples=500, deadline=None, derandomize=True)
 @given(field=_tree(8))
 def test_any_prism_found_has_the_field_sign_inside_its_caps(field: Expr) -> None:
     prism = split_prism(field)
