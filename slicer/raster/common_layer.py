@@ -19,6 +19,8 @@ from slicer.parallel import Job, Workers, as_executor
 from slicer.raster.hatch import LayerScan
 from slicer.raster.jobs import CliJob, cli_layer
 from slicer.raster.placement import LayerPlan
+from slicer.sample import prisms
+from slicer.sample.section import section
 from slicer.settings.raster import CliSettings, Scan
 
 __all__ = ["CliResult", "UNITS", "write_cli"]
@@ -128,8 +130,14 @@ def write_cli(shape: Shape, plan: LayerPlan, out: Path, *, scan: Scan, cli: CliS
     assert shape.bbox is not None
     date = date or dt.date.today()
     _ = shape.tape  # compile once, before forking
-    job = Job(cli_layer, CliJob(shape, pitch, plan.offset, scan))
-    layers = as_executor(workers).map(job, list(enumerate(plan.z_model)))
+    zs = [float(z) for z in plan.z_model]
+    flat = prisms.profile_layers(shape, zs)
+    # A prism's section is cut once, here, and sent with the job; each layer is scanned.
+    profile = tuple(section(prisms.profile_shape(shape), shape.bbox, zs[flat.index(True)],
+                            pitch)) if any(flat) else ()
+    job = Job(cli_layer, CliJob(shape, pitch, plan.offset, scan, profile))
+    layers = as_executor(workers).map(job, [(i, z, f) for i, (z, f)
+                                            in enumerate(zip(zs, flat, strict=True))])
     with tempfile.SpooledTemporaryFile(max_size=64 << 20) as spool:
         geo = _Geometry(spool, binary, cli.hatch_code)
         if not binary:

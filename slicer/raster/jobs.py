@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 from shapely import affinity
+from shapely.geometry import Polygon
 
 from frep.shape import Shape
 from slicer.errors import SlicingError
@@ -101,21 +102,27 @@ def add_stats(total: RasterStats, stats: tuple[int, ...]) -> None:
 
 @dataclass(frozen=True)
 class CliJob:
-    """What every layer of a CLI file shares: the model, where it sits, how it is scanned."""
+    """What every layer of a CLI file shares: the model, where it sits, how it is scanned.
+
+    ``profile``: a prism's section (model coordinates), cut once for the layers that
+    have it (:mod:`slicer.sample.prisms`).
+    """
 
     shape: Shape
     pitch: float
     offset: tuple[float, float, float]
     scan: Scan
+    profile: tuple[Polygon, ...] = ()
 
 
-def cli_layer(job: CliJob, item: tuple[int, float]) -> LayerScan:
-    """Layer ``i``'s contours and hatches from its section at model height ``z``."""
-    i, z = item
+def cli_layer(job: CliJob, item: tuple[int, float, bool]) -> LayerScan:
+    """Layer ``i``'s contours and hatches from its section at model height ``z``, or
+    from the prism's section where ``flat``."""
+    i, z, flat = item
     bbox = job.shape.bbox
     assert bbox is not None
-    regions = [affinity.translate(p, job.offset[0], job.offset[1])
-               for p in section(job.shape, bbox, z, job.pitch)]
+    cut = job.profile if flat else section(job.shape, bbox, z, job.pitch)
+    regions = [affinity.translate(p, job.offset[0], job.offset[1]) for p in cut]
     s = job.scan
     return scan_layer(regions, i, beam_diameter=s.beam_diameter,
                       contour_offset=s.contour_offset, spacing=s.hatch_spacing,

@@ -220,3 +220,25 @@ def test_hatch_code_switch_and_hatches_first(tmp_path):
     assert struct.unpack_from("<H", body, 6)[0] == 131  # hatches, before the contour
     cli = read_cli(data)
     assert len(cli.layers) == 4 and all(len(layer.polylines) == 1 for layer in cli.layers)
+
+
+def test_a_drilled_plate_has_one_contour_set_and_turning_hatches(tmp_path):
+    # A prism: its section is cut once, so every layer's contours are the same; the
+    # hatches still turn layer by layer.
+    plate = frep.cylinder(R, 2.0, (0.0, 0.0, 1.0)) - frep.cylinder(HOLE, 9.0)
+    prof = apply_raster_overrides(load_raster_profile("sls-generic"), ["layer_height=0.25"])
+    out = tmp_path / "plate.cli"
+    slice_raster(plate, prof, out)
+    cli = read_cli(out.read_bytes())
+    assert len(cli.layers) == 8
+    first = cli.layers[0].polylines
+    assert sorted(d for _, d, _ in first) == [0, 1]  # the rim and the hole
+    for layer in cli.layers[1:]:
+        assert all(np.array_equal(p, q) for (_, _, p), (_, _, q)
+                   in zip(layer.polylines, first, strict=True))
+    outer = next(p for _, d, p in first if d == 1)
+    radius = np.hypot(*(outer - outer.mean(axis=0)).T)
+    assert np.abs(radius - (R - BEAM / 2)).max() < prof.layers.pixel_pitch
+    angles = {round(math.degrees(math.atan2(h[0, 3] - h[0, 1], h[0, 2] - h[0, 0])) % 180, 3)
+              for h in (layer.hatches[0] for layer in cli.layers)}
+    assert len(angles) > 1
