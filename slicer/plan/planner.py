@@ -26,7 +26,7 @@ from slicer.plan.support import (
     support_islands,
 )
 from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path, ToolpathStack
-from slicer.plan.walls import loops_of, opening, place_seam, plan_walls
+from slicer.plan.walls import Walls, loops_of, opening, place_seam, plan_walls
 from slicer.sample.layers import Layer, LayerStack, narrow_features
 from slicer.settings.fdm import Process
 
@@ -172,18 +172,22 @@ def _infill_areas(fill: BaseGeometry, ctx: _LayerCtx, w: float, all_solid: bool,
 
 
 def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
-                  start: tuple[float, float]) -> list[Path]:
+                  start: tuple[float, float], walls: Walls | None = None,
+                  ) -> tuple[list[Path], Walls]:
+    """The island's paths in print order, and its walls (``walls``, when given, are
+    those of an equal region on a layer like this one: reused)."""
     w = ctx.width
     spacing = bead_spacing(w, ctx.height)
-    walls = plan_walls(region, proc.perimeters, w,
-                       ctx.width if ctx.index == 0 and proc.first_layer_width else
-                       proc.outer_width, height=ctx.height,
-                       external_first=proc.wall_order == "external-first",
-                       thin_walls=proc.thin_walls, gap_fill=proc.fill_gaps,
-                       min_width=proc.min_line_width, max_width=2 * w)
+    if walls is None:
+        walls = plan_walls(region, proc.perimeters, w,
+                           ctx.width if ctx.index == 0 and proc.first_layer_width else
+                           proc.outer_width, height=ctx.height,
+                           external_first=proc.wall_order == "external-first",
+                           thin_walls=proc.thin_walls, gap_fill=proc.fill_gaps,
+                           min_width=proc.min_line_width, max_width=2 * w)
     out = list(walls.paths)
     if walls.inner.is_empty:
-        return out
+        return out, walls
     # Sparse lines reach into the innermost perimeter by the infill overlap; solid
     # lines, which abut each other and the wall, only by the solid overlap.
     grown = {o: walls.inner.buffer(o * w, **_MITRE).intersection(walls.infill_edge)
@@ -239,7 +243,7 @@ def _island_paths(region: Polygon, ctx: _LayerCtx, proc: Process,
     elif not graded and density > 0 and not sparse.is_empty:
         out.extend(fill_pattern(sparse, proc.infill_pattern, density, w,
                                 proc.infill_angle, ctx.index, ctx.z, pos, spacing=spacing))
-    return out
+    return out, walls
 
 
 def _first_layer_loops(first: Sequence[Polygon], proc: Process, support: BaseGeometry,
@@ -357,6 +361,8 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
         pos = (0.0, 0.0)
         rng = np.random.default_rng(0)
         previous: np.ndarray | None = None
+        last_walls: list[Walls] = []
+        narrow: list[Polygon] = []
         for i in range(count):
             pull(i + max(1, proc.top_layers))
             top, bottom = proc.top_layers, proc.bottom_layers
@@ -380,9 +386,17 @@ def iter_plans(layers: Iterable[Layer], count: int, proc: Process, *,
                 end = sup_islands[-1].paths[-1].points[-1]
                 pos = (float(end[0]), float(end[1]))
             seams: list[np.ndarray] = []
-            islands, pos = _islands(layer, ctx, proc, pos, previous, rng, seams)
+            # A prism's layers repeat: walls and notes of an equal layer with the same
+            # widths are the same (the first layer's widths are its own).
+            repeat = (i >= 2 and w == proc.width_on(i - 1) and layer.height == known[i - 1].height
+                      and len(layer.regions) == len(known[i - 1].regions)
+                      and all(_same(a, b) for a, b in zip(layer.regions, known[i - 1].regions,
+                                                          strict=True)))
+            islands, pos, last_walls = _islands(layer, ctx, proc, pos, previous, rng, seams,
+                                                last_walls if repeat else None)
             previous = np.array(seams) if seams else previous
-            narrow = narrow_features(list(layer.regions), proc.extrusion_width)
+            if not repeat:
+                narrow = narrow_features(list(layer.regions), proc.extrusion_width)
             floating = 0
             if i > 0 and supports is None:
                 floating = sum(1 for r in layer.regions if not r.intersects(regions[i - 1]))
@@ -410,20 +424,26 @@ def _skin_counts(known: list[Layer], pull: Callable[[int], None], i: int,
 
 def _islands(layer: Layer, ctx: _LayerCtx, proc: Process, pos: tuple[float, float],
              previous: np.ndarray | None, rng: np.random.Generator, seams: list[np.ndarray],
-             ) -> tuple[list[Island], tuple[float, float]]:
-    """The layer's islands in print order, and where the nozzle ends; the seams
-    chosen are appended to ``seams``."""
+             known: Sequence[Walls] | None = None,
+             ) -> tuple[list[Island], tuple[float, float], list[Walls]]:
+    """The layer's islands in print order, where the nozzle ends, and each region's
+    walls (in ``layer.regions`` order); the seams chosen are appended to ``seams``.
+    ``known``: the walls of a layer whose regions and widths equal these."""
     islands = []
+    at = {id(r): k for k, r in enumerate(layer.regions)}
+    walls: list[Walls | None] = [None] * len(layer.regions)
     for region in _order_regions(layer.regions, pos):
-        paths = _with_seams(_island_paths(region, ctx, proc, pos), pos, proc.seam,
-                            previous, rng, seams)
+        k = at[id(region)]
+        raw, walls[k] = _island_paths(region, ctx, proc, pos,
+                                      known[k] if known is not None else None)
+        paths = _with_seams(raw, pos, proc.seam, previous, rng, seams)
         if proc.overhangs:
             paths = split_overhangs(paths, ctx.carried)
         if paths:
             islands.append(Island(region, tuple(paths)))
             end = paths[-1].points[-1 if not paths[-1].closed else 0]
             pos = (float(end[0]), float(end[1]))
-    return islands, pos
+    return islands, pos, walls  # type: ignore[return-value]
 
 
 def _support_area(layer: SupportLayer) -> BaseGeometry:
