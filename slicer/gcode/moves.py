@@ -10,15 +10,22 @@ import numpy as np
 
 from slicer.gcode.arcs import Arc, fit_arcs
 from slicer.gcode.estimate import MotionLog
+from slicer.gcode.numbers import fill, mark
 from slicer.gcode.segments import MIN_MOVE, Segments, extrusion_per_mm, walk_moves
 from slicer.settings.fdm import Profile
 
 __all__ = ["Nozzle", "Writer", "bed_temp", "extrusion_per_mm", "fan_command", "nozzle_temp",
            "progress_command"]
 
-#: Templates of the numbered lines; every number goes through one ``%`` per layer.
-LINE = "G1 X%.3f Y%.3f E%.5f"
-ARC = {True: "G3 X%.3f Y%.3f I%.3f J%.3f E%.5f", False: "G2 X%.3f Y%.3f I%.3f J%.3f E%.5f"}
+#: Fields of the numbered lines: mm to the micron, E to 10 nm, all of a layer written
+#: by one :func:`~slicer.gcode.numbers.fill`.
+_MM, _E = mark(3), mark(5)
+LINE = f"G1 X{_MM} Y{_MM} E{_E}"
+ARC = {True: f"G3 X{_MM} Y{_MM} I{_MM} J{_MM} E{_E}",
+       False: f"G2 X{_MM} Y{_MM} I{_MM} J{_MM} E{_E}"}
+_Z, _RETRACT, _TRAVEL = f"G1 Z{_MM}", f"G1 E{_E}", f"G0 X{_MM} Y{_MM}"
+#: The bytes that mark fields, taken out of lines written as they are.
+_FIELDS = dict.fromkeys(range(8))
 
 
 # -- flavours: the commands that differ between firmwares ---------------------------------
@@ -73,8 +80,9 @@ def _unit(dx: float, dy: float) -> tuple[float, float]:
 class Writer:
     """Accumulates the lines of one layer, tracking nozzle state, E and motion.
 
-    Lines are kept as ``%`` templates (one per line) and their numbers in one
-    flat list, runs of extrusion moves added as whole arrays. Feed rates are
+    Lines are kept as templates (one per line, fields of
+    :func:`~slicer.gcode.numbers.mark`) and their numbers in arrays, runs of
+    extrusion moves added whole. Feed rates are
     settled at the end: each move asks for one, and F is written on the lines
     that ask for a new one (an extrusion that writes no line still sets it).
     :meth:`finish` settles F, the E axis and the filament, :meth:`text` formats
@@ -97,8 +105,10 @@ class Writer:
         self.absolute = profile.gcode.absolute_extrusion
         self.min_speed = profile.cooling.min_print_speed
         self._tpl: list[str] = []
-        self._vals: list[float] = []
-        self._e_at: list[range] = []  # where E deltas sit in _vals (absolute E turns them)
+        self._vals: list[float] = []  # numbers since the last array in _chunks
+        self._chunks: list[np.ndarray] = []  # the numbers in order, (n,) each
+        self._count = 0  # numbers so far
+        self._e_at: list[range] = []  # where E deltas sit among them (absolute E turns them)
         self._fil: list = []  # filament of every extrusion, in order
         #: Feed rates asked for, in order: (template index or -1, mm/s, an extrusion's).
         self._feeds: list[tuple[int, float, bool]] = []
@@ -111,14 +121,24 @@ class Writer:
 
     def line(self, text: str) -> None:
         """Add a line written as it is (a comment, a fan or temperature command)."""
-        self._tpl.append(text.replace("%", "%%") if "%" in text else text)
+        self._tpl.append(text if text.isprintable() else text.translate(_FIELDS))
 
     def _numbered(self, template: str, values: list[float], e_last: bool = False) -> None:
         if e_last and self.absolute:
-            at = len(self._vals) + len(values) - 1
+            at = self._count + len(values) - 1
             self._e_at.append(range(at, at + 1))
         self._tpl.append(template)
         self._vals.extend(values)
+        self._count += len(values)
+
+    def _numbers(self) -> np.ndarray:
+        """Every number of the layer in order, (n,)."""
+        if self._vals or not self._chunks:
+            self._chunks.append(np.array(self._vals, float))
+            self._vals = []
+        if len(self._chunks) > 1:
+            self._chunks = [np.concatenate(self._chunks)]
+        return self._chunks[0]
 
     def _speed(self, v: float, extrusion: bool) -> float:
         return max(v * self.scale, min(v, self.min_speed)) if extrusion else v
@@ -142,13 +162,14 @@ class Writer:
         self._settle_feeds()
         if self._fil:
             self.filament = float(np.cumsum(np.concatenate(self._fil))[-1])
+        vals = self._numbers()  # one array from here on: slowed copies share it
         if self.absolute and self._e_at:
             at = np.concatenate([np.arange(r.start, r.stop, r.step) for r in self._e_at])
-            vals = np.array(self._vals)
+            vals = vals.copy()  # it may be a view of the Segments' arrays
             e = np.cumsum(np.concatenate(([self._e0], vals[at])))
             vals[at] = e[1:]
             self.s.e = float(e[-1])
-            self._vals = vals.tolist()
+            self._chunks = [vals]
             self._e_at = []
 
     def slowed(self, scale: float) -> Writer:
@@ -169,7 +190,7 @@ class Writer:
                 tpl = list(tpl)
                 for at, f in self._marks:
                     tpl[at] += f" F{f}"
-            self._text = "\n".join(tpl) % tuple(self._vals)
+            self._text = fill("\n".join(tpl), self._numbers())
         return self._text
 
     @property
@@ -190,16 +211,16 @@ class Writer:
 
     def _z(self, z: float) -> None:
         dz = max(abs(z - self.s.z), 0.01)
-        self._numbered("G1 Z%.3f", [z])
+        self._numbered(_Z, [z])
         self._feed(self.p.machine.max_z_speed)
         self.log.pause(dz / self.p.machine.max_z_speed, "Layer change")
 
     def _retraction(self, length: float, speed: float) -> None:
-        self._numbered("G1 E%.5f", [length], e_last=True)
+        self._numbered(_RETRACT, [length], e_last=True)
         self._feed(speed)
 
     def _hop(self, z: float) -> None:
-        self._numbered("G1 Z%.3f", [z])
+        self._numbered(_Z, [z])
         self._feed(self.p.machine.max_z_speed)
         self.log.pause(self.p.retraction.z_hop / self.p.machine.max_z_speed, "Retract")
 
@@ -260,8 +281,9 @@ class Writer:
             return
         v = self.travel_speed
         self._feeds.append((len(self._tpl), v, False))
-        self._tpl.append("G0 X%.3f Y%.3f")
+        self._tpl.append(_TRAVEL)
         self._vals += (x, y)
+        self._count += 2
         u = (dx / seg, dy / seg)
         self.log.move(seg, u, u, v, self.travel_accel, "Travel")
         self.s.x, self.s.y = x, y
@@ -287,10 +309,14 @@ class Writer:
         if m == 0:
             return
         if self.absolute:
-            at = len(self._vals) + 2
+            at = self._count + 2
             self._e_at.append(range(at, at + 3 * m, 3))
         self._tpl += [LINE] * m
-        self._vals += xyf.ravel().tolist()
+        if self._vals:
+            self._chunks.append(np.array(self._vals, float))
+            self._vals = []
+        self._chunks.append(xyf.reshape(-1))
+        self._count += 3 * m
         self._fil.append(xyf[:, 2])
         self._runs.append((len(self.log.runs), speed))
         self.log.moves(length, u, u, self._speed(speed, True), self.accel, label)
