@@ -13,21 +13,26 @@ __all__ = ["MotionLog", "block_times", "corner_speeds"]
 ROUNDS = 6
 
 
-def corner_speeds(u_out: np.ndarray, u_in: np.ndarray, v_prev: np.ndarray, v_next: np.ndarray,
-                  jerk: float) -> np.ndarray:
-    """Largest speed through each corner between consecutive moves, mm/s.
+def corner_limits(u_out: np.ndarray, u_in: np.ndarray, jerk: float) -> np.ndarray:
+    """Largest speed the turn at each corner between consecutive moves allows, mm/s.
 
     ``u_out`` (n, 2) is the unit direction at the end of the move before each
     corner, ``u_in`` (n, 2) the direction at the start of the move after it.
     With a classic jerk limit the velocity vector may change by ``jerk`` at
     once: at speed v through a turn of angle theta that change is
-    ``2 v sin(theta / 2)``.
+    ``2 v sin(theta / 2)``. Straight on: infinity.
     """
     cos = np.clip((u_out * u_in).sum(axis=1), -1.0, 1.0)
     half_sin = np.sqrt((1.0 - cos) / 2.0)
     with np.errstate(divide="ignore"):
-        limit = np.where(half_sin > 1e-9, jerk / (2.0 * half_sin), np.inf)
-    return np.minimum(np.minimum(v_prev, v_next), limit)
+        return np.where(half_sin > 1e-9, jerk / (2.0 * half_sin), np.inf)
+
+
+def corner_speeds(u_out: np.ndarray, u_in: np.ndarray, v_prev: np.ndarray, v_next: np.ndarray,
+                  jerk: float) -> np.ndarray:
+    """Largest speed through each corner between consecutive moves, mm/s: the turn's
+    limit (:func:`corner_limits`) and neither move's feed rate ``v_prev``, ``v_next`` (n,)."""
+    return np.minimum(np.minimum(v_prev, v_next), corner_limits(u_out, u_in, jerk))
 
 
 def _backward(v: np.ndarray, two_al: np.ndarray) -> None:
@@ -96,6 +101,22 @@ def block_times(length: np.ndarray, speed: np.ndarray, accel: np.ndarray,
     return np.where(cruise >= 0, t_trap, t_tri)
 
 
+@dataclass(frozen=True)
+class _Chain:
+    """What the estimate needs of a log's moves at any feed rates: lengths (n,), the turn
+    limit at each inner corner (n - 1,) zeroed where a pause stops the chain, each
+    move's acceleration (n,) and label code (n,), the labels in order of first use, and
+    where the runs' moves sit among all (``runs`` (n,) bool, the rest single moves)."""
+
+    length: np.ndarray
+    limit: np.ndarray
+    accel: np.ndarray
+    code: np.ndarray
+    names: list[str]
+    runs: np.ndarray
+    single_speed: np.ndarray
+
+
 @dataclass
 class MotionLog:
     """The moves of one stretch of G-code, for the time estimate.
@@ -103,7 +124,9 @@ class MotionLog:
     ``move`` adds an XY move (line or arc: its start and end directions) and
     ``moves`` a run of them as arrays; ``pause`` a move the planner cannot
     blend (retraction, z move), which stops the chain. ``times`` returns
-    seconds per label.
+    seconds per label. Everything that does not depend on the feed rates is
+    worked out once, so the same moves at other speeds (:meth:`with_speeds`)
+    cost only the look-ahead.
     """
 
     jerk: float
@@ -113,16 +136,20 @@ class MotionLog:
     count: int = 0
     stops: list[int] = field(default_factory=list)  # move indices that start at rest
     fixed: dict[str, float] = field(default_factory=dict)
+    #: Single moves: (index among all moves, length, u_in x, y, u_out x, y, speed, accel,
+    #: label).
+    singles: list[tuple] = field(default_factory=list)
     _times: dict[str, float] | None = None
+    _chain: _Chain | None = None
 
     def move(self, length: float, u_in: tuple[float, float], u_out: tuple[float, float],
              speed: float, accel: float, label: str) -> None:
         """Record one XY move of ``length`` mm at ``speed`` mm/s."""
         if length <= 0:
             return
-        self.runs.append(((length,), (u_in,), (u_out,), 1, speed, accel, label))
+        self.singles.append((self.count, length, *u_in, *u_out, speed, accel, label))
         self.count += 1
-        self._times = None
+        self._times = self._chain = None
 
     def moves(self, length: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, speed: float,
               accel: float, label: str) -> None:
@@ -132,20 +159,21 @@ class MotionLog:
         if n:
             self.runs.append((length, u_in, u_out, n, speed, accel, label))
             self.count += n
-            self._times = None
+            self._times = self._chain = None
 
     def with_speeds(self, speeds: dict[int, float]) -> MotionLog:
         """The same moves with runs ``i`` at ``speeds[i]`` mm/s."""
         runs = list(self.runs)
         for i, v in speeds.items():
             runs[i] = (*runs[i][:4], v, *runs[i][5:])
-        return MotionLog(self.jerk, runs, self.count, self.stops, self.fixed)
+        return MotionLog(self.jerk, runs, self.count, self.stops, self.fixed, self.singles,
+                         _chain=self._chained())
 
     def pause(self, seconds: float, label: str) -> None:
         """Record a move that starts and ends at rest and takes ``seconds``."""
         self.stops.append(self.count)
         self.fixed[label] = self.fixed.get(label, 0.0) + seconds
-        self._times = None
+        self._times = self._chain = None
 
     def times(self) -> dict[str, float]:
         """Seconds spent per label (features, ``Travel``, ``Retract``...)."""
@@ -153,27 +181,69 @@ class MotionLog:
             self._times = self._compute()
         return dict(self._times)
 
+    def _placed(self, of_runs: np.ndarray, of_singles: np.ndarray, mask: np.ndarray
+                ) -> np.ndarray:
+        """One value per move from the runs' (in order) and the single moves'."""
+        if not self.singles:
+            return of_runs
+        out = np.empty((self.count, *of_runs.shape[1:]), of_runs.dtype)
+        out[mask] = of_runs
+        out[~mask] = of_singles
+        return out
+
+    def _chained(self) -> _Chain:
+        if self._chain is not None:
+            return self._chain
+        n = self.count
+        runs = self.runs or [(np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)), 0, 0.0, 0.0,
+                              "")]
+        lengths, u_in, u_out, counts, _, accels, labels = zip(*runs, strict=True)
+        counts = np.asarray(counts)
+        single = np.array([s[:8] for s in self.singles], float).reshape(-1, 8)
+        mask = np.ones(n, bool)
+        mask[single[:, 0].astype(np.intp)] = False
+        length = self._placed(np.concatenate(lengths).astype(float, copy=False), single[:, 1],
+                              mask)
+        accel = self._placed(np.repeat(np.asarray(accels, dtype=float), counts), single[:, 7],
+                             mask)
+        # Labels in the order the moves first use them, as a dict of the moves' labels
+        # would hold them.
+        first: dict[str, int] = {}
+        at = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        where = np.flatnonzero(mask)
+        for label, c, a in zip(labels, counts.tolist(), at.tolist(), strict=True):
+            if c and label not in first:
+                first[label] = int(where[a])
+        for s in self.singles:
+            first.setdefault(s[8], s[0])
+            first[s[8]] = min(first[s[8]], s[0])
+        names = sorted(first, key=first.__getitem__)
+        index = {name: i for i, name in enumerate(names)}
+        code = self._placed(
+            np.repeat(np.array([index.get(lb, -1) for lb in labels], int), counts),
+            np.fromiter((index[s[8]] for s in self.singles), int, len(self.singles)), mask)
+        limit = np.zeros(0)
+        if n > 1:
+            start = self._placed(np.concatenate(u_in).reshape(-1, 2), single[:, 2:4], mask)
+            end = self._placed(np.concatenate(u_out).reshape(-1, 2), single[:, 4:6], mask)
+            limit = corner_limits(end[:-1], start[1:], self.jerk)
+            stops = [s - 1 for s in self.stops if 0 < s < n]
+            limit[stops] = 0.0
+        self._chain = _Chain(length, limit, accel, code, names, mask, single[:, 6])
+        return self._chain
+
     def _compute(self) -> dict[str, float]:
         out = dict(self.fixed)
         n = self.count
         if n == 0:
             return out
-        lengths, u_in, u_out, counts, speeds, accels, labels = zip(*self.runs, strict=True)
-        counts = np.asarray(counts)
-        length = np.concatenate(lengths).astype(float, copy=False)
-        speed = np.repeat(np.asarray(speeds, dtype=float), counts)
-        accel = np.repeat(np.asarray(accels, dtype=float), counts)
+        ch = self._chained()
+        speeds = np.asarray([r[4] for r in self.runs], dtype=float)
+        counts = np.asarray([r[3] for r in self.runs], dtype=np.intp)
+        speed = self._placed(np.repeat(speeds, counts), ch.single_speed, ch.runs)
         corner = np.zeros(n + 1)
-        if n > 1:
-            start = np.concatenate(u_in).reshape(n, 2)
-            end = np.concatenate(u_out).reshape(n, 2)
-            corner[1:-1] = corner_speeds(end[:-1], start[1:], speed[:-1], speed[1:], self.jerk)
-        stops = [s for s in self.stops if 0 < s < n]
-        corner[stops] = 0.0
-        t = block_times(length, speed, accel, corner)
-        index = {name: i for i, name in enumerate(dict.fromkeys(labels))}
-        names = list(index)
-        code = np.repeat(np.fromiter(map(index.__getitem__, labels), int, len(labels)), counts)
-        for c, label in enumerate(names):
-            out[label] = out.get(label, 0.0) + float(t[code == c].sum())
+        corner[1:-1] = np.minimum(np.minimum(speed[:-1], speed[1:]), ch.limit)
+        t = block_times(ch.length, speed, ch.accel, corner)
+        for c, label in enumerate(ch.names):
+            out[label] = out.get(label, 0.0) + float(t[ch.code == c].sum())
         return out
