@@ -13,7 +13,7 @@ from shapely.geometry.base import BaseGeometry
 
 from slicer.gcode.moves import Nozzle, Writer, bed_temp, nozzle_temp
 from slicer.gcode.segments import Segments, layer_segments
-from slicer.gcode.travel import comb_route
+from slicer.gcode.travel import Rings, comb_route
 from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path
 from slicer.settings.fdm import Profile
 
@@ -64,6 +64,11 @@ class _Area:
         parts = [g for g in shapely.get_parts(inner)
                  if isinstance(g, Polygon) and not g.is_empty]
         return max(parts, key=lambda g: g.area) if parts else None
+
+    @functools.cached_property
+    def rings(self) -> Rings:
+        """The rings of :attr:`route`, for combing (only asked for when there is one)."""
+        return Rings(self.route)
 
 
 def _travel_areas(islands: list[Island], w: float) -> list[_Area]:
@@ -135,7 +140,7 @@ def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
         return None
     known = work.routes.get(p)
     if known is None or known[0] != here:
-        known = (here, comb_route(area.route, area.allowed, here, start))
+        known = (here, comb_route(area.route, area.allowed, here, start, area.rings))
         work.routes[p] = known
     return known[1]
 
