@@ -81,6 +81,27 @@ def _travel_areas(islands: list[Island], w: float) -> list[_Area]:
     return [_Area(a, isl.outline, w) for a, isl in zip(allowed.tolist(), islands, strict=True)]
 
 
+class TravelAreas:
+    """The travel areas of the layer written last, kept for the next: an island whose
+    outline has the same coordinates (and line width) there gets the same area, its
+    buffers and comb rings already made (prisms repeat them layer after layer)."""
+
+    def __init__(self) -> None:
+        self._last: dict[tuple[bytes, float], _Area] = {}
+
+    def of(self, islands: list[Island], w: float) -> list[_Area]:
+        """The travel area of each of ``islands``, at line width ``w``."""
+        if not islands:
+            self._last = {}
+            return []
+        keys = [(k, w) for k in shapely.to_wkb([isl.outline for isl in islands]).tolist()]
+        new = [i for i, k in enumerate(keys) if k not in self._last]
+        made = dict(zip(new, _travel_areas([islands[i] for i in new], w), strict=True))
+        areas = [made[i] if i in made else self._last[k] for i, k in enumerate(keys)]
+        self._last = dict(zip(keys, areas, strict=True))
+        return areas
+
+
 @dataclass
 class _LayerWork:
     """What writing a layer needs at any speed: its paths in print order as arrays,
@@ -100,7 +121,8 @@ class _LayerWork:
     speeds: dict[str, float]  # feed rate per feature, mm/s, before any slowing down
 
 
-def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
+def _layer_work(plan: LayerPlan, profile: Profile, w: float, cache: TravelAreas
+                ) -> _LayerWork:
     spans, paths = [], []
     for island, group in [(None, plan.skirt)] + [(isl, isl.paths)
                                                  for isl in (*plan.support, *plan.islands)]:
@@ -108,7 +130,7 @@ def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
         paths.extend(group)
     # Travel stays within an island only after its first path: one path needs no area.
     travelled = [isl for isl, span in spans if isl is not None and len(span) > 1]
-    areas = dict(zip(map(id, travelled), _travel_areas(travelled, w), strict=True))
+    areas = dict(zip(map(id, travelled), cache.of(travelled, w), strict=True))
     groups = [(areas.get(id(isl)), span) for isl, span in spans]
     segs = layer_segments(paths, plan.height, profile.filament.diameter)
     inside: list[bool | None] = [None] * len(paths)
@@ -209,9 +231,12 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, work: _LayerW
     return wr
 
 
-def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle) -> Writer:
-    """The layer's moves, slowed down when they would take less than the minimum layer time."""
-    work = _layer_work(plan, profile, profile.print.width_on(plan.index))
+def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle,
+                areas: TravelAreas | None = None) -> Writer:
+    """The layer's moves, slowed down when they would take less than the minimum layer
+    time; ``areas`` carries travel areas on from the layer before."""
+    cache = TravelAreas() if areas is None else areas
+    work = _layer_work(plan, profile, profile.print.width_on(plan.index), cache)
     wr = _layer_block(plan, profile, state, work)
     t = sum(wr.log.times().values())
     goal = profile.cooling.min_layer_time

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slicer import __version__
-from slicer.gcode.layer import layer_marks, timed_layer
+from slicer.gcode.layer import TravelAreas, layer_marks, timed_layer
 from slicer.gcode.moves import Nozzle, Writer, fan_command, progress_command
 from slicer.plan.toolpaths import LayerPlan, ToolpathStack
 from slicer.settings.fdm import Profile
@@ -87,10 +87,10 @@ def emit_gcode(toolpaths: ToolpathStack, profile: Profile, model_name: str = "mo
                thumbnails: str = "") -> GcodeProgram:
     """Write ``toolpaths`` as G-code for the profile's firmware, with viewer annotations,
     progress (M73), fan and cooling, and time and filament estimates."""
-    state = Nozzle()
+    state, areas = Nozzle(), TravelAreas()
     writers = []
     for i, plan in enumerate(toolpaths.layers):
-        writers.append(timed_layer(plan, profile, state))
+        writers.append(timed_layer(plan, profile, state, areas))
         if progress is not None:
             progress(i + 1, len(toolpaths.layers))
     times = [sum(wr.log.times().values()) for wr in writers]
@@ -131,11 +131,11 @@ def stream_gcode(plans: Iterable[LayerPlan], count: int, profile: Profile,
     if not start_sent:
         yield _header(profile, model_name)
     yield start[len(early):] if start_sent and start.startswith(early) else start
-    state = Nozzle()
+    state, areas = Nozzle(), TravelAreas()
     writers = []
     done = 0.0
     for i, plan in enumerate(plans):
-        wr = timed_layer(plan, profile, state)
+        wr = timed_layer(plan, profile, state, areas)
         writers.append(wr)
         remaining = 0.0
         if 0 < i < count and after[0] > after[i]:
