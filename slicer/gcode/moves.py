@@ -10,22 +10,17 @@ import numpy as np
 
 from slicer.gcode.arcs import Arc, fit_arcs
 from slicer.gcode.estimate import MotionLog
-from slicer.gcode.numbers import fill, mark
 from slicer.gcode.segments import MIN_MOVE, Segments, extrusion_per_mm, walk_moves
 from slicer.settings.fdm import Profile
 
 __all__ = ["Nozzle", "Writer", "bed_temp", "extrusion_per_mm", "fan_command", "nozzle_temp",
            "progress_command"]
 
-#: Fields of the numbered lines: mm to the micron, E to 10 nm, all of a layer written
-#: by one :func:`~slicer.gcode.numbers.fill`.
-_MM, _E = mark(3), mark(5)
-LINE = f"G1 X{_MM} Y{_MM} E{_E}"
-ARC = {True: f"G3 X{_MM} Y{_MM} I{_MM} J{_MM} E{_E}",
-       False: f"G2 X{_MM} Y{_MM} I{_MM} J{_MM} E{_E}"}
-_Z, _RETRACT, _TRAVEL = f"G1 Z{_MM}", f"G1 E{_E}", f"G0 X{_MM} Y{_MM}"
-#: The bytes that mark fields, taken out of lines written as they are.
-_FIELDS = dict.fromkeys(range(8))
+#: Templates of the numbered lines; every number of a layer goes through one ``%``
+#: (C formatting of a whole layer beats a pass of numpy fixed-point digits at layer sizes).
+LINE = "G1 X%.3f Y%.3f E%.5f"
+ARC = {True: "G3 X%.3f Y%.3f I%.3f J%.3f E%.5f", False: "G2 X%.3f Y%.3f I%.3f J%.3f E%.5f"}
+_Z, _RETRACT, _TRAVEL = "G1 Z%.3f", "G1 E%.5f", "G0 X%.3f Y%.3f"
 
 
 # -- flavours: the commands that differ between firmwares ---------------------------------
@@ -80,9 +75,8 @@ def _unit(dx: float, dy: float) -> tuple[float, float]:
 class Writer:
     """Accumulates the lines of one layer, tracking nozzle state, E and motion.
 
-    Lines are kept as templates (one per line, fields of
-    :func:`~slicer.gcode.numbers.mark`) and their numbers in arrays, runs of
-    extrusion moves added whole. Feed rates are
+    Lines are kept as ``%`` templates (one per line) and their numbers in
+    arrays, runs of extrusion moves added whole. Feed rates are
     settled at the end: each move asks for one, and F is written on the lines
     that ask for a new one (an extrusion that writes no line still sets it).
     :meth:`finish` settles F, the E axis and the filament, :meth:`text` formats
@@ -121,7 +115,7 @@ class Writer:
 
     def line(self, text: str) -> None:
         """Add a line written as it is (a comment, a fan or temperature command)."""
-        self._tpl.append(text if text.isprintable() else text.translate(_FIELDS))
+        self._tpl.append(text.replace("%", "%%") if "%" in text else text)
 
     def _numbered(self, template: str, values: list[float], e_last: bool = False) -> None:
         if e_last and self.absolute:
@@ -190,7 +184,7 @@ class Writer:
                 tpl = list(tpl)
                 for at, f in self._marks:
                     tpl[at] += f" F{f}"
-            self._text = fill("\n".join(tpl), self._numbers())
+            self._text = "\n".join(tpl) % tuple(self._numbers().tolist())
         return self._text
 
     @property
