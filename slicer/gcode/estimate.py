@@ -136,9 +136,10 @@ class MotionLog:
     count: int = 0
     stops: list[int] = field(default_factory=list)  # move indices that start at rest
     fixed: dict[str, float] = field(default_factory=dict)
-    #: Single moves: (index among all moves, length, u_in x, y, u_out x, y, speed, accel,
-    #: label).
+    #: Single moves: (index among all moves, length, u_in x, y, u_out x, y, speed, accel),
+    #: and their labels.
     singles: list[tuple] = field(default_factory=list)
+    single_labels: list[str] = field(default_factory=list)
     _times: dict[str, float] | None = None
     _chain: _Chain | None = None
 
@@ -147,7 +148,8 @@ class MotionLog:
         """Record one XY move of ``length`` mm at ``speed`` mm/s."""
         if length <= 0:
             return
-        self.singles.append((self.count, length, *u_in, *u_out, speed, accel, label))
+        self.singles.append((self.count, length, *u_in, *u_out, speed, accel))
+        self.single_labels.append(label)
         self.count += 1
         self._times = self._chain = None
 
@@ -167,7 +169,7 @@ class MotionLog:
         for i, v in speeds.items():
             runs[i] = (*runs[i][:4], v, *runs[i][5:])
         return MotionLog(self.jerk, runs, self.count, self.stops, self.fixed, self.singles,
-                         _chain=self._chained())
+                         self.single_labels, _chain=self._chained())
 
     def pause(self, seconds: float, label: str) -> None:
         """Record a move that starts and ends at rest and takes ``seconds``."""
@@ -199,7 +201,7 @@ class MotionLog:
                               "")]
         lengths, u_in, u_out, counts, _, accels, labels = zip(*runs, strict=True)
         counts = np.asarray(counts)
-        single = np.array([s[:8] for s in self.singles], float).reshape(-1, 8)
+        single = np.array(self.singles, float).reshape(-1, 8)
         mask = np.ones(n, bool)
         mask[single[:, 0].astype(np.intp)] = False
         length = self._placed(np.concatenate(lengths).astype(float, copy=False), single[:, 1],
@@ -214,14 +216,16 @@ class MotionLog:
         for label, c, a in zip(labels, counts.tolist(), at.tolist(), strict=True):
             if c and label not in first:
                 first[label] = int(where[a])
-        for s in self.singles:
-            first.setdefault(s[8], s[0])
-            first[s[8]] = min(first[s[8]], s[0])
+        # Reversed, a label's first single move is the one its entry keeps.
+        at_single = dict(zip(reversed(self.single_labels), reversed(single[:, 0].tolist()),
+                             strict=True))
+        for label, i in at_single.items():
+            first[label] = min(first.get(label, i), i)
         names = sorted(first, key=first.__getitem__)
         index = {name: i for i, name in enumerate(names)}
         code = self._placed(
             np.repeat(np.array([index.get(lb, -1) for lb in labels], int), counts),
-            np.fromiter((index[s[8]] for s in self.singles), int, len(self.singles)), mask)
+            np.array(list(map(index.__getitem__, self.single_labels)), int), mask)
         limit = np.zeros(0)
         if n > 1:
             start = self._placed(np.concatenate(u_in).reshape(-1, 2), single[:, 2:4], mask)

@@ -296,8 +296,10 @@ class Writer:
         a, b = segs.bounds[p], segs.bounds[p + 1]
         if segs.clean[p] and (self.s.x, self.s.y) == segs.start[p]:
             xyf, length, u = segs.xyf[a:b], segs.length[a:b], segs.u[a:b]
+            end: tuple[float, float] | None = segs.end[p]  # the last move's, as floats
         else:
             xyf, length, u = walk_moves(segs, p, self.s.x, self.s.y)
+            end = None
         m = len(length)
         self._feeds.append((len(self._tpl) if m else -1, speed, True))
         if m == 0:
@@ -313,8 +315,9 @@ class Writer:
         self._count += 3 * m
         self._fil.append(xyf[:, 2])
         self._runs.append((len(self.log.runs), speed))
-        self.log.moves(length, u, u, self._speed(speed, True), self.accel, label)
-        self.s.x, self.s.y = float(xyf[-1, 0]), float(xyf[-1, 1])
+        self.log.moves(length, u, u, max(speed * self.scale, min(speed, self.min_speed)),
+                       self.accel, label)
+        self.s.x, self.s.y = end if end is not None else xyf[-1, :2].tolist()
 
     def _arcs(self, moves: list[tuple[float, float] | Arc], k: float, label: str,
               speed: float) -> None:
