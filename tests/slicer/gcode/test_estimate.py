@@ -66,3 +66,53 @@ def test_faster_machine_prints_faster():
     slow = slice_with(frep.cylinder(8, 2), "max_acceleration=300", "min_layer_time=0")
     fast = slice_with(frep.cylinder(8, 2), "max_acceleration=5000", "min_layer_time=0")
     assert fast[1].gcode.stats.time_s < slow[1].gcode.stats.time_s
+
+
+def _moves(rng: np.random.Generator, n: int) -> list[tuple]:
+    """``n`` random steps of a log: runs of moves, single moves and pauses."""
+    out = []
+    for _ in range(n):
+        kind = rng.choice(["run", "single", "pause"], p=[0.5, 0.35, 0.15])
+        m = int(rng.integers(1, 6)) if kind == "run" else 1
+        ang = rng.uniform(0, 2 * math.pi, m)
+        u = np.column_stack((np.cos(ang), np.sin(ang)))
+        out.append((kind, rng.uniform(0.01, 20, m), u, float(rng.choice([20.0, 45.0, 150.0])),
+                    float(rng.choice([800.0, 1250.0])),
+                    str(rng.choice(["Perimeter", "Travel", "Solid infill"]))))
+    return out
+
+
+def _log(steps: list[tuple], singles_as_runs: bool, speeds: dict[int, float] | None = None
+         ) -> MotionLog:
+    log, run = MotionLog(jerk=8.0), 0
+    for kind, length, u, v, a, label in steps:
+        if kind == "pause":
+            log.pause(float(length[0]) / 50, "Retract")
+        elif kind == "single" and not singles_as_runs:
+            log.move(float(length[0]), tuple(u[0]), tuple(u[0]), v, a, label)
+        else:
+            log.moves(length, u, u, (speeds or {}).get(run, v), a, label)
+            run += 1
+    return log
+
+
+@pytest.mark.parametrize("seed_", range(6))
+def test_single_moves_and_runs_time_alike(seed_):
+    steps = _moves(np.random.default_rng(seed_), 60)
+    kept = _log(steps, singles_as_runs=False).times()
+    as_runs = _log(steps, singles_as_runs=True).times()
+    # The same floats, labels in the same order (their sum is the layer's time).
+    assert list(kept.items()) == list(as_runs.items())
+
+
+@pytest.mark.parametrize("seed_", range(6))
+def test_slowed_log_times_as_a_fresh_one(seed_):
+    rng = np.random.default_rng(100 + seed_)
+    steps = [s for s in _moves(rng, 60) if s[0] != "single"] + _moves(rng, 20)
+    log = _log(steps, singles_as_runs=False)
+    log.times()  # the geometry is worked out here and shared by the slowed copy
+    speeds = {i: float(rng.uniform(2, 15)) for i in range(len(log.runs)) if rng.random() < 0.6}
+    slowed = log.with_speeds(speeds).times()
+    fresh = _log(steps, singles_as_runs=False, speeds=speeds).times()
+    assert list(slowed.items()) == list(fresh.items())
+    assert sum(slowed.values()) > sum(log.times().values())

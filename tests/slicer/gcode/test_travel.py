@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
-from shapely.geometry import LineString
+import shapely
+from hypothesis import given, seed, settings
+from hypothesis import strategies as st
+from shapely import ops
+from shapely.geometry import LineString, Point, Polygon
 
 import frep
+from slicer.gcode.layer import TravelAreas, timed_layer
+from slicer.gcode.moves import Nozzle
 from slicer.gcode.read import read_moves
+from slicer.gcode.travel import MAX_RINGS, Rings, comb_route
 from tests.helpers.slicing import slice_with
 
 
@@ -60,3 +68,92 @@ def test_combing_keeps_travel_inside_and_saves_retractions():
                     seg = LineString([(m.x0, m.y0), (m.x, m.y)])
                     assert regions[m.layer].covers(seg)
     assert counts[True] < counts[False]
+
+
+def _substring_points(ring, s, dist):
+    """What combing walked before Rings: shapely.ops.substring, wrapping round."""
+    total = ring.length
+    if s + dist <= total:
+        return [tuple(c) for c in np.asarray(ops.substring(ring, s, s + dist).coords)]
+    return [tuple(c) for part in (ops.substring(ring, s, total),
+                                  ops.substring(ring, 0.0, s + dist - total))
+            for c in np.asarray(part.coords)]
+
+
+def _plate():
+    """A square plate with a round hole and a square one, for walking rings."""
+    hole = Point(12, 15).buffer(5, quad_segs=12)
+    return Polygon([(0, 0), (30, 0), (30, 30), (0, 30)],
+                   [hole.exterior.coords, [(20, 5), (26, 5), (26, 11), (20, 11)]])
+
+
+@seed(11)
+@settings(max_examples=60, deadline=None)
+@given(ring=st.integers(0, 2), s=st.floats(0, 1), dist=st.floats(0, 1),
+       at_vertex=st.booleans())
+def test_rings_walk_the_points_of_shapely_substring(ring, s, dist, at_vertex):
+    rings = Rings(_plate())
+    geom, total = rings.geoms[ring], rings.lengths[ring]
+    start = s * total
+    if at_vertex:  # starting on a vertex, where substring decides what to keep
+        start = rings.walk(ring)[1][int(s * (len(rings.walk(ring)[1]) - 1))]
+    assert rings.along(ring, start, dist * total) == \
+        _substring_points(geom, start, dist * total)
+
+
+def _comb_reference(region, allowed, a, b):
+    """Combing as it was written with one shapely call per ring and per point."""
+    line = LineString([a, b])
+    if allowed.covers(line):
+        return np.array([a, b])
+    crossings = []
+    for ring in [region.exterior, *region.interiors]:
+        hit = line.intersection(ring)
+        ts = [line.project(p) for p in shapely.get_parts(hit) if isinstance(p, Point)]
+        if len(ts) >= 2:
+            crossings.append((min(ts), max(ts), ring))
+    if not crossings or len(crossings) > MAX_RINGS:
+        return None
+    crossings.sort(key=lambda c: c[0])
+    pts = [np.asarray(a, dtype=float)]
+    for t0, t1, ring in crossings:
+        s0, s1 = ring.project(line.interpolate(t0)), ring.project(line.interpolate(t1))
+        forward = (s1 - s0) % ring.length
+        if forward <= ring.length / 2:
+            pts.extend(_substring_points(ring, s0, forward))
+        else:
+            pts.extend(_substring_points(ring, s1, ring.length - forward)[::-1])
+    pts.append(np.asarray(b, dtype=float))
+    route = np.array(pts)
+    return route if len(route) > 2 and allowed.covers(LineString(route)) else None
+
+
+@pytest.mark.parametrize("seed_", [1, 2, 3])
+def test_comb_route_is_the_shapely_route_point_for_point(seed_):
+    region = _plate()
+    allowed = region.buffer(0.2)
+    rings = Rings(region)
+    rng = np.random.default_rng(seed_)
+    found = 0
+    for a, b in rng.uniform(1, 29, (40, 2, 2)).tolist():
+        got = comb_route(region, allowed, tuple(a), tuple(b), rings)
+        want = _comb_reference(region, allowed, tuple(a), tuple(b))
+        assert (got is None) == (want is None)
+        if got is not None:
+            assert np.array_equal(got, want)
+            found += len(got) > 2
+    assert found  # some of them went round a hole
+
+
+def test_areas_carried_between_layers_change_no_byte():
+    # A prism: every layer above the first has the outline of the one below.
+    prof, result = slice_with(_ring_model() | frep.box((4, 30, 3)).translate(13, 0, 0),
+                              "infill_pattern=rectilinear")
+    layers = result.toolpaths.layers
+    cache = TravelAreas()
+    isl = [plan.islands for plan in layers]
+    first = cache.of(isl[1], 0.45)
+    assert cache.of(isl[2], 0.45)[0] is first[0] and cache.of(isl[2], 0.5)[0] is not first[0]
+    state = Nozzle()
+    fresh = [timed_layer(plan, prof, state).text() + "\n" for plan in layers]
+    assert [b.split("\n", 5)[5] for b in result.gcode.layers] == fresh
