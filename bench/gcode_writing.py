@@ -171,8 +171,8 @@ def bench(name: str, profile: Profile) -> None:
           f"   per move {t_ref:.3f} s {n / t_ref / 1e6:.3f} M lines/s, x{t_ref / t_arr:.1f}")
 
     def fresh() -> list[dict[str, float]]:
-        for log in logs:
-            log._times = None
+        for log in logs:  # nothing kept from the run before, geometry included
+            log._times = log._chain = None
         return [log.times() for log in logs]
 
     new, t_est = _best(fresh)

@@ -36,44 +36,49 @@ class Arc:
         return self.radius * self.sweep
 
 
-def _circle(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float] | None:
-    d = 2.0 * (a[0] * (b[1] - c[1]) + b[0] * (c[1] - a[1]) + c[0] * (a[1] - b[1]))
+def _circle(a: list[float], b: list[float], c: list[float]
+            ) -> tuple[tuple[float, float], float] | None:
+    """Centre and radius of the circle through ``a``, ``b``, ``c`` ([x, y] each), or None
+    when they are in line (in Python floats: the same double arithmetic numpy scalars
+    do, without their cost per operation)."""
+    (ax, ay), (bx, by), (cx, cy) = a, b, c
+    d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by))
     if abs(d) < 1e-12:
         return None
-    aa, bb, cc = a @ a, b @ b, c @ c
-    ux = (aa * (b[1] - c[1]) + bb * (c[1] - a[1]) + cc * (a[1] - b[1])) / d
-    uy = (aa * (c[0] - b[0]) + bb * (a[0] - c[0]) + cc * (b[0] - a[0])) / d
-    centre = np.array([ux, uy])
-    return centre, float(np.hypot(*(a - centre)))
+    aa, bb, cc = ax * ax + ay * ay, bx * bx + by * by, cx * cx + cy * cy
+    ux = (aa * (by - cy) + bb * (cy - ay) + cc * (ay - by)) / d
+    uy = (aa * (cx - bx) + bb * (ax - cx) + cc * (bx - ax)) / d
+    return (ux, uy), float(np.hypot(ax - ux, ay - uy))
 
 
 def _fit(pts: np.ndarray, i: int, j: int, tol: float) -> Arc | None:
     """The arc through vertices ``i..j`` if every vertex and chord is within ``tol``."""
     run = pts[i:j + 1]
-    circ = _circle(run[0], run[len(run) // 2], run[-1])
+    a, b, c = run[[0, len(run) // 2, -1]].tolist()
+    circ = _circle(a, b, c)
     if circ is None:
         return None
     centre, r = circ
     if r > MAX_RADIUS:
         return None
     rel = run - centre
-    radial = np.abs(np.hypot(rel[:, 0], rel[:, 1]) - r)
-    chords = np.hypot(*np.diff(run, axis=0).T)
-    if np.any(chords > 2 * r):
+    step = run[1:] - run[:-1]
+    chords = np.hypot(step[:, 0], step[:, 1])
+    if (chords > 2 * r).any():
         return None
+    radial = np.abs(np.hypot(rel[:, 0], rel[:, 1]) - r)
     sagitta = r - np.sqrt(np.maximum(r * r - chords * chords / 4, 0))
     # The polyline's chords and vertices both stay within tol of the arc.
     if radial.max() + sagitta.max() > tol:
         return None
     cross = rel[:-1, 0] * rel[1:, 1] - rel[:-1, 1] * rel[1:, 0]
-    if not (np.all(cross > 0) or np.all(cross < 0)):
+    if not ((cross > 0).all() or (cross < 0).all()):
         return None
     dots = (rel[:-1] * rel[1:]).sum(axis=1)
     sweep = float(np.abs(np.arctan2(cross, dots)).sum())
     if sweep >= 2 * math.pi - 1e-6:
         return None
-    return Arc((float(run[-1][0]), float(run[-1][1])), (float(centre[0]), float(centre[1])),
-               bool(cross[0] > 0), sweep, r)
+    return Arc((c[0], c[1]), centre, bool(cross[0] > 0), sweep, r)
 
 
 def fit_arcs(pts: np.ndarray, tol: float) -> list[tuple[float, float] | Arc]:
