@@ -106,15 +106,14 @@ class _Chain:
     """What the estimate needs of a log's moves at any feed rates: lengths (n,), the turn
     limit at each inner corner (n - 1,) zeroed where a pause stops the chain, each
     move's acceleration (n,) and label code (n,), the labels in order of first use, and
-    where the runs' moves sit among all (``runs`` (n,) bool, the rest single moves)."""
+    each run's move count."""
 
     length: np.ndarray
     limit: np.ndarray
     accel: np.ndarray
     code: np.ndarray
     names: list[str]
-    runs: np.ndarray
-    single_speed: np.ndarray
+    counts: np.ndarray
 
 
 @dataclass
@@ -124,9 +123,9 @@ class MotionLog:
     ``move`` adds an XY move (line or arc: its start and end directions) and
     ``moves`` a run of them as arrays; ``pause`` a move the planner cannot
     blend (retraction, z move), which stops the chain. ``times`` returns
-    seconds per label. Everything that does not depend on the feed rates is
-    worked out once, so the same moves at other speeds (:meth:`with_speeds`)
-    cost only the look-ahead.
+    seconds per label. What does not depend on the feed rates is worked out
+    once, so the same moves at other speeds (:meth:`with_speeds`) cost only
+    the look-ahead.
     """
 
     jerk: float
@@ -136,10 +135,6 @@ class MotionLog:
     count: int = 0
     stops: list[int] = field(default_factory=list)  # move indices that start at rest
     fixed: dict[str, float] = field(default_factory=dict)
-    #: Single moves: (index among all moves, length, u_in x, y, u_out x, y, speed, accel),
-    #: and their labels.
-    singles: list[tuple] = field(default_factory=list)
-    single_labels: list[str] = field(default_factory=list)
     _times: dict[str, float] | None = None
     _chain: _Chain | None = None
 
@@ -148,8 +143,7 @@ class MotionLog:
         """Record one XY move of ``length`` mm at ``speed`` mm/s."""
         if length <= 0:
             return
-        self.singles.append((self.count, length, *u_in, *u_out, speed, accel))
-        self.single_labels.append(label)
+        self.runs.append(((length,), (u_in,), (u_out,), 1, speed, accel, label))
         self.count += 1
         self._times = self._chain = None
 
@@ -168,8 +162,8 @@ class MotionLog:
         runs = list(self.runs)
         for i, v in speeds.items():
             runs[i] = (*runs[i][:4], v, *runs[i][5:])
-        return MotionLog(self.jerk, runs, self.count, self.stops, self.fixed, self.singles,
-                         self.single_labels, _chain=self._chained())
+        chain = self._chained() if self.count else None
+        return MotionLog(self.jerk, runs, self.count, self.stops, self.fixed, _chain=chain)
 
     def pause(self, seconds: float, label: str) -> None:
         """Record a move that starts and ends at rest and takes ``seconds``."""
@@ -183,57 +177,23 @@ class MotionLog:
             self._times = self._compute()
         return dict(self._times)
 
-    def _placed(self, of_runs: np.ndarray, of_singles: np.ndarray, mask: np.ndarray
-                ) -> np.ndarray:
-        """One value per move from the runs' (in order) and the single moves'."""
-        if not self.singles:
-            return of_runs
-        out = np.empty((self.count, *of_runs.shape[1:]), of_runs.dtype)
-        out[mask] = of_runs
-        out[~mask] = of_singles
-        return out
-
     def _chained(self) -> _Chain:
         if self._chain is not None:
             return self._chain
         n = self.count
-        runs = self.runs or [(np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)), 0, 0.0, 0.0,
-                              "")]
-        lengths, u_in, u_out, counts, _, accels, labels = zip(*runs, strict=True)
+        lengths, u_in, u_out, counts, _, accels, labels = zip(*self.runs, strict=True)
         counts = np.asarray(counts)
-        single = np.array(self.singles, float).reshape(-1, 8)
-        mask = np.ones(n, bool)
-        mask[single[:, 0].astype(np.intp)] = False
-        length = self._placed(np.concatenate(lengths).astype(float, copy=False), single[:, 1],
-                              mask)
-        accel = self._placed(np.repeat(np.asarray(accels, dtype=float), counts), single[:, 7],
-                             mask)
-        # Labels in the order the moves first use them, as a dict of the moves' labels
-        # would hold them.
-        first: dict[str, int] = {}
-        at = np.concatenate(([0], np.cumsum(counts)[:-1]))
-        where = np.flatnonzero(mask)
-        for label, c, a in zip(labels, counts.tolist(), at.tolist(), strict=True):
-            if c and label not in first:
-                first[label] = int(where[a])
-        # Reversed, a label's first single move is the one its entry keeps.
-        at_single = dict(zip(reversed(self.single_labels), reversed(single[:, 0].tolist()),
-                             strict=True))
-        for label, i in at_single.items():
-            first[label] = min(first.get(label, i), i)
-        names = sorted(first, key=first.__getitem__)
-        index = {name: i for i, name in enumerate(names)}
-        code = self._placed(
-            np.repeat(np.array([index.get(lb, -1) for lb in labels], int), counts),
-            np.array(list(map(index.__getitem__, self.single_labels)), int), mask)
+        length = np.concatenate(lengths).astype(float, copy=False)
+        accel = np.repeat(np.asarray(accels, dtype=float), counts)
         limit = np.zeros(0)
         if n > 1:
-            start = self._placed(np.concatenate(u_in).reshape(-1, 2), single[:, 2:4], mask)
-            end = self._placed(np.concatenate(u_out).reshape(-1, 2), single[:, 4:6], mask)
+            start = np.concatenate(u_in).reshape(n, 2)
+            end = np.concatenate(u_out).reshape(n, 2)
             limit = corner_limits(end[:-1], start[1:], self.jerk)
-            stops = [s - 1 for s in self.stops if 0 < s < n]
-            limit[stops] = 0.0
-        self._chain = _Chain(length, limit, accel, code, names, mask, single[:, 6])
+            limit[[s - 1 for s in self.stops if 0 < s < n]] = 0.0
+        index = {name: i for i, name in enumerate(dict.fromkeys(labels))}
+        code = np.repeat(np.fromiter(map(index.__getitem__, labels), int, len(labels)), counts)
+        self._chain = _Chain(length, limit, accel, code, list(index), counts)
         return self._chain
 
     def _compute(self) -> dict[str, float]:
@@ -242,10 +202,10 @@ class MotionLog:
         if n == 0:
             return out
         ch = self._chained()
-        speeds = np.asarray([r[4] for r in self.runs], dtype=float)
-        counts = np.asarray([r[3] for r in self.runs], dtype=np.intp)
-        speed = self._placed(np.repeat(speeds, counts), ch.single_speed, ch.runs)
+        speed = np.repeat(np.fromiter((r[4] for r in self.runs), float, len(self.runs)),
+                          ch.counts)
         corner = np.zeros(n + 1)
+        # The stops' limits are 0: a move after a pause starts at rest.
         corner[1:-1] = np.minimum(np.minimum(speed[:-1], speed[1:]), ch.limit)
         t = block_times(ch.length, speed, ch.accel, corner)
         for c, label in enumerate(ch.names):

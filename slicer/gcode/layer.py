@@ -87,19 +87,25 @@ class TravelAreas:
     buffers and comb rings already made (prisms repeat them layer after layer)."""
 
     def __init__(self) -> None:
-        self._last: dict[tuple[bytes, float], _Area] = {}
+        self._last: dict[tuple[float, ...], list[_Area]] = {}
 
     def of(self, islands: list[Island], w: float) -> list[_Area]:
         """The travel area of each of ``islands``, at line width ``w``."""
-        if not islands:
-            self._last = {}
-            return []
-        keys = [(k, w) for k in shapely.to_wkb([isl.outline for isl in islands]).tolist()]
-        new = [i for i, k in enumerate(keys) if k not in self._last]
-        made = dict(zip(new, _travel_areas([islands[i] for i in new], w), strict=True))
-        areas = [made[i] if i in made else self._last[k] for i, k in enumerate(keys)]
-        self._last = dict(zip(keys, areas, strict=True))
-        return areas
+        outlines = [isl.outline for isl in islands]
+        # Area and bounds find the candidates cheaply; equal coordinates decide.
+        keys = [(*k, w) for k in np.column_stack((shapely.area(outlines),
+                                                  shapely.bounds(outlines))).tolist()] \
+            if islands else []
+        found: list[_Area | None] = [
+            next((a for a in self._last.get(k, ()) if shapely.equals_exact(a.outline, o, 0.0)),
+                 None) for k, o in zip(keys, outlines, strict=True)]
+        new = [i for i, a in enumerate(found) if a is None]
+        for i, area in zip(new, _travel_areas([islands[i] for i in new], w), strict=True):
+            found[i] = area
+        self._last = {}
+        for k, area in zip(keys, found, strict=True):
+            self._last.setdefault(k, []).append(area)
+        return found
 
 
 @dataclass

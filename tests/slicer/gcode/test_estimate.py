@@ -88,11 +88,13 @@ def _log(steps: list[tuple], singles_as_runs: bool, speeds: dict[int, float] | N
     for kind, length, u, v, a, label in steps:
         if kind == "pause":
             log.pause(float(length[0]) / 50, "Retract")
-        elif kind == "single" and not singles_as_runs:
+            continue
+        v = (speeds or {}).get(run, v)
+        run += 1
+        if kind == "single" and not singles_as_runs:
             log.move(float(length[0]), tuple(u[0]), tuple(u[0]), v, a, label)
         else:
-            log.moves(length, u, u, (speeds or {}).get(run, v), a, label)
-            run += 1
+            log.moves(length, u, u, v, a, label)
     return log
 
 
