@@ -168,7 +168,8 @@ def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
         return None
     known = work.routes.get(p)
     if known is None or known[0] != here:
-        known = (here, comb_route(area.route, area.allowed, here, start, area.rings))
+        known = (here, comb_route(area.route, area.allowed, here, start, area.rings,
+                                  straight=False))
         work.routes[p] = known
     return known[1]
 

@@ -17,12 +17,13 @@ _POINT = shapely.GeometryType.POINT
 
 class Rings:
     """The rings of a region (its outline, then its holes) as combing walks them: the
-    geometries (n,), their lengths, and each ring's vertices and the distance along it
-    at each, found when a route first follows that ring."""
+    geometries (n,), their lengths and bounds (n, 4), and each ring's vertices and the
+    distance along it at each, found when a route first follows that ring."""
 
     def __init__(self, region: Polygon) -> None:
         self.geoms = np.array([region.exterior, *region.interiors], dtype=object)
         self.lengths = shapely.length(self.geoms).tolist()
+        self.bounds = shapely.bounds(self.geoms)
         self._walks: dict[int, tuple[list[tuple[float, float]], list[float]]] = {}
 
     def walk(self, i: int) -> tuple[list[tuple[float, float]], list[float]]:
@@ -64,17 +65,20 @@ class Rings:
 
 
 def comb_route(region: Polygon, allowed: BaseGeometry, a: tuple[float, float],
-               b: tuple[float, float], rings: Rings | None = None) -> np.ndarray | None:
+               b: tuple[float, float], rings: Rings | None = None, *,
+               straight: bool | None = None) -> np.ndarray | None:
     """A travel from ``a`` to ``b`` that stays within ``allowed``, as (n, 2) points.
 
     The straight move when ``allowed`` covers it; else each stretch where the
     move would leave the part is replaced by the shorter way round the ring of
     ``region`` it crosses (a hole, or a bay of the outline). None when no such
     route stays within ``allowed`` (the caller retracts). ``rings`` are
-    ``region``'s (:class:`Rings`), kept by a caller that combs it often.
+    ``region``'s (:class:`Rings`), kept by a caller that combs it often;
+    ``straight`` whether ``allowed`` covers the straight move, if the caller
+    has found it out.
     """
     line = LineString([a, b])
-    if allowed.covers(line):
+    if straight or (straight is None and allowed.covers(line)):
         return np.array([a, b])
     rings = Rings(region) if rings is None else rings
     crossings = _crossings(line, rings)
@@ -104,8 +108,14 @@ def comb_route(region: Polygon, allowed: BaseGeometry, a: tuple[float, float],
 def _crossings(line: LineString, rings: Rings) -> list[tuple[float, float, int]]:
     """(first, last distance along ``line``, ring) of each ring it crosses at two points
     or more."""
-    hits = shapely.intersection(line, rings.geoms)
+    (x0, y0), (x1, y1) = shapely.get_coordinates(line).tolist()
+    lo, hi = rings.bounds[:, :2], rings.bounds[:, 2:]
+    # Only rings whose boxes meet the line's can meet it: the rest would give nothing.
+    near = np.flatnonzero((lo[:, 0] <= max(x0, x1)) & (hi[:, 0] >= min(x0, x1))
+                          & (lo[:, 1] <= max(y0, y1)) & (hi[:, 1] >= min(y0, y1)))
+    hits = shapely.intersection(line, rings.geoms[near])
     parts, owner = shapely.get_parts(hits, return_index=True)
+    owner = near[owner]
     points = shapely.get_type_id(parts) == _POINT
     if not points.any():
         return []
