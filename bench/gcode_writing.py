@@ -12,6 +12,8 @@ machine may be shared), best of five (the per-move versions best of three):
   numbers, text), lines per second, against a per-move writer kept here (one
   f-string and one motion-log call per move, as the writer was before it took
   whole arrays), whose text must be the same;
+- ``text``: of that, the layers' text alone (one ``%`` over each layer's
+  numbers), the ceiling of the writing;
 - ``estimate``: the motion model over the same moves, against the same model
   stepped one move at a time (its look-ahead over numpy scalars, labels by a
   Python test per move), whose seconds must be the same.
@@ -45,9 +47,16 @@ def _best(fn, repeat: int = 5):
     return out, best
 
 
-def _layers(stack: ToolpathStack) -> list[tuple[float, list[Path]]]:
-    return [(plan.height, [*plan.skirt, *(p for isl in (*plan.support, *plan.islands)
-                                          for p in isl.paths)]) for plan in stack.layers]
+def _layers(stack: ToolpathStack, profile: Profile
+            ) -> list[tuple[float, list[Path], list[float], list[str]]]:
+    """Each layer's height, paths in print order, their feed rates and labels (found here,
+    outside the timed writing)."""
+    out = []
+    for plan in stack.layers:
+        paths = [*plan.skirt, *(p for isl in (*plan.support, *plan.islands) for p in isl.paths)]
+        out.append((plan.height, paths, _speeds(profile, paths),
+                    [p.feature.value for p in paths]))
+    return out
 
 
 def _speeds(profile: Profile, paths: list[Path]) -> list[float]:
@@ -56,19 +65,27 @@ def _speeds(profile: Profile, paths: list[Path]) -> list[float]:
     return [profile.speed.perimeter + 5.0 * names.index(p.feature.value) for p in paths]
 
 
-def write_arrays(profile: Profile, layers) -> tuple[list[str], list[MotionLog]]:
+def write_arrays(profile: Profile, layers) -> tuple[list[str], list[MotionLog], list[Writer]]:
     """Every layer's extrusions by the array writer (each path from its first point)."""
-    texts, logs = [], []
-    for height, paths in layers:
+    texts, logs, writers = [], [], []
+    for height, paths, speeds, labels in layers:
         wr = Writer(profile, Nozzle())
         segs = layer_segments(paths, height, profile.filament.diameter)
-        for p, (path, v) in enumerate(zip(paths, _speeds(profile, paths), strict=True)):
+        for p, (path, v, label) in enumerate(zip(paths, speeds, labels, strict=True)):
             wr.s.x, wr.s.y = segs.start[p]
-            wr.extrude(segs, p, path.points, path.closed, path.feature.value, v)
+            wr.extrude(segs, p, path.points, path.closed, label, v)
         wr.finish()
         texts.append(wr.text())
         logs.append(wr.log)
-    return texts, logs
+        writers.append(wr)
+    return texts, logs, writers
+
+
+def text_again(writers: list[Writer]) -> list[str]:
+    """The finished layers' text, formatted once more."""
+    for wr in writers:
+        wr._text = None
+    return [wr.text() for wr in writers]
 
 
 def write_per_move(profile: Profile, layers) -> list[str]:
@@ -76,11 +93,11 @@ def write_per_move(profile: Profile, layers) -> list[str]:
     texts = []
     absolute = profile.gcode.absolute_extrusion
     m = profile.machine
-    for height, paths in layers:
+    for height, paths, speeds, labels in layers:
         e, f_now = 0.0, None  # each layer from a fresh nozzle, as write_arrays does
         out: list[str] = []
         log = _PerMoveLog()
-        for path, v in zip(paths, _speeds(profile, paths), strict=True):
+        for path, v, label in zip(paths, speeds, labels, strict=True):
             pts = np.vstack((path.points, path.points[:1])) if path.closed else path.points
             k = path_flow(path, height, profile.filament.diameter)
             x0, y0 = float(pts[0][0]), float(pts[0][1])
@@ -96,7 +113,7 @@ def write_per_move(profile: Profile, layers) -> list[str]:
                     e += d * k
                 out.append(f"G1 X{x1:.3f} Y{y1:.3f} E{e if absolute else d * k:.5f}{fs}")
                 fs = ""
-                log.move(d, u, v, m.max_acceleration, path.feature.value)
+                log.move(d, u, v, m.max_acceleration, label)
                 x0, y0 = x1, y1
         texts.append("\n".join(out))
     return texts
@@ -162,13 +179,16 @@ def bench(name: str, profile: Profile) -> None:
     lines = prog.stats.lines
     print(f"{name}: {len(stack.layers)} layers, sampling and planning {planning:.2f} s (wall)")
     print(f"  stage     {lines:>8} lines {t_stage:7.3f} s {lines / t_stage / 1e6:6.3f} M lines/s")
-    work = _layers(stack)
-    (texts, logs), t_arr = _best(lambda: write_arrays(profile, work))
+    work = _layers(stack, profile)
+    (texts, logs, writers), t_arr = _best(lambda: write_arrays(profile, work))
     ref, t_ref = _best(lambda: write_per_move(profile, work), 3)
     assert texts == ref, "the array writer and the per-move writer disagree"
     n = sum(t.count("\n") + 1 for t in texts if t)
     print(f"  writing   {n:>8} lines {t_arr:7.3f} s {n / t_arr / 1e6:6.3f} M lines/s"
           f"   per move {t_ref:.3f} s {n / t_ref / 1e6:.3f} M lines/s, x{t_ref / t_arr:.1f}")
+    again, t_text = _best(lambda: text_again(writers))
+    assert again == texts
+    print(f"  text      {n:>8} lines {t_text:7.3f} s {n / t_text / 1e6:6.3f} M lines/s")
 
     def fresh() -> list[dict[str, float]]:
         for log in logs:  # nothing kept from the run before, geometry included
