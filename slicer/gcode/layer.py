@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -51,11 +51,14 @@ _LABEL = {id(f): f.value for f in Feature}
 class _Area:
     """Where travel needs no retraction (the island and half a line around it), and
     the island shrunk by a line width, whose rings combed travel follows (found
-    when a travel first needs it)."""
+    when a travel first needs it); the comb routes found, by travel (the same
+    travel on a layer with the same island takes the same route)."""
 
     allowed: BaseGeometry
     outline: BaseGeometry
     width: float
+    combs: dict[tuple[tuple[float, float], tuple[float, float]], np.ndarray | None] = \
+        field(default_factory=dict)
 
     @functools.cached_property
     def route(self) -> Polygon | None:
@@ -113,13 +116,12 @@ class _LayerWork:
     """What writing a layer needs at any speed: its paths in print order as arrays,
     the travel areas, and whether the straight travel into each path stays inside
     (``inside[p]``, for the nozzle at the end of the path before, ``None`` when the
-    travel needs no such test); comb routes found are kept for a slowed-down rewrite."""
+    travel needs no such test)."""
 
     groups: list[tuple[_Area | None, range]]
     paths: list[Path]
     segs: Segments
     inside: list[bool | None]
-    routes: dict[int, tuple[tuple[float, float], np.ndarray | None]]
     features: list[Feature]
     labels: list[str]
     widths: list[float]
@@ -151,7 +153,7 @@ def _layer_work(plan: LayerPlan, profile: Profile, w: float, cache: TravelAreas
     # Enum members hash in Python; their ids and values are looked up instead.
     labels = [_LABEL[id(f)] for f in features]
     speeds = _speeds(profile, set(labels), plan.index == 0)
-    return _LayerWork(groups, paths, segs, inside, {}, features, labels,
+    return _LayerWork(groups, paths, segs, inside, features, labels,
                       [p.width for p in paths], [lb in _OVER_AIR for lb in labels], speeds)
 
 
@@ -166,12 +168,11 @@ def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
         return True
     if not combing or area.route is None:
         return None
-    known = work.routes.get(p)
-    if known is None or known[0] != here:
-        known = (here, comb_route(area.route, area.allowed, here, start, area.rings,
-                                  straight=False))
-        work.routes[p] = known
-    return known[1]
+    key = (here, start)
+    if key not in area.combs:
+        area.combs[key] = comb_route(area.route, area.allowed, here, start, area.rings,
+                                     straight=False)
+    return area.combs[key]
 
 
 def layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
