@@ -12,7 +12,7 @@ __all__ = ["Rings", "comb_route"]
 #: Rings crossed beyond this count make the route not worth computing: retract instead.
 MAX_RINGS = 8
 
-_POINT = shapely.GeometryType.POINT
+_POINT = int(shapely.GeometryType.POINT)  # a plain int: numpy compares it without enum lookups
 
 
 class Rings:
