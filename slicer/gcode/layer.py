@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -13,7 +13,7 @@ from shapely.geometry.base import BaseGeometry
 
 from slicer.gcode.moves import Nozzle, Writer, bed_temp, nozzle_temp
 from slicer.gcode.segments import Segments, layer_segments
-from slicer.gcode.travel import comb_route
+from slicer.gcode.travel import Rings, comb_route
 from slicer.plan.toolpaths import Feature, Island, LayerPlan, Path
 from slicer.settings.fdm import Profile
 
@@ -51,11 +51,14 @@ _LABEL = {id(f): f.value for f in Feature}
 class _Area:
     """Where travel needs no retraction (the island and half a line around it), and
     the island shrunk by a line width, whose rings combed travel follows (found
-    when a travel first needs it)."""
+    when a travel first needs it); the comb routes found, by travel (the same
+    travel on a layer with the same island takes the same route)."""
 
     allowed: BaseGeometry
     outline: BaseGeometry
     width: float
+    combs: dict[tuple[tuple[float, float], tuple[float, float]], np.ndarray | None] = \
+        field(default_factory=dict)
 
     @functools.cached_property
     def route(self) -> Polygon | None:
@@ -64,6 +67,11 @@ class _Area:
         parts = [g for g in shapely.get_parts(inner)
                  if isinstance(g, Polygon) and not g.is_empty]
         return max(parts, key=lambda g: g.area) if parts else None
+
+    @functools.cached_property
+    def rings(self) -> Rings:
+        """The rings of :attr:`route`, for combing (only asked for when there is one)."""
+        return Rings(self.route)
 
 
 def _travel_areas(islands: list[Island], w: float) -> list[_Area]:
@@ -76,18 +84,44 @@ def _travel_areas(islands: list[Island], w: float) -> list[_Area]:
     return [_Area(a, isl.outline, w) for a, isl in zip(allowed.tolist(), islands, strict=True)]
 
 
+class TravelAreas:
+    """The travel areas of the layer written last, kept for the next: an island whose
+    outline has the same coordinates (and line width) there gets the same area, its
+    buffers and comb rings already made (prisms repeat them layer after layer)."""
+
+    def __init__(self) -> None:
+        self._last: dict[tuple[float, ...], list[_Area]] = {}
+
+    def of(self, islands: list[Island], w: float) -> list[_Area]:
+        """The travel area of each of ``islands``, at line width ``w``."""
+        outlines = [isl.outline for isl in islands]
+        # Area and bounds find the candidates cheaply; equal coordinates decide.
+        keys = [(*k, w) for k in np.column_stack((shapely.area(outlines),
+                                                  shapely.bounds(outlines))).tolist()] \
+            if islands else []
+        found: list[_Area | None] = [
+            next((a for a in self._last.get(k, ()) if shapely.equals_exact(a.outline, o, 0.0)),
+                 None) for k, o in zip(keys, outlines, strict=True)]
+        new = [i for i, a in enumerate(found) if a is None]
+        for i, area in zip(new, _travel_areas([islands[i] for i in new], w), strict=True):
+            found[i] = area
+        self._last = {}
+        for k, area in zip(keys, found, strict=True):
+            self._last.setdefault(k, []).append(area)
+        return found
+
+
 @dataclass
 class _LayerWork:
     """What writing a layer needs at any speed: its paths in print order as arrays,
     the travel areas, and whether the straight travel into each path stays inside
     (``inside[p]``, for the nozzle at the end of the path before, ``None`` when the
-    travel needs no such test); comb routes found are kept for a slowed-down rewrite."""
+    travel needs no such test)."""
 
     groups: list[tuple[_Area | None, range]]
     paths: list[Path]
     segs: Segments
     inside: list[bool | None]
-    routes: dict[int, tuple[tuple[float, float], np.ndarray | None]]
     features: list[Feature]
     labels: list[str]
     widths: list[float]
@@ -95,7 +129,8 @@ class _LayerWork:
     speeds: dict[str, float]  # feed rate per feature, mm/s, before any slowing down
 
 
-def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
+def _layer_work(plan: LayerPlan, profile: Profile, w: float, cache: TravelAreas
+                ) -> _LayerWork:
     spans, paths = [], []
     for island, group in [(None, plan.skirt)] + [(isl, isl.paths)
                                                  for isl in (*plan.support, *plan.islands)]:
@@ -103,7 +138,7 @@ def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
         paths.extend(group)
     # Travel stays within an island only after its first path: one path needs no area.
     travelled = [isl for isl, span in spans if isl is not None and len(span) > 1]
-    areas = dict(zip(map(id, travelled), _travel_areas(travelled, w), strict=True))
+    areas = dict(zip(map(id, travelled), cache.of(travelled, w), strict=True))
     groups = [(areas.get(id(isl)), span) for isl, span in spans]
     segs = layer_segments(paths, plan.height, profile.filament.diameter)
     inside: list[bool | None] = [None] * len(paths)
@@ -118,7 +153,7 @@ def _layer_work(plan: LayerPlan, profile: Profile, w: float) -> _LayerWork:
     # Enum members hash in Python; their ids and values are looked up instead.
     labels = [_LABEL[id(f)] for f in features]
     speeds = _speeds(profile, set(labels), plan.index == 0)
-    return _LayerWork(groups, paths, segs, inside, {}, features, labels,
+    return _LayerWork(groups, paths, segs, inside, features, labels,
                       [p.width for p in paths], [lb in _OVER_AIR for lb in labels], speeds)
 
 
@@ -133,11 +168,11 @@ def _route(work: _LayerWork, p: int, area: _Area, here: tuple[float, float],
         return True
     if not combing or area.route is None:
         return None
-    known = work.routes.get(p)
-    if known is None or known[0] != here:
-        known = (here, comb_route(area.route, area.allowed, here, start))
-        work.routes[p] = known
-    return known[1]
+    key = (here, start)
+    if key not in area.combs:
+        area.combs[key] = comb_route(area.route, area.allowed, here, start, area.rings,
+                                     straight=False)
+    return area.combs[key]
 
 
 def layer_marks(plan: LayerPlan, flavor: str) -> list[str]:
@@ -204,9 +239,12 @@ def _layer_block(plan: LayerPlan, profile: Profile, state: Nozzle, work: _LayerW
     return wr
 
 
-def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle) -> Writer:
-    """The layer's moves, slowed down when they would take less than the minimum layer time."""
-    work = _layer_work(plan, profile, profile.print.width_on(plan.index))
+def timed_layer(plan: LayerPlan, profile: Profile, state: Nozzle,
+                areas: TravelAreas | None = None) -> Writer:
+    """The layer's moves, slowed down when they would take less than the minimum layer
+    time; ``areas`` carries travel areas on from the layer before."""
+    cache = TravelAreas() if areas is None else areas
+    work = _layer_work(plan, profile, profile.print.width_on(plan.index), cache)
     wr = _layer_block(plan, profile, state, work)
     t = sum(wr.log.times().values())
     goal = profile.cooling.min_layer_time

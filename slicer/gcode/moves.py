@@ -16,9 +16,11 @@ from slicer.settings.fdm import Profile
 __all__ = ["Nozzle", "Writer", "bed_temp", "extrusion_per_mm", "fan_command", "nozzle_temp",
            "progress_command"]
 
-#: Templates of the numbered lines; every number goes through one ``%`` per layer.
+#: Templates of the numbered lines; every number of a layer goes through one ``%``
+#: (C formatting of a whole layer beats a pass of numpy fixed-point digits at layer sizes).
 LINE = "G1 X%.3f Y%.3f E%.5f"
 ARC = {True: "G3 X%.3f Y%.3f I%.3f J%.3f E%.5f", False: "G2 X%.3f Y%.3f I%.3f J%.3f E%.5f"}
+_Z, _RETRACT, _TRAVEL = "G1 Z%.3f", "G1 E%.5f", "G0 X%.3f Y%.3f"
 
 
 # -- flavours: the commands that differ between firmwares ---------------------------------
@@ -73,8 +75,8 @@ def _unit(dx: float, dy: float) -> tuple[float, float]:
 class Writer:
     """Accumulates the lines of one layer, tracking nozzle state, E and motion.
 
-    Lines are kept as ``%`` templates (one per line) and their numbers in one
-    flat list, runs of extrusion moves added as whole arrays. Feed rates are
+    Lines are kept as ``%`` templates (one per line) and their numbers in
+    arrays, runs of extrusion moves added whole. Feed rates are
     settled at the end: each move asks for one, and F is written on the lines
     that ask for a new one (an extrusion that writes no line still sets it).
     :meth:`finish` settles F, the E axis and the filament, :meth:`text` formats
@@ -97,8 +99,10 @@ class Writer:
         self.absolute = profile.gcode.absolute_extrusion
         self.min_speed = profile.cooling.min_print_speed
         self._tpl: list[str] = []
-        self._vals: list[float] = []
-        self._e_at: list[range] = []  # where E deltas sit in _vals (absolute E turns them)
+        self._vals: list[float] = []  # numbers since the last array in _chunks
+        self._chunks: list[np.ndarray] = []  # the numbers in order, (n,) each
+        self._count = 0  # numbers so far
+        self._e_at: list[range] = []  # where E deltas sit among them (absolute E turns them)
         self._fil: list = []  # filament of every extrusion, in order
         #: Feed rates asked for, in order: (template index or -1, mm/s, an extrusion's).
         self._feeds: list[tuple[int, float, bool]] = []
@@ -115,10 +119,20 @@ class Writer:
 
     def _numbered(self, template: str, values: list[float], e_last: bool = False) -> None:
         if e_last and self.absolute:
-            at = len(self._vals) + len(values) - 1
+            at = self._count + len(values) - 1
             self._e_at.append(range(at, at + 1))
         self._tpl.append(template)
         self._vals.extend(values)
+        self._count += len(values)
+
+    def _numbers(self) -> np.ndarray:
+        """Every number of the layer in order, (n,)."""
+        if self._vals or not self._chunks:
+            self._chunks.append(np.array(self._vals, float))
+            self._vals = []
+        if len(self._chunks) > 1:
+            self._chunks = [np.concatenate(self._chunks)]
+        return self._chunks[0]
 
     def _speed(self, v: float, extrusion: bool) -> float:
         return max(v * self.scale, min(v, self.min_speed)) if extrusion else v
@@ -142,13 +156,14 @@ class Writer:
         self._settle_feeds()
         if self._fil:
             self.filament = float(np.cumsum(np.concatenate(self._fil))[-1])
+        vals = self._numbers()  # one array from here on: slowed copies share it
         if self.absolute and self._e_at:
             at = np.concatenate([np.arange(r.start, r.stop, r.step) for r in self._e_at])
-            vals = np.array(self._vals)
+            vals = vals.copy()  # it may be a view of the Segments' arrays
             e = np.cumsum(np.concatenate(([self._e0], vals[at])))
             vals[at] = e[1:]
             self.s.e = float(e[-1])
-            self._vals = vals.tolist()
+            self._chunks = [vals]
             self._e_at = []
 
     def slowed(self, scale: float) -> Writer:
@@ -169,7 +184,7 @@ class Writer:
                 tpl = list(tpl)
                 for at, f in self._marks:
                     tpl[at] += f" F{f}"
-            self._text = "\n".join(tpl) % tuple(self._vals)
+            self._text = "\n".join(tpl) % tuple(self._numbers().tolist())
         return self._text
 
     @property
@@ -190,16 +205,16 @@ class Writer:
 
     def _z(self, z: float) -> None:
         dz = max(abs(z - self.s.z), 0.01)
-        self._numbered("G1 Z%.3f", [z])
+        self._numbered(_Z, [z])
         self._feed(self.p.machine.max_z_speed)
         self.log.pause(dz / self.p.machine.max_z_speed, "Layer change")
 
     def _retraction(self, length: float, speed: float) -> None:
-        self._numbered("G1 E%.5f", [length], e_last=True)
+        self._numbered(_RETRACT, [length], e_last=True)
         self._feed(speed)
 
     def _hop(self, z: float) -> None:
-        self._numbered("G1 Z%.3f", [z])
+        self._numbered(_Z, [z])
         self._feed(self.p.machine.max_z_speed)
         self.log.pause(self.p.retraction.z_hop / self.p.machine.max_z_speed, "Retract")
 
@@ -260,8 +275,9 @@ class Writer:
             return
         v = self.travel_speed
         self._feeds.append((len(self._tpl), v, False))
-        self._tpl.append("G0 X%.3f Y%.3f")
+        self._tpl.append(_TRAVEL)
         self._vals += (x, y)
+        self._count += 2
         u = (dx / seg, dy / seg)
         self.log.move(seg, u, u, v, self.travel_accel, "Travel")
         self.s.x, self.s.y = x, y
@@ -280,21 +296,28 @@ class Writer:
         a, b = segs.bounds[p], segs.bounds[p + 1]
         if segs.clean[p] and (self.s.x, self.s.y) == segs.start[p]:
             xyf, length, u = segs.xyf[a:b], segs.length[a:b], segs.u[a:b]
+            end: tuple[float, float] | None = segs.end[p]  # the last move's, as floats
         else:
             xyf, length, u = walk_moves(segs, p, self.s.x, self.s.y)
+            end = None
         m = len(length)
         self._feeds.append((len(self._tpl) if m else -1, speed, True))
         if m == 0:
             return
         if self.absolute:
-            at = len(self._vals) + 2
+            at = self._count + 2
             self._e_at.append(range(at, at + 3 * m, 3))
         self._tpl += [LINE] * m
-        self._vals += xyf.ravel().tolist()
+        if self._vals:
+            self._chunks.append(np.array(self._vals, float))
+            self._vals = []
+        self._chunks.append(xyf.reshape(-1))
+        self._count += 3 * m
         self._fil.append(xyf[:, 2])
         self._runs.append((len(self.log.runs), speed))
-        self.log.moves(length, u, u, self._speed(speed, True), self.accel, label)
-        self.s.x, self.s.y = float(xyf[-1, 0]), float(xyf[-1, 1])
+        self.log.moves(length, u, u, max(speed * self.scale, min(speed, self.min_speed)),
+                       self.accel, label)
+        self.s.x, self.s.y = end if end is not None else xyf[-1, :2].tolist()
 
     def _arcs(self, moves: list[tuple[float, float] | Arc], k: float, label: str,
               speed: float) -> None:
