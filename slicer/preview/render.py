@@ -17,7 +17,7 @@ from slicer.preview.views import VIEWS
 from slicer.sample.extent import find_z_range, footprint
 
 __all__ = ["VIEWS", "Camera", "Render", "camera_for", "downsample", "parse_size", "placed",
-           "render_shape", "shade"]
+           "render_shape", "shade", "surface_rgb"]
 
 MODEL_RGB = np.array([236.0, 112.0, 36.0]) / 255  # a filament orange
 PLATE_RGB = np.array([206.0, 208.0, 212.0]) / 255
@@ -137,7 +137,7 @@ class Render:
 def render_shape(shape: Shape, width: int = 400, height: int | None = None, view: str = "iso",
                  *, bed: tuple[float, float] | None = (250.0, 210.0), keep_position: bool = False,
                  plate: bool = True, shadows: bool = True, supersample: int = 2,
-                 margin: float = 0.08, colour: bool = True) -> Render:
+                 margin: float = 0.08, colour: bool = True, frame: Box | None = None) -> Render:
     """Shade the surface of ``shape`` as seen from ``view``.
 
     Parameters
@@ -158,6 +158,8 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     colour : bool
         Paint the surface in the model's own colours where it has them (a HyperFun
         model that writes ``s[1..3]``: RGB in 0..1, as ``hfp -ct``), else filament orange.
+    frame : Box, optional
+        What the camera frames when ``bed`` is None, instead of the solid's interval box.
 
     Returns
     -------
@@ -177,7 +179,8 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     else:  # thumbnails: no caption, the interval box frames it
         model, box = shape, tight_box(shape)
         extent = box
-    cam = camera_for(box, view, width, height, margin)
+    cam = camera_for(box if frame is None or bed is not None else frame, view, width, height,
+                     margin)
     d = np.asarray(cam.direction)
     origins = cam.rays(s).reshape(-1, 3)
     hs, ws = height * s, width * s
@@ -192,7 +195,7 @@ def render_shape(shape: Shape, width: int = 400, height: int | None = None, view
     if shadows:
         lit = 1 - 0.55 * _shadowed(model, box, pts[hit] + normals * 2 * fine, fine, owner[hit])
     coloured = colour and bool(getattr(model, "has_colour", False))
-    base = _surface_rgb(model, pts[hit], normals, fine) if coloured else MODEL_RGB
+    base = surface_rgb(model, pts[hit], normals, fine) if coloured else MODEL_RGB
     rgb[hit] = shade(normals, d, lit, base)
     alpha[hit] = 1
     if plate and bed is not None:
@@ -239,7 +242,7 @@ def downsample(rgba: np.ndarray, hit: np.ndarray, s: int) -> tuple[Image.Image, 
     return img, cover
 
 
-def _surface_rgb(shape: Shape, pts: np.ndarray, normals: np.ndarray, h: float) -> np.ndarray:
+def surface_rgb(shape: Shape, pts: np.ndarray, normals: np.ndarray, h: float) -> np.ndarray:
     """The model's own colours (n, 3) at surface points, orange where it gives none.
 
     Sampled a little inside, as colours are usually set where ``f >= 0``.

@@ -1,0 +1,176 @@
+"""Rays' first hits on a function's surface, bracketed by the sampled planes they cross."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from frep.eval_array import evaluate_xyz
+from frep.tape import Tape
+from frep.values import inside
+
+__all__ = ["MOVES", "surface_hits", "surface_normals", "window_hits"]
+
+_Arr = np.ndarray
+#: Planes a bracket may move up or down when the layers' answer was off (an edge the
+#: polygons cut, a ray that only grazes the region it was given).
+MOVES = 2
+#: Regula falsi steps (Illinois): from a bracket of one layer they leave well under
+#: 1/1000 of a pixel on a smooth surface, a little more at creases.
+_STEPS = 4
+
+
+def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
+                 tol: float) -> tuple[_Arr, _Arr, _Arr]:
+    """Where rays first meet the solid, each between two sampled planes.
+
+    Parameters
+    ----------
+    tape : Tape
+        The solid's field (``>= 0`` inside).
+    origins : (n, 3) float
+        Ray origins, mm; rays go along ``d`` (3,), a unit vector pointing down.
+    levels : (m,) float
+        Plane heights, mm, rising; the first and last bound the solid below and above.
+    first : (n,) int
+        Per ray, the index in ``levels`` of the highest plane where it is thought
+        inside (1 .. m-2): the surface should lie between it and the next one up.
+    tol : float
+        Depth precision wanted, mm.
+
+    Returns
+    -------
+    hit : (n,) bool
+        Rays whose bracket held a sign change (after at most :data:`MOVES` moves).
+    t : (n,) float
+        Ray parameter of the hit; inf where none.
+    f : (n,) float
+        The field at the hit (about 0), for gradients by forward differences.
+    """
+    n = len(origins)
+    oz = origins[:, 2]
+    at = lambda lvl: (levels[lvl] - oz[idx]) / d[2]  # noqa: E731
+    idx = np.arange(n)
+    up_l = np.asarray(first) + 1
+    dn_l = np.asarray(first).copy()
+    ta, tb = at(up_l), at(dn_l)
+    fa, fb = _field(tape, origins, d, ta), _field(tape, origins, d, tb)
+    for _ in range(MOVES):
+        # Inside already at the upper plane: the surface is higher; outside at both: lower.
+        up = inside(fa) & (up_l < len(levels) - 1)
+        down = ~inside(fa) & ~inside(fb) & (dn_l > 0)
+        if not (up.any() or down.any()):
+            break
+        dn_l = np.where(up, up_l, np.where(down, dn_l - 1, dn_l))
+        up_l = np.where(up, up_l + 1, np.where(down, up_l - 1, up_l))
+        tb = np.where(up, ta, tb)
+        fb = np.where(up, fa, fb)
+        ta = np.where(down, tb, ta)
+        fa = np.where(down, fb, fa)
+        for moved, lvl, t_end, f_end in ((up, up_l, ta, fa), (down, dn_l, tb, fb)):
+            k = np.nonzero(moved)[0]
+            t_end[k] = (levels[lvl[k]] - oz[k]) / d[2]
+            f_end[k] = _field(tape, origins[k], d, t_end[k])
+    # Still inside at the top plane: the solid reaches it there; take it as the hit.
+    hit = inside(fb) & ~inside(fa)
+    at_top = inside(fa)
+    t = np.full(n, np.inf)
+    f = np.zeros(n)
+    t[at_top], f[at_top] = ta[at_top], fa[at_top]
+    k = np.nonzero(hit)[0]
+    t[k], f[k] = _illinois(tape, origins[k], d, ta[k], tb[k], fa[k], fb[k], tol)
+    return hit | at_top, t, f
+
+
+def _field(tape: Tape, o: _Arr, d: _Arr, t: _Arr) -> _Arr:
+    p = o + t[:, None] * d
+    return evaluate_xyz(tape, p[:, 0], p[:, 1], p[:, 2])
+
+
+def _illinois(tape: Tape, o: _Arr, d: _Arr, ta: _Arr, tb: _Arr, fa: _Arr, fb: _Arr,
+              tol: float) -> tuple[_Arr, _Arr]:
+    """Narrow brackets ``f(ta) < 0 <= f(tb)`` by regula falsi, halving the weight of an end
+    kept twice (the Illinois rule, so a curved field cannot pin one end).
+
+    Returns the last point evaluated on each ray (the inside end where a ray needed
+    none) and the field there.
+    """
+    t, f = tb.copy(), fb.copy()
+    live = np.arange(len(ta))
+    prev = tb.copy()
+    side = np.zeros(len(ta), dtype=np.int8)  # which end the last step kept: -1 a, +1 b
+    for _ in range(_STEPS):
+        if not live.size:
+            break
+        a, b, va, vb = ta[live], tb[live], fa[live], fb[live]
+        ok = np.isfinite(va) & np.isfinite(vb) & (vb > va)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            guess = np.where(ok, a + (b - a) * (-va / np.where(ok, vb - va, 1.0)), (a + b) / 2)
+        # Keep strictly inside the bracket so it always shrinks.
+        span = b - a
+        guess = np.clip(guess, a + 1e-3 * span, b - 1e-3 * span)
+        vg = _field(tape, o[live], d, guess)
+        ins = inside(vg)
+        kept = side[live]
+        # The inside end moves: the outside one was kept; halve its value if kept twice.
+        fa_new = np.where(ins & (kept == -1), va / 2, va)
+        fb_new = np.where(~ins & (kept == 1), vb / 2, vb)
+        ta[live] = np.where(ins, a, guess)
+        fa[live] = np.where(ins, fa_new, vg)
+        tb[live] = np.where(ins, guess, b)
+        fb[live] = np.where(ins, vg, fb_new)
+        side[live] = np.where(ins, -1, 1)
+        t[live], f[live] = guess, vg
+        moved = np.abs(guess - prev[live])
+        prev[live] = guess
+        live = live[moved > tol]
+    return t, f
+
+
+def surface_normals(tape: Tape, pts: _Arr, f: _Arr, d: _Arr, h: float) -> _Arr:
+    """Outward unit normals (n, 3) at surface points ``pts`` (n, 3) with field ``f`` (n,):
+    minus the gradient, by forward differences of step ``h`` (mm); facing the viewer.
+
+    Where the gradient vanishes or is not finite the normal faces the viewer (``-d``).
+    """
+    if not len(pts):
+        return np.zeros((0, 3))
+    g = np.empty_like(pts)
+    for k in range(3):
+        q = pts.copy()
+        q[:, k] += h
+        g[:, k] = (evaluate_xyz(tape, q[:, 0], q[:, 1], q[:, 2]) - f) / h
+    n = -g
+    norm = np.linalg.norm(n, axis=1)
+    bad = ~np.isfinite(norm) | (norm < 1e-12)
+    n = np.where(bad[:, None], -d, n / np.where(bad, 1.0, norm)[:, None])
+    # A normal facing away is a sampling artefact at a crease: face the viewer.
+    flip = n @ d > 0
+    n[flip] = -n[flip]
+    return n
+
+
+def window_hits(tape: Tape, origins: _Arr, d: _Arr, t0: _Arr, t1: _Arr, step: float,
+                tol: float) -> tuple[_Arr, _Arr, _Arr]:
+    """The first inside point of each ray's window ``[t0, t1]``, sampled every ``step`` mm
+    at most, narrowed to the surface; for rays whose planes missed a thin part.
+
+    Returns ``hit``, ``t`` and ``f`` as :func:`surface_hits`; a window that starts
+    inside gives its start.
+    """
+    n = len(origins)
+    count = max(2, int(np.ceil(float(np.max(t1 - t0, initial=0.0)) / step)) + 1)
+    ts = t0[:, None] + (t1 - t0)[:, None] * np.linspace(0.0, 1.0, count)[None, :]
+    p = origins[:, None, :] + ts[..., None] * d
+    fs = evaluate_xyz(tape, p[..., 0].ravel(), p[..., 1].ravel(), p[..., 2].ravel())
+    fs = fs.reshape(n, count)
+    ins = inside(fs)
+    hit = ins.any(axis=1)
+    j = np.argmax(ins, axis=1)
+    t, f = np.full(n, np.inf), np.zeros(n)
+    start = hit & (j == 0)
+    t[start], f[start] = ts[start, 0], fs[start, 0]
+    k = np.nonzero(hit & (j > 0))[0]
+    jk = j[k]
+    t[k], f[k] = _illinois(tape, origins[k], d, ts[k, jk - 1].copy(), ts[k, jk].copy(),
+                           fs[k, jk - 1].copy(), fs[k, jk].copy(), tol)
+    return hit, t, f
