@@ -15,17 +15,34 @@ import numpy as np
 
 from frep.box import Box
 from frep.shape import Shape
-from slicer.preview.render import MODEL_RGB, Camera, Render, camera_for, downsample, shade, surface_rgb
-from slicer.preview.surface import surface_hits, surface_normals, window_hits
+from slicer.preview.render import (
+    MODEL_RGB,
+    Camera,
+    Render,
+    camera_for,
+    downsample,
+    shade,
+    surface_rgb,
+)
+from slicer.preview.surface import (
+    Hits,
+    depth_normals,
+    surface_hits,
+    surface_normals,
+    window_hits,
+)
 from slicer.preview.terrace import Plane, first_planes
 from slicer.sample.layers import LayerStack
 
-__all__ = ["render_stack", "stack_box", "stack_hits"]
+__all__ = ["ray_origins", "render_stack", "stack_box", "stack_hits"]
 
 #: Passes that try, on each ray, the depth a neighbour found nearer: the solid reaches a
 #: little past the sections between planes (round the silhouette, thin edges that no
 #: plane crosses), and each pass spreads such a find by one sample.
 PASSES = 4
+#: Neighbouring hits further apart in depth than this many ray spacings lie on different
+#: surfaces (a step seen edge-on); closer, their chord is a tangent.
+JUMP = 4.0
 
 
 def stack_box(layers: LayerStack) -> Box:
@@ -74,34 +91,41 @@ def render_stack(shape: Shape, layers: LayerStack, width: int, height: int | Non
     s = max(1, int(supersample))
     cam = camera_for(stack_box(layers) if box is None else box, view, width, height, margin)
     d = np.asarray(cam.direction)
-    origins = cam.rays(s).reshape(-1, 3)
-    depth, value = stack_hits(shape, layers, cam, s)
+    hits = stack_hits(shape, layers, cam, s)
     fine = cam.pixel / s
     hs, ws = height * s, width * s
-    hit = np.isfinite(depth)
-    pts = origins[hit] + depth[hit][:, None] * d
-    normals = surface_normals(shape.tape, pts, value[hit], d, fine / 16)
+    ids = np.nonzero(hits.hit)[0]
+    pts = ray_origins(cam, s, ids) + hits.t[ids][:, None] * d
+    frame = (d, np.asarray(cam.right), np.asarray(cam.up))
+    chords, ok = depth_normals(hits.t.reshape(hs, ws), frame, fine, JUMP * fine)
+    normals = chords.reshape(-1, 3)[ids]
+    # Where no neighbour shares the surface (edges, thin parts): the field's gradient.
+    lone = np.nonzero(~ok.reshape(-1)[ids])[0]
+    part = Hits(hits.hit[ids[lone]], hits.t[ids[lone]], hits.f[ids[lone]],
+                hits.slope[ids[lone]])
+    normals[lone] = surface_normals(shape.tape, pts[lone], part, frame, fine / 16)
     coloured = colour and bool(getattr(shape, "has_colour", False))
     base = surface_rgb(shape, pts, normals, fine) if coloured else MODEL_RGB
-    rgba = np.zeros((len(origins), 4))
-    rgba[hit, :3] = shade(normals, d, np.ones(len(pts)), base)
-    rgba[hit, 3] = 1.0
-    img, cover = downsample(rgba.reshape(hs, ws, 4), hit.reshape(hs, ws), s)
+    rgba = np.zeros((hs * ws, 4))
+    rgba[ids, :3] = shade(normals, d, np.ones(len(pts)), base)
+    rgba[ids, 3] = 1.0
+    img, cover = downsample(rgba.reshape(hs, ws, 4), hits.hit.reshape(hs, ws), s)
     return Render(img, cam, cover, coloured)
 
 
-def stack_hits(shape: Shape, layers: LayerStack, cam: Camera, s: int) -> tuple[np.ndarray,
-                                                                               np.ndarray]:
-    """Where the rays of ``cam`` (``s`` a pixel side, :meth:`Camera.rays`) first meet the
-    solid, found from its layers.
+def ray_origins(cam: Camera, s: int, ids: np.ndarray) -> np.ndarray:
+    """Origins (k, 3) of the rays ``ids`` (k,) of :meth:`Camera.rays` (row by row)."""
+    ws = cam.width * s
+    row, col = np.divmod(np.asarray(ids, dtype=np.int64), ws)
+    u = ((col + 0.5) / s - cam.width / 2) * cam.pixel
+    v = (cam.height / 2 - (row + 0.5) / s) * cam.pixel
+    r, up, d = (np.asarray(a) for a in (cam.right, cam.up, cam.direction))
+    return np.asarray(cam.centre) - 1e4 * d + u[:, None] * r + v[:, None] * up
 
-    Returns
-    -------
-    depth : (h*s * w*s,) float
-        Ray parameter of each hit, row by row; inf where the ray misses.
-    value : (h*s * w*s,) float
-        The field there (about 0).
-    """
+
+def stack_hits(shape: Shape, layers: LayerStack, cam: Camera, s: int) -> Hits:
+    """Where the rays of ``cam`` (``s`` a pixel side, :meth:`Camera.rays`) first meet the
+    solid, found from its layers; one entry per ray, row by row."""
     d = np.asarray(cam.direction)
     if d[2] >= 0:
         raise ValueError("the camera does not look down on the layers")
@@ -111,40 +135,49 @@ def stack_hits(shape: Shape, layers: LayerStack, cam: Camera, s: int) -> tuple[n
     # Plane heights in the model's coordinates, bounded by the stack's bottom and top.
     levels = np.array([layers.layers[0].z - layers.layers[0].height,
                        *(p.z for p in planes), layers.height]) - off[2]
-    origins = cam.rays(s).reshape(-1, 3)
+    n = len(first)
     rays = np.nonzero(first)[0]
     fine = cam.pixel / s
-    got, t, f = surface_hits(shape.tape, origins[rays], d, levels, first[rays], fine * 1e-3)
-    depth, value = np.full(len(origins), np.inf), np.zeros(len(origins))
-    depth[rays[got]], value[rays[got]] = t[got], f[got]
+    found = surface_hits(shape.tape, ray_origins(cam, s, rays), d, levels, first[rays],
+                         fine * 1e-2)
+    out = Hits(np.zeros(n, dtype=bool), np.full(n, np.inf), np.zeros(n), np.full(n, np.nan))
+    got = rays[found.hit]
+    out.hit[got] = True
+    out.t[got], out.f[got], out.slope[got] = (a[found.hit] for a in
+                                              (found.t, found.f, found.slope))
     span = float(np.max(np.diff(levels))) / -d[2]  # the most a plane spacing is along a ray
-    _spread(shape, origins, d, depth, value, (cam.height * s, cam.width * s), span, fine)
-    return depth, value
+    _spread(shape, cam, s, out, span)
+    return out
 
 
-def _spread(shape: Shape, origins: np.ndarray, d: np.ndarray, depth: np.ndarray,
-            value: np.ndarray, size: tuple[int, int], span: float, fine: float) -> None:
+def _spread(shape: Shape, cam: Camera, s: int, hits: Hits, span: float) -> None:
     """Look again on the rays whose hit lies deeper than their neighbours' say it should,
-    near the depth they say; updates ``depth`` (hit parameters, inf for none) and
-    ``value`` (the field there) in place.
+    near the depth they say; updates ``hits`` in place.
 
     Planes may miss the solid on a ray that crosses it only between two of them
     (round the silhouette, thin edges), and a bracket holding several crossings
     may give a later one; a neighbour that found the nearer one shows where.
     """
-    tried = np.full(len(depth), np.inf)  # the depth each ray was last looked near
+    d = np.asarray(cam.direction)
+    fine = cam.pixel / s
+    size = (cam.height * s, cam.width * s)
+    tried = np.full(len(hits.t), np.inf)  # the depth each ray was last looked near
     for _ in range(PASSES):
-        ids, guess = _suspects(depth.reshape(size), fine)
+        ids, guess = _suspects(hits.t.reshape(size), fine)
         fresh = guess < tried[ids] - fine
         ids, guess = ids[fresh], guess[fresh]
         if not ids.size:
             return
         tried[ids] = guess
         t0 = guess - span
-        t1 = np.minimum(guess + span, depth[ids])
-        found, t, f = window_hits(shape.tape, origins[ids], d, t0, t1, fine / 2, fine * 1e-3)
-        better = found & (t < depth[ids])
-        depth[ids[better]], value[ids[better]] = t[better], f[better]
+        t1 = np.minimum(guess + span, hits.t[ids])
+        found = window_hits(shape.tape, ray_origins(cam, s, ids), d, t0, t1, fine / 2,
+                            fine * 1e-2)
+        better = found.hit & (found.t < hits.t[ids])
+        k = ids[better]
+        hits.hit[k] = True
+        hits.t[k], hits.f[k], hits.slope[k] = (a[better] for a in
+                                               (found.t, found.f, found.slope))
 
 
 def _suspects(depth: np.ndarray,
@@ -162,6 +195,7 @@ def _suspects(depth: np.ndarray,
         np.minimum(near, np.minimum(a, b), out=near)
         np.minimum(mean, (a + b) / 2, out=mean)
     miss = ~np.isfinite(depth) & np.isfinite(near)
-    deep = np.isfinite(depth) & (depth - mean > fine)
+    with np.errstate(invalid="ignore"):  # inf - inf where both are misses
+        deep = np.isfinite(depth) & (depth - mean > fine)
     ids = np.nonzero((miss | deep).reshape(-1))[0]
     return ids, near.reshape(-1)[ids]

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from frep.eval_array import evaluate_xyz
 from frep.tape import Tape
 from frep.values import inside
 
-__all__ = ["MOVES", "surface_hits", "surface_normals", "window_hits"]
+__all__ = ["MOVES", "Hits", "depth_normals", "surface_hits", "surface_normals", "window_hits"]
 
 _Arr = np.ndarray
 #: Planes a bracket may move up or down when the layers' answer was off (an edge the
@@ -19,8 +21,20 @@ MOVES = 2
 _STEPS = 4
 
 
+@dataclass(frozen=True)
+class Hits:
+    """Rays' hits: ``hit`` (n,) bool; ``t`` (n,) the ray parameter (inf where none);
+    ``f`` (n,) the field there (about 0); ``slope`` (n,) its derivative along the
+    ray where the search measured it (NaN elsewhere)."""
+
+    hit: _Arr
+    t: _Arr
+    f: _Arr
+    slope: _Arr
+
+
 def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
-                 tol: float) -> tuple[_Arr, _Arr, _Arr]:
+                 tol: float) -> Hits:
     """Where rays first meet the solid, each between two sampled planes.
 
     Parameters
@@ -39,12 +53,8 @@ def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
 
     Returns
     -------
-    hit : (n,) bool
-        Rays whose bracket held a sign change (after at most :data:`MOVES` moves).
-    t : (n,) float
-        Ray parameter of the hit; inf where none.
-    f : (n,) float
-        The field at the hit (about 0), for gradients by forward differences.
+    Hits
+        ``hit`` where a bracket held a sign change (after at most :data:`MOVES` moves).
     """
     n = len(origins)
     oz = origins[:, 2]
@@ -53,7 +63,8 @@ def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
     up_l = np.asarray(first) + 1
     dn_l = np.asarray(first).copy()
     ta, tb = at(up_l), at(dn_l)
-    fa, fb = _field(tape, origins, d, ta), _field(tape, origins, d, tb)
+    both = _field(tape, np.concatenate([origins, origins]), d, np.concatenate([ta, tb]))
+    fa, fb = both[:n], both[n:]
     for _ in range(MOVES):
         # Inside already at the upper plane: the surface is higher; outside at both: lower.
         up = inside(fa) & (up_l < len(levels) - 1)
@@ -73,12 +84,12 @@ def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
     # Still inside at the top plane: the solid reaches it there; take it as the hit.
     hit = inside(fb) & ~inside(fa)
     at_top = inside(fa)
-    t = np.full(n, np.inf)
-    f = np.zeros(n)
-    t[at_top], f[at_top] = ta[at_top], fa[at_top]
+    out = Hits(hit | at_top, np.full(n, np.inf), np.zeros(n), np.full(n, np.nan))
+    out.t[at_top], out.f[at_top] = ta[at_top], fa[at_top]
     k = np.nonzero(hit)[0]
-    t[k], f[k] = _illinois(tape, origins[k], d, ta[k], tb[k], fa[k], fb[k], tol)
-    return hit | at_top, t, f
+    out.t[k], out.f[k], out.slope[k] = _illinois(tape, origins[k], d, ta[k], tb[k], fa[k],
+                                                 fb[k], tol)
+    return out
 
 
 def _field(tape: Tape, o: _Arr, d: _Arr, t: _Arr) -> _Arr:
@@ -87,16 +98,16 @@ def _field(tape: Tape, o: _Arr, d: _Arr, t: _Arr) -> _Arr:
 
 
 def _illinois(tape: Tape, o: _Arr, d: _Arr, ta: _Arr, tb: _Arr, fa: _Arr, fb: _Arr,
-              tol: float) -> tuple[_Arr, _Arr]:
+              tol: float) -> tuple[_Arr, _Arr, _Arr]:
     """Narrow brackets ``f(ta) < 0 <= f(tb)`` by regula falsi, halving the weight of an end
     kept twice (the Illinois rule, so a curved field cannot pin one end).
 
-    Returns the last point evaluated on each ray (the inside end where a ray needed
-    none) and the field there.
+    Returns the last point evaluated on each ray, the field there and its
+    derivative along the ray (the secant through the last two points evaluated).
     """
     t, f = tb.copy(), fb.copy()
     live = np.arange(len(ta))
-    prev = tb.copy()
+    prev, fprev = ta.copy(), fa.copy()
     side = np.zeros(len(ta), dtype=np.int8)  # which end the last step kept: -1 a, +1 b
     for _ in range(_STEPS):
         if not live.size:
@@ -119,43 +130,47 @@ def _illinois(tape: Tape, o: _Arr, d: _Arr, ta: _Arr, tb: _Arr, fa: _Arr, fb: _A
         tb[live] = np.where(ins, guess, b)
         fb[live] = np.where(ins, vg, fb_new)
         side[live] = np.where(ins, -1, 1)
+        # How far the root may still be: the field over the bracket's secant slope.
+        with np.errstate(invalid="ignore", divide="ignore"):
+            left = np.abs(vg) * span / np.abs(vb - va)
+        prev[live], fprev[live] = t[live], f[live]
         t[live], f[live] = guess, vg
-        moved = np.abs(guess - prev[live])
-        prev[live] = guess
-        live = live[moved > tol]
-    return t, f
+        live = live[~(left <= tol)]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        slope = (f - fprev) / (t - prev)
+    return t, f, slope
 
 
-def surface_normals(tape: Tape, pts: _Arr, f: _Arr, d: _Arr, h: float) -> _Arr:
-    """Outward unit normals (n, 3) at surface points ``pts`` (n, 3) with field ``f`` (n,):
-    minus the gradient, by forward differences of step ``h`` (mm); facing the viewer.
+def surface_normals(tape: Tape, pts: _Arr, hits: Hits, frame: tuple[_Arr, _Arr, _Arr],
+                    h: float) -> _Arr:
+    """Outward unit normals (n, 3) at surface points ``pts`` (n, 3), facing the viewer.
 
-    Where the gradient vanishes or is not finite the normal faces the viewer (``-d``).
+    Minus the gradient, by forward differences of step ``h`` (mm) from the field
+    at the hit along the camera's ``frame`` (direction, right, up). Where the gradient
+    vanishes or is not finite the normal faces the viewer (``-direction``).
     """
     if not len(pts):
         return np.zeros((0, 3))
-    g = np.empty_like(pts)
-    for k in range(3):
-        q = pts.copy()
-        q[:, k] += h
-        g[:, k] = (evaluate_xyz(tape, q[:, 0], q[:, 1], q[:, 2]) - f) / h
-    n = -g
-    norm = np.linalg.norm(n, axis=1)
+    d, right, up = (np.asarray(v, dtype=float) for v in frame)
+    f = hits.f
+    q = np.concatenate([pts + h * d, pts + h * right, pts + h * up])
+    fq = evaluate_xyz(tape, q[:, 0], q[:, 1], q[:, 2]).reshape(3, -1)
+    g = sum(((fq[k] - f) / h)[:, None] * axis for k, axis in enumerate((d, right, up)))
+    n_out = -g
+    norm = np.linalg.norm(n_out, axis=1)
     bad = ~np.isfinite(norm) | (norm < 1e-12)
-    n = np.where(bad[:, None], -d, n / np.where(bad, 1.0, norm)[:, None])
+    n_out = np.where(bad[:, None], -d, n_out / np.where(bad, 1.0, norm)[:, None])
     # A normal facing away is a sampling artefact at a crease: face the viewer.
-    flip = n @ d > 0
-    n[flip] = -n[flip]
-    return n
-
+    flip = n_out @ d > 0
+    n_out[flip] = -n_out[flip]
+    return n_out
 
 def window_hits(tape: Tape, origins: _Arr, d: _Arr, t0: _Arr, t1: _Arr, step: float,
-                tol: float) -> tuple[_Arr, _Arr, _Arr]:
+                tol: float) -> Hits:
     """The first inside point of each ray's window ``[t0, t1]``, sampled every ``step`` mm
     at most, narrowed to the surface; for rays whose planes missed a thin part.
 
-    Returns ``hit``, ``t`` and ``f`` as :func:`surface_hits`; a window that starts
-    inside gives its start.
+    A window that starts inside gives its start.
     """
     n = len(origins)
     count = max(2, int(np.ceil(float(np.max(t1 - t0, initial=0.0)) / step)) + 1)
@@ -166,11 +181,63 @@ def window_hits(tape: Tape, origins: _Arr, d: _Arr, t0: _Arr, t1: _Arr, step: fl
     ins = inside(fs)
     hit = ins.any(axis=1)
     j = np.argmax(ins, axis=1)
-    t, f = np.full(n, np.inf), np.zeros(n)
+    out = Hits(hit, np.full(n, np.inf), np.zeros(n), np.full(n, np.nan))
     start = hit & (j == 0)
-    t[start], f[start] = ts[start, 0], fs[start, 0]
+    out.t[start], out.f[start] = ts[start, 0], fs[start, 0]
     k = np.nonzero(hit & (j > 0))[0]
     jk = j[k]
-    t[k], f[k] = _illinois(tape, origins[k], d, ts[k, jk - 1].copy(), ts[k, jk].copy(),
-                           fs[k, jk - 1].copy(), fs[k, jk].copy(), tol)
-    return hit, t, f
+    out.t[k], out.f[k], out.slope[k] = _illinois(
+        tape, origins[k], d, ts[k, jk - 1].copy(), ts[k, jk].copy(), fs[k, jk - 1].copy(),
+        fs[k, jk].copy(), tol)
+    return out
+
+
+def depth_normals(depth: _Arr, frame: tuple[_Arr, _Arr, _Arr], spacing: float,
+                  jump: float) -> tuple[_Arr, _Arr]:
+    """Unit normals from the hits themselves: the plane through neighbouring hit points.
+
+    The hits lie on the exact surface, so the chord between a sample's two
+    neighbours (one sample each side, along the rows and the columns) is a
+    tangent to it, smoothed over a sample as a difference of that step would be.
+    A side whose depth differs by more than ``jump`` (mm) lies on another surface
+    and is left out (a one-sided chord).
+
+    Parameters
+    ----------
+    depth : (h, w) float
+        Ray parameter of each sample's hit, mm; inf where none.
+    frame : (3,) float each
+        The camera's direction, right and up.
+    spacing : float
+        Distance between neighbouring rays, mm.
+
+    Returns
+    -------
+    normals : (h, w, 3) float
+        Facing the viewer; meaningless where ``ok`` is false.
+    ok : (h, w) bool
+        Samples with a neighbour on the same surface along both image axes.
+    """
+    d, right, up = (np.asarray(v, dtype=float) for v in frame)
+    pad = np.pad(depth, 1, constant_values=np.inf)
+    h, w = depth.shape
+    at = lambda dr, dc: pad[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]  # noqa: E731
+
+    def slope(ahead: _Arr, behind: _Arr) -> tuple[_Arr, _Arr]:
+        """Depth change per ray spacing towards ``ahead``, central where both sides count."""
+        with np.errstate(invalid="ignore"):
+            fa = np.abs(ahead - depth) <= jump
+            fb = np.abs(depth - behind) <= jump
+            both = np.where(fa & fb, (ahead - behind) / 2, 0.0)
+            one = np.where(fa, ahead - depth, np.where(fb, depth - behind, 0.0))
+        return np.where(fa & fb, both, one) / spacing, fa | fb
+
+    sc, okc = slope(at(0, 1), at(0, -1))  # along ``right``
+    sr, okr = slope(at(-1, 0), at(1, 0))  # along ``up`` (rows run down)
+    # Tangents right + sc d and up + sr d; their cross product, facing the viewer.
+    tc = right[None, None, :] + sc[..., None] * d
+    tr = up[None, None, :] + sr[..., None] * d
+    n = np.cross(tc, tr)
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+    n = np.where((n @ d > 0)[..., None], -n, n)
+    return n, okc & okr & np.isfinite(depth)
