@@ -99,7 +99,7 @@ def slice_stages(make: Callable[[], Shape], profile: Profile, name: str,
     emit_gcode(paths, profile, name).text()
     t["gcode"] = clock() - t0
     t0 = clock()
-    thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails))
+    thumbnail_block(shape, parse_sizes(profile.gcode.thumbnails), layers)
     t["thumbs"] = clock() - t0
     proc = apply_overrides(profile, ["support_material=everywhere"]).print
     regions = [_union(layer.regions) for layer in layers.layers]

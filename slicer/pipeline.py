@@ -74,7 +74,7 @@ def slice_model(shape: Shape, profile: Profile, *, keep_position: bool = False,
     if sizes:
         from slicer.preview.thumbnails import thumbnail_block  # the renderer, when asked for
 
-        thumbs = thumbnail_block(shape, sizes)
+        thumbs = thumbnail_block(shape, sizes, layers)
     gcode = emit_gcode(toolpaths, profile, name, progress=stage("gcode"), thumbnails=thumbs)
     notes = slice_notes(shape, layers.layers, toolpaths.layers, profile.print.extrusion_width)
     warnings = slice_warnings(toolpaths.layers)

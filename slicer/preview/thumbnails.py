@@ -12,7 +12,9 @@ import numpy as np
 
 from frep.shape import Shape
 from slicer.preview.render import render_shape
+from slicer.preview.stack import render_stack
 from slicer.preview.zbuffer import render_mesh
+from slicer.sample.layers import LayerStack
 from slicer.settings.fdm import MAX_THUMBNAIL
 
 __all__ = ["read_thumbnails", "thumbnail_block", "thumbnail_png"]
@@ -22,11 +24,14 @@ LINE = 78
 _BEGIN = re.compile(r";\s*thumbnail begin (\d+)x(\d+) (\d+)\s*$")
 
 
-def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
+def thumbnail_png(shape: Shape, width: int, height: int,
+                  layers: LayerStack | None = None) -> bytes:
     """PNG bytes of an iso view of ``shape``, ``width x height``, transparent background.
 
-    A mesh is drawn from its triangles (a z-buffer), a function by ray marching;
-    both with the same camera, light and colours.
+    A mesh is drawn from its triangles (a z-buffer); a function from the
+    ``layers`` it was sliced into when given (they find the surface, the
+    function places it: :func:`~slicer.preview.stack.render_stack`), else by
+    ray marching; all with the same camera, light and colours.
     """
     # Small images need more rays per pixel to read as a shape rather than noise.
     ss = 4 if max(width, height) <= 64 else 2
@@ -37,6 +42,9 @@ def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
         img = render_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces),
                           width, height, "iso", supersample=ss, margin=0.04,
                           closed=closed).image
+    elif layers is not None and layers.layers:
+        img = render_stack(shape, layers, width, height, "iso", supersample=ss,
+                           margin=0.04).image
     else:
         img = render_shape(shape, width, height, "iso", bed=None, plate=False, shadows=False,
                            supersample=ss, margin=0.04).image
@@ -45,7 +53,8 @@ def thumbnail_png(shape: Shape, width: int, height: int) -> bytes:
     return buf.getvalue()
 
 
-def thumbnail_block(shape: Shape, sizes: Sequence[tuple[int, int]]) -> str:
+def thumbnail_block(shape: Shape, sizes: Sequence[tuple[int, int]],
+                    layers: LayerStack | None = None) -> str:
     """G-code comments holding one PNG thumbnail per size (PrusaSlicer's format).
 
     Each is ``; thumbnail begin WxH LEN``, the base64 text (LEN characters) in
@@ -58,12 +67,15 @@ def thumbnail_block(shape: Shape, sizes: Sequence[tuple[int, int]]) -> str:
         The model, in its own coordinates (only the view matters).
     sizes : sequence of (width, height) int
         Pixels; see :func:`parse_sizes`.
+    layers : LayerStack, optional
+        The layers ``shape`` was sliced into: a function is drawn from them
+        (see :func:`thumbnail_png`).
     """
     out: list[str] = []
     for w, h in sizes:
         if not (1 <= w <= MAX_THUMBNAIL and 1 <= h <= MAX_THUMBNAIL):
             raise ValueError(f"thumbnail size {w}x{h}: each side must be 1..{MAX_THUMBNAIL} px")
-        text = base64.b64encode(thumbnail_png(shape, w, h)).decode("ascii")
+        text = base64.b64encode(thumbnail_png(shape, w, h, layers)).decode("ascii")
         out.append(";")
         out.append(f"; thumbnail begin {w}x{h} {len(text)}")
         out.extend(f"; {text[i:i + LINE]}" for i in range(0, len(text), LINE))
