@@ -97,10 +97,9 @@ def render_stack(shape: Shape, layers: LayerStack, width: int, height: int | Non
     ids = np.nonzero(hits.hit)[0]
     pts = ray_origins(cam, s, ids) + hits.t[ids][:, None] * d
     frame = (d, np.asarray(cam.right), np.asarray(cam.up))
-    chords, ok = depth_normals(hits.t.reshape(hs, ws), frame, fine, JUMP * fine)
-    normals = chords.reshape(-1, 3)[ids]
+    normals, ok = depth_normals(hits.t.reshape(hs, ws), ids, frame, fine, JUMP * fine)
     # Where no neighbour shares the surface (edges, thin parts): the field's gradient.
-    lone = np.nonzero(~ok.reshape(-1)[ids])[0]
+    lone = np.nonzero(~ok)[0]
     part = Hits(hits.hit[ids[lone]], hits.t[ids[lone]], hits.f[ids[lone]],
                 hits.slope[ids[lone]])
     normals[lone] = surface_normals(shape.tape, pts[lone], part, frame, fine / 16)
@@ -157,13 +156,15 @@ def _spread(shape: Shape, cam: Camera, s: int, hits: Hits, span: float) -> None:
     Planes may miss the solid on a ray that crosses it only between two of them
     (round the silhouette, thin edges), and a bracket holding several crossings
     may give a later one; a neighbour that found the nearer one shows where.
+    After the first pass only the neighbours of rays that changed are looked at.
     """
     d = np.asarray(cam.direction)
     fine = cam.pixel / s
-    size = (cam.height * s, cam.width * s)
+    h, w = cam.height * s, cam.width * s
     tried = np.full(len(hits.t), np.inf)  # the depth each ray was last looked near
+    rays: np.ndarray | None = None
     for _ in range(PASSES):
-        ids, guess = _suspects(hits.t.reshape(size), fine)
+        ids, guess = _suspects(hits.t, (h, w), rays, fine)
         fresh = guess < tried[ids] - fine
         ids, guess = ids[fresh], guess[fresh]
         if not ids.size:
@@ -178,24 +179,48 @@ def _spread(shape: Shape, cam: Camera, s: int, hits: Hits, span: float) -> None:
         hits.hit[k] = True
         hits.t[k], hits.f[k], hits.slope[k] = (a[better] for a in
                                                (found.t, found.f, found.slope))
+        rays = _around(k, h, w)
 
 
-def _suspects(depth: np.ndarray,
+#: Neighbour offsets (row, column) in opposite pairs: along the rows, the columns and
+#: both diagonals.
+_PAIRS = ((0, 1), (1, 0), (1, 1), (1, -1))
+
+
+def _around(ids: np.ndarray, h: int, w: int) -> np.ndarray:
+    """The samples next to ``ids`` (flat indices in an h x w image), each once."""
+    row, col = np.divmod(ids, w)
+    out = [np.clip(row + dr, 0, h - 1) * w + np.clip(col + dc, 0, w - 1)
+           for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+    return np.unique(np.concatenate(out)) if out else ids
+
+
+def _suspects(depth: np.ndarray, size: tuple[int, int], rays: np.ndarray | None,
               fine: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rays to look at again, each near its nearest neighbour's depth: misses
-    beside a hit, and hits more than ``fine`` deeper than the mean of two opposite
+    """Of ``rays`` (flat indices into ``depth``, an image of ``size``; None for all),
+    those to look at again, each near its nearest neighbour's depth: misses beside
+    a hit, and hits more than ``fine`` deeper than the mean of two opposite
     neighbours (where a smooth surface would be)."""
-    h, w = depth.shape
-    pad = np.pad(depth, 1, constant_values=np.inf)
-    at = lambda dr, dc: pad[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]  # noqa: E731
-    near = np.full(depth.shape, np.inf)
-    mean = np.full(depth.shape, np.inf)
-    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+    h, w = size
+    pad = np.pad(depth.reshape(size), 1, constant_values=np.inf)
+    if rays is None:  # whole images: slices, not gathers
+        here = depth.reshape(size)
+        at = lambda dr, dc: pad[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]  # noqa: E731
+    else:
+        flat = pad.reshape(-1)
+        row, col = np.divmod(rays, w)
+        centre = (row + 1) * (w + 2) + col + 1
+        here = flat[centre]
+        at = lambda dr, dc: flat[centre + dr * (w + 2) + dc]  # noqa: E731
+    near = np.full(here.shape, np.inf)
+    mean = np.full(here.shape, np.inf)
+    for dr, dc in _PAIRS:
         a, b = at(dr, dc), at(-dr, -dc)
         np.minimum(near, np.minimum(a, b), out=near)
         np.minimum(mean, (a + b) / 2, out=mean)
-    miss = ~np.isfinite(depth) & np.isfinite(near)
+    miss = ~np.isfinite(here) & np.isfinite(near)
     with np.errstate(invalid="ignore"):  # inf - inf where both are misses
-        deep = np.isfinite(depth) & (depth - mean > fine)
-    ids = np.nonzero((miss | deep).reshape(-1))[0]
-    return ids, near.reshape(-1)[ids]
+        deep = np.isfinite(here) & (here - mean > fine)
+    pick = np.nonzero((miss | deep).reshape(-1))[0]
+    chosen = pick if rays is None else rays[pick]
+    return chosen, near.reshape(-1)[pick]

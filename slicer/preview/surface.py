@@ -93,8 +93,8 @@ def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
 
 
 def _field(tape: Tape, o: _Arr, d: _Arr, t: _Arr) -> _Arr:
-    p = o + t[:, None] * d
-    return evaluate_xyz(tape, p[:, 0], p[:, 1], p[:, 2])
+    """The field at ``o + t d`` (per ray)."""
+    return evaluate_xyz(tape, o[:, 0] + t * d[0], o[:, 1] + t * d[1], o[:, 2] + t * d[2])
 
 
 def _illinois(tape: Tape, o: _Arr, d: _Arr, ta: _Arr, tb: _Arr, fa: _Arr, fb: _Arr,
@@ -192,7 +192,7 @@ def window_hits(tape: Tape, origins: _Arr, d: _Arr, t0: _Arr, t1: _Arr, step: fl
     return out
 
 
-def depth_normals(depth: _Arr, frame: tuple[_Arr, _Arr, _Arr], spacing: float,
+def depth_normals(depth: _Arr, ids: _Arr, frame: tuple[_Arr, _Arr, _Arr], spacing: float,
                   jump: float) -> tuple[_Arr, _Arr]:
     """Unit normals from the hits themselves: the plane through neighbouring hit points.
 
@@ -206,6 +206,8 @@ def depth_normals(depth: _Arr, frame: tuple[_Arr, _Arr, _Arr], spacing: float,
     ----------
     depth : (h, w) float
         Ray parameter of each sample's hit, mm; inf where none.
+    ids : (k,) int
+        The samples wanted, as flat indices (row by row).
     frame : (3,) float each
         The camera's direction, right and up.
     spacing : float
@@ -213,31 +215,35 @@ def depth_normals(depth: _Arr, frame: tuple[_Arr, _Arr, _Arr], spacing: float,
 
     Returns
     -------
-    normals : (h, w, 3) float
+    normals : (k, 3) float
         Facing the viewer; meaningless where ``ok`` is false.
-    ok : (h, w) bool
+    ok : (k,) bool
         Samples with a neighbour on the same surface along both image axes.
     """
     d, right, up = (np.asarray(v, dtype=float) for v in frame)
-    pad = np.pad(depth, 1, constant_values=np.inf)
     h, w = depth.shape
-    at = lambda dr, dc: pad[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]  # noqa: E731
+    pad = np.pad(depth, 1, constant_values=np.inf).reshape(-1)
+    row, col = np.divmod(np.asarray(ids, dtype=np.int64), w)
+    at = (row + 1) * (w + 2) + col + 1  # the samples in the padded image
+    here = pad[at]
 
     def slope(ahead: _Arr, behind: _Arr) -> tuple[_Arr, _Arr]:
         """Depth change per ray spacing towards ``ahead``, central where both sides count."""
         with np.errstate(invalid="ignore"):
-            fa = np.abs(ahead - depth) <= jump
-            fb = np.abs(depth - behind) <= jump
-            both = np.where(fa & fb, (ahead - behind) / 2, 0.0)
-            one = np.where(fa, ahead - depth, np.where(fb, depth - behind, 0.0))
-        return np.where(fa & fb, both, one) / spacing, fa | fb
+            fa = np.abs(ahead - here) <= jump
+            fb = np.abs(here - behind) <= jump
+            out = np.where(fa & fb, (ahead - behind) / 2,
+                           np.where(fa, ahead - here, np.where(fb, here - behind, 0.0)))
+        return out / spacing, fa | fb
 
-    sc, okc = slope(at(0, 1), at(0, -1))  # along ``right``
-    sr, okr = slope(at(-1, 0), at(1, 0))  # along ``up`` (rows run down)
+    sc, okc = slope(pad[at + 1], pad[at - 1])  # along ``right``
+    sr, okr = slope(pad[at - (w + 2)], pad[at + (w + 2)])  # along ``up`` (rows run down)
     # Tangents right + sc d and up + sr d; their cross product, facing the viewer.
-    tc = right[None, None, :] + sc[..., None] * d
-    tr = up[None, None, :] + sr[..., None] * d
-    n = np.cross(tc, tr)
-    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
-    n = np.where((n @ d > 0)[..., None], -n, n)
-    return n, okc & okr & np.isfinite(depth)
+    tc = right + sc[:, None] * d
+    tr = up + sr[:, None] * d
+    n = np.stack([tc[:, 1] * tr[:, 2] - tc[:, 2] * tr[:, 1],
+                  tc[:, 2] * tr[:, 0] - tc[:, 0] * tr[:, 2],
+                  tc[:, 0] * tr[:, 1] - tc[:, 1] * tr[:, 0]], axis=1)
+    n /= np.maximum(np.sqrt((n * n).sum(axis=1)), 1e-12)[:, None]
+    n[n @ d > 0] *= -1
+    return n, okc & okr & np.isfinite(here)

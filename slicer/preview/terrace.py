@@ -41,13 +41,13 @@ def first_planes(planes: Sequence[Plane], cam: Camera, s: int,
         Plane index + 1 per ray, row by row; 0 where the ray crosses no region.
     """
     ws, hs = cam.width * s, cam.height * s
-    label = np.zeros(hs * ws, dtype=np.int64)
+    label = np.zeros(hs * ws, dtype=np.int32)
     edges = _edges(planes, cam, s, offset)
     if edges is None:
-        return label
+        return label.astype(np.int64)
     row, x, lab = _crossings(*edges, hs)
     if not len(row):
-        return label
+        return label.astype(np.int64)
     # Crossings sorted along each row of each plane pair up into spans (even-odd rule):
     # each closed ring crosses a row an even number of times.
     order = np.lexsort((x, row, lab))
@@ -55,12 +55,13 @@ def first_planes(planes: Sequence[Plane], cam: Camera, s: int,
     c0 = np.maximum(np.ceil(x[:, 0] - 0.5), 0).astype(np.int64)
     c1 = np.minimum(np.floor(x[:, 1] - 0.5), ws - 1).astype(np.int64)
     keep = c1 >= c0
-    row, c0, c1, lab = row[keep], c0[keep], c1[keep], lab[keep]
-    count = c1 - c0 + 1
-    first = np.repeat(np.cumsum(count) - count, count)
-    pix = np.repeat(row * ws + c0, count) + np.arange(int(count.sum())) - first
-    np.maximum.at(label, pix, np.repeat(lab + 1, count))
-    return label
+    row, c0, lab = row[keep], c0[keep], lab[keep]
+    count = (c1[keep] - c0 + 1).astype(np.int32)
+    # Every sample of every span: its index, counted from the span's first sample.
+    start = (row * ws + c0 - (np.cumsum(count) - count)).astype(np.int32)
+    pix = np.repeat(start, count) + np.arange(int(count.sum()), dtype=np.int32)
+    np.maximum.at(label, pix, np.repeat((lab + 1).astype(np.int32), count))
+    return label.astype(np.int64)
 
 
 def _edges(planes: Sequence[Plane], cam: Camera, s: int, offset: Sequence[float],

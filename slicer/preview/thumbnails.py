@@ -49,7 +49,9 @@ def thumbnail_png(shape: Shape, width: int, height: int,
         img = render_shape(shape, width, height, "iso", bed=None, plate=False, shadows=False,
                            supersample=ss, margin=0.04).image
     buf = io.BytesIO()
-    img.save(buf, format="PNG", optimize=True)
+    # zlib level 6 (the default): 1.7 ms for a 220x124 thumbnail against 7.4 ms with
+    # optimize, for 4 % more bytes (6,882 against 6,639).
+    img.save(buf, format="PNG")
     return buf.getvalue()
 
 
