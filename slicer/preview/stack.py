@@ -4,9 +4,10 @@ Ray marching by intervals costs what the intervals' looseness costs (seconds on
 deep polygon formulas). A slice has already found the solid's section at every
 layer; drawn plane by plane into the camera's view they say, per ray, between
 which two sampled planes the ray first enters the solid. A few evaluations of
-the function along the ray then put the hit on the exact surface, and its
-gradient gives the normal, so only the rays that meet the solid touch the
-function and the cost does not depend on intervals at all.
+the function along the ray then put the hit on the exact surface; the plane
+through neighbouring hits gives the normal (the function's gradient where the
+neighbours lie on another surface). Only the rays that meet the solid touch
+the function, so the cost does not depend on intervals at all.
 """
 
 from __future__ import annotations
@@ -100,9 +101,8 @@ def render_stack(shape: Shape, layers: LayerStack, width: int, height: int | Non
     normals, ok = depth_normals(hits.t.reshape(hs, ws), ids, frame, fine, JUMP * fine)
     # Where no neighbour shares the surface (edges, thin parts): the field's gradient.
     lone = np.nonzero(~ok)[0]
-    part = Hits(hits.hit[ids[lone]], hits.t[ids[lone]], hits.f[ids[lone]],
-                hits.slope[ids[lone]])
-    normals[lone] = surface_normals(shape.tape, pts[lone], part, frame, fine / 16)
+    normals[lone] = surface_normals(shape.tape, pts[lone], hits.f[ids[lone]], frame,
+                                    fine / 16)
     coloured = colour and bool(getattr(shape, "has_colour", False))
     base = surface_rgb(shape, pts, normals, fine) if coloured else MODEL_RGB
     rgba = np.zeros((hs * ws, 4))
@@ -139,11 +139,10 @@ def stack_hits(shape: Shape, layers: LayerStack, cam: Camera, s: int) -> Hits:
     fine = cam.pixel / s
     found = surface_hits(shape.tape, ray_origins(cam, s, rays), d, levels, first[rays],
                          fine * 1e-2)
-    out = Hits(np.zeros(n, dtype=bool), np.full(n, np.inf), np.zeros(n), np.full(n, np.nan))
+    out = Hits(np.zeros(n, dtype=bool), np.full(n, np.inf), np.zeros(n))
     got = rays[found.hit]
     out.hit[got] = True
-    out.t[got], out.f[got], out.slope[got] = (a[found.hit] for a in
-                                              (found.t, found.f, found.slope))
+    out.t[got], out.f[got] = found.t[found.hit], found.f[found.hit]
     span = float(np.max(np.diff(levels))) / -d[2]  # the most a plane spacing is along a ray
     _spread(shape, cam, s, out, span)
     return out
@@ -177,8 +176,7 @@ def _spread(shape: Shape, cam: Camera, s: int, hits: Hits, span: float) -> None:
         better = found.hit & (found.t < hits.t[ids])
         k = ids[better]
         hits.hit[k] = True
-        hits.t[k], hits.f[k], hits.slope[k] = (a[better] for a in
-                                               (found.t, found.f, found.slope))
+        hits.t[k], hits.f[k] = found.t[better], found.f[better]
         rays = _around(k, h, w)
 
 

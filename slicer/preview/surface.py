@@ -16,21 +16,19 @@ _Arr = np.ndarray
 #: Planes a bracket may move up or down when the layers' answer was off (an edge the
 #: polygons cut, a ray that only grazes the region it was given).
 MOVES = 2
-#: Regula falsi steps (Illinois): from a bracket of one layer they leave well under
-#: 1/1000 of a pixel on a smooth surface, a little more at creases.
+#: Most regula falsi steps (Illinois) a ray takes; it stops once the field over the
+#: bracket's slope puts the root within the tolerance (one step on most smooth surfaces).
 _STEPS = 4
 
 
 @dataclass(frozen=True)
 class Hits:
     """Rays' hits: ``hit`` (n,) bool; ``t`` (n,) the ray parameter (inf where none);
-    ``f`` (n,) the field there (about 0); ``slope`` (n,) its derivative along the
-    ray where the search measured it (NaN elsewhere)."""
+    ``f`` (n,) the field there (about 0, for differences from it)."""
 
     hit: _Arr
     t: _Arr
     f: _Arr
-    slope: _Arr
 
 
 def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
@@ -84,11 +82,10 @@ def surface_hits(tape: Tape, origins: _Arr, d: _Arr, levels: _Arr, first: _Arr,
     # Still inside at the top plane: the solid reaches it there; take it as the hit.
     hit = inside(fb) & ~inside(fa)
     at_top = inside(fa)
-    out = Hits(hit | at_top, np.full(n, np.inf), np.zeros(n), np.full(n, np.nan))
+    out = Hits(hit | at_top, np.full(n, np.inf), np.zeros(n))
     out.t[at_top], out.f[at_top] = ta[at_top], fa[at_top]
     k = np.nonzero(hit)[0]
-    out.t[k], out.f[k], out.slope[k] = _illinois(tape, origins[k], d, ta[k], tb[k], fa[k],
-                                                 fb[k], tol)
+    out.t[k], out.f[k] = _illinois(tape, origins[k], d, ta[k], tb[k], fa[k], fb[k], tol)
     return out
 
 
@@ -98,16 +95,14 @@ def _field(tape: Tape, o: _Arr, d: _Arr, t: _Arr) -> _Arr:
 
 
 def _illinois(tape: Tape, o: _Arr, d: _Arr, ta: _Arr, tb: _Arr, fa: _Arr, fb: _Arr,
-              tol: float) -> tuple[_Arr, _Arr, _Arr]:
+              tol: float) -> tuple[_Arr, _Arr]:
     """Narrow brackets ``f(ta) < 0 <= f(tb)`` by regula falsi, halving the weight of an end
     kept twice (the Illinois rule, so a curved field cannot pin one end).
 
-    Returns the last point evaluated on each ray, the field there and its
-    derivative along the ray (the secant through the last two points evaluated).
+    Returns the last point evaluated on each ray and the field there.
     """
     t, f = tb.copy(), fb.copy()
     live = np.arange(len(ta))
-    prev, fprev = ta.copy(), fa.copy()
     side = np.zeros(len(ta), dtype=np.int8)  # which end the last step kept: -1 a, +1 b
     for _ in range(_STEPS):
         if not live.size:
@@ -133,17 +128,15 @@ def _illinois(tape: Tape, o: _Arr, d: _Arr, ta: _Arr, tb: _Arr, fa: _Arr, fb: _A
         # How far the root may still be: the field over the bracket's secant slope.
         with np.errstate(invalid="ignore", divide="ignore"):
             left = np.abs(vg) * span / np.abs(vb - va)
-        prev[live], fprev[live] = t[live], f[live]
         t[live], f[live] = guess, vg
         live = live[~(left <= tol)]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        slope = (f - fprev) / (t - prev)
-    return t, f, slope
+    return t, f
 
 
-def surface_normals(tape: Tape, pts: _Arr, hits: Hits, frame: tuple[_Arr, _Arr, _Arr],
+def surface_normals(tape: Tape, pts: _Arr, f: _Arr, frame: tuple[_Arr, _Arr, _Arr],
                     h: float) -> _Arr:
-    """Outward unit normals (n, 3) at surface points ``pts`` (n, 3), facing the viewer.
+    """Outward unit normals (n, 3) at surface points ``pts`` (n, 3) with field ``f`` (n,),
+    facing the viewer.
 
     Minus the gradient, by forward differences of step ``h`` (mm) from the field
     at the hit along the camera's ``frame`` (direction, right, up). Where the gradient
@@ -152,7 +145,6 @@ def surface_normals(tape: Tape, pts: _Arr, hits: Hits, frame: tuple[_Arr, _Arr, 
     if not len(pts):
         return np.zeros((0, 3))
     d, right, up = (np.asarray(v, dtype=float) for v in frame)
-    f = hits.f
     q = np.concatenate([pts + h * d, pts + h * right, pts + h * up])
     fq = evaluate_xyz(tape, q[:, 0], q[:, 1], q[:, 2]).reshape(3, -1)
     g = sum(((fq[k] - f) / h)[:, None] * axis for k, axis in enumerate((d, right, up)))
@@ -181,14 +173,14 @@ def window_hits(tape: Tape, origins: _Arr, d: _Arr, t0: _Arr, t1: _Arr, step: fl
     ins = inside(fs)
     hit = ins.any(axis=1)
     j = np.argmax(ins, axis=1)
-    out = Hits(hit, np.full(n, np.inf), np.zeros(n), np.full(n, np.nan))
+    out = Hits(hit, np.full(n, np.inf), np.zeros(n))
     start = hit & (j == 0)
     out.t[start], out.f[start] = ts[start, 0], fs[start, 0]
     k = np.nonzero(hit & (j > 0))[0]
     jk = j[k]
-    out.t[k], out.f[k], out.slope[k] = _illinois(
-        tape, origins[k], d, ts[k, jk - 1].copy(), ts[k, jk].copy(), fs[k, jk - 1].copy(),
-        fs[k, jk].copy(), tol)
+    out.t[k], out.f[k] = _illinois(tape, origins[k], d, ts[k, jk - 1].copy(),
+                                   ts[k, jk].copy(), fs[k, jk - 1].copy(), fs[k, jk].copy(),
+                                   tol)
     return out
 
 
