@@ -55,7 +55,7 @@ from frep.jit.opcodes import (
 )
 from frep.ratios import RATIO_SLACK
 
-__all__ = ["BLK", "fmax", "fmin", "run_dense"]
+__all__ = ["BLK", "fmax", "fmin", "run_dense", "run_dense_into"]
 
 #: Points per block: a program's live registers stay in the L1/L2 cache.
 BLK = 512
@@ -97,9 +97,19 @@ def run_dense(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray, const_
               nregs: int, out_reg: int, x: np.ndarray, y: np.ndarray, z: np.ndarray,
               out: np.ndarray) -> None:
     """Evaluate the program at points ``(x[i], y[i], z[i])`` into ``out`` (all (n,) float64)."""
+    blk = max(1, min(BLK, x.shape[0]))  # few points (a quadtree's leaf): short rows
+    run_dense_into(code, value, const_reg, const_val, out_reg, x, y, z, out,
+                   np.empty((nregs, blk)))
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def run_dense_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
+                   const_val: np.ndarray, out_reg: int, x: np.ndarray, y: np.ndarray,
+                   z: np.ndarray, out: np.ndarray, buf: np.ndarray) -> None:
+    """:func:`run_dense` in the registers ``buf`` (at least nregs, block): points go in
+    blocks of ``buf.shape[1]``. The tile tree passes one buffer to all its leaves."""
     n = x.shape[0]
-    blk = max(1, min(BLK, n))  # few points (a quadtree's leaf): short rows
-    buf = np.empty((nregs, blk))
+    blk = buf.shape[1]
     for k in range(const_reg.shape[0]):
         buf[const_reg[k], :] = const_val[k]
     for start in range(0, n, blk):

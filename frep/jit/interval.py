@@ -61,7 +61,7 @@ from frep.jit.opcodes import (
 )
 from frep.ratios import FORM_SLACK, RATIO_SLACK, TINY_QUOTIENT, TINY_REST, TINY_ROOT
 
-__all__ = ["run_interval"]
+__all__ = ["run_interval", "run_interval_into"]
 
 #: Boxes per block (three rows per register: lo, hi, may-be-NaN).
 BLK = 256
@@ -354,15 +354,27 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
     ``k`` code rows, or (0, 0) to skip: which argument of a min, max, R-function or
     select decides it over each box (the codes of :mod:`frep.simplify`).
     """
+    blk = max(1, min(BLK, box.shape[1]))  # few boxes (a quadtree's children): short rows
+    run_interval_into(code, value, const_reg, const_val, out_reg, box, lo_out, hi_out, choice,
+                      np.empty((nregs, blk)), np.empty((nregs, blk)),
+                      np.empty((nregs, blk), dtype=np.bool_))
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def run_interval_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
+                      const_val: np.ndarray, out_reg: int, box: np.ndarray, lo_out: np.ndarray,
+                      hi_out: np.ndarray, choice: np.ndarray, L: np.ndarray, H: np.ndarray,
+                      N: np.ndarray) -> None:
+    """:func:`run_interval` in the registers ``L``, ``H`` (float) and ``N`` (bool), each
+    at least (nregs, block): boxes go in blocks of ``L.shape[1]``. The tile tree passes
+    the same registers to every call."""
     record = choice.shape[0] > 0
     n = box.shape[1]
-    blk = max(1, min(BLK, n))  # few boxes (a quadtree's children): short rows
-    L = np.empty((nregs, blk))
-    H = np.empty((nregs, blk))
-    N = np.zeros((nregs, blk), dtype=np.bool_)
+    blk = L.shape[1]
     for k in range(const_reg.shape[0]):
         L[const_reg[k], :] = const_val[k]
         H[const_reg[k], :] = const_val[k]
+        N[const_reg[k], :] = False
     for start in range(0, n, blk):
         m = min(blk, n - start)
         for k in range(code.shape[0]):
@@ -438,8 +450,9 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                         L[rd, i], H[rd, i] = fmax(L[ra, i], L[rb, i]), fmax(H[ra, i], H[rb, i])
                     N[rd, i] = N[ra, i] or N[rb, i]
                     if record:
-                        choice[k, start + i] = _minmax_choice(op == MIN, L[ra, i], H[ra, i], N[ra, i],
-                                                              L[rb, i], H[rb, i], N[rb, i])
+                        choice[k, start + i] = _minmax_choice(op == MIN, L[ra, i], H[ra, i],
+                                                              N[ra, i], L[rb, i], H[rb, i],
+                                                              N[rb, i])
             elif op == SQUARE or op == ABS or op == NEG or op == COPY:
                 for i in range(m):
                     x0, x1 = L[ra, i], H[ra, i]

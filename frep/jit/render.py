@@ -18,8 +18,8 @@ import numpy as np
 from numba import njit
 
 from frep.jit import cachedir  # noqa: F401  (before any @njit: where numba caches)
-from frep.jit.dense import run_dense
-from frep.jit.interval import run_interval
+from frep.jit.dense import run_dense, run_dense_into
+from frep.jit.interval import run_interval, run_interval_into
 from frep.jit.opcodes import (
     ADDC,
     COPY,
@@ -60,11 +60,12 @@ def _arity(op: int) -> int:
 
 
 @njit(cache=True)
-def _sign_safe(code: np.ndarray, nregs: int, out: int) -> np.ndarray:
-    """Registers whose value reaches the output only through sign-preserving ops."""
-    reached = np.zeros(nregs, dtype=np.bool_)
-    blocked = np.zeros(nregs, dtype=np.bool_)
-    safe = np.zeros(nregs, dtype=np.bool_)
+def _sign_safe(code: np.ndarray, nregs: int, out: int, reached: np.ndarray,
+               blocked: np.ndarray, safe: np.ndarray) -> None:
+    """Mark in ``safe`` the registers whose value reaches the output only through
+    sign-preserving ops (``reached``, ``blocked``: scratch of at least ``nregs``)."""
+    reached[:nregs] = False
+    blocked[:nregs] = False
     for r in range(code.shape[0] - 1, -1, -1):  # every reader of a register comes after it
         op, d = code[r, 0], code[r, 1]
         s = d == out or (reached[d] and not blocked[d])
@@ -77,7 +78,61 @@ def _sign_safe(code: np.ndarray, nregs: int, out: int) -> np.ndarray:
                 reached[a] = True
             else:
                 blocked[a] = True
-    return safe
+
+
+@njit(cache=True)
+def _shorten_into(code, value, const_val, nregs, out, choice, col, sign_mode, safe, live, alias,
+                  newreg, keep, code2, value2, cval2):
+    """:func:`shorten` into ``code2``, ``value2``, ``cval2`` (room for the whole program):
+    returns (rows, constants, out). ``live``, ``alias``, ``newreg`` (at least ``nregs``)
+    and ``keep`` (rows) are scratch; ``safe`` is :func:`_sign_safe`'s, read in sign mode.
+
+    The backward pass lists the rows kept, so the forward pass renumbers only those: at
+    the leaves most rows of the parent's program are dropped."""
+    k, nc = code.shape[0], const_val.shape[0]
+    live[:nregs] = False
+    live[out] = True
+    nk = 0
+    for r in range(k - 1, -1, -1):  # every reader of a register comes after it
+        d = code[r, 1]
+        if not live[d]:
+            continue
+        c = choice[r, col]
+        if c >= SIGN_A:
+            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[d] else 0
+        if c != 0:  # a taken choice: its register is the one it takes
+            src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
+            alias[d] = src
+            live[src] = True
+        else:
+            alias[d] = d
+            keep[nk] = r
+            nk += 1
+            for q in range(_arity(code[r, 0])):
+                live[code[r, 2 + q]] = True
+    nc2 = 0
+    for g in range(nc):
+        if live[g]:
+            alias[g] = g
+            newreg[g] = nc2
+            cval2[nc2] = const_val[g]
+            nc2 += 1
+    for j in range(nk):
+        r = keep[nk - 1 - j]
+        op = code[r, 0]
+        newreg[code[r, 1]] = nc2 + j
+        code2[j, 0], code2[j, 1] = op, nc2 + j
+        code2[j, 2], code2[j, 3], code2[j, 4] = 0, 0, 0
+        for q in range(_arity(op)):
+            a = code[r, 2 + q]
+            while alias[a] != a:  # chains of taken choices end at a kept row or constant
+                a = alias[a]
+            code2[j, 2 + q] = newreg[a]
+        value2[j] = value[r]
+    a = out
+    while alias[a] != a:
+        a = alias[a]
+    return nk, nc2, newreg[a]
 
 
 @njit(cache=True)
@@ -89,54 +144,63 @@ def shorten(code: np.ndarray, value: np.ndarray, const_val: np.ndarray, nregs: i
     One backward pass finds what reaches the output, a taken choice passing its register
     on to the argument it takes; one forward pass renumbers what is kept."""
     k, nc = code.shape[0], const_val.shape[0]
-    safe = _sign_safe(code, nregs, out) if sign_mode else np.zeros(0, dtype=np.bool_)
-    live = np.zeros(nregs, dtype=np.bool_)
-    alias = np.full(nregs, -1, dtype=np.int64)  # a taken choice's register: the one it takes
-    live[out] = True
-    k2 = 0
-    for r in range(k - 1, -1, -1):  # every reader of a register comes after it
-        d = code[r, 1]
-        if not live[d]:
-            continue
-        c = choice[r, col]
-        if c >= SIGN_A:
-            c = c - (SIGN_A - KEEP_A) if sign_mode and safe[d] else 0
-        if c != 0:
-            src = code[r, 2 + c] if code[r, 0] == SELECT else code[r, 1 + c]
-            alias[d] = src
-            live[src] = True
-        else:
-            k2 += 1
-            for q in range(_arity(code[r, 0])):
-                live[code[r, 2 + q]] = True
-    newreg = np.empty(nregs, dtype=np.int64)
-    nc2 = 0
-    for g in range(nc):
-        if live[g]:
-            newreg[g] = nc2
-            nc2 += 1
-    code2 = np.zeros((k2, 5), dtype=np.int64)
-    value2 = np.empty(k2)
-    cval2 = np.empty(nc2)
-    for g in range(nc):
-        if live[g]:
-            cval2[newreg[g]] = const_val[g]
-    j = 0
-    for r in range(k):
-        d = code[r, 1]
-        if not live[d]:
-            continue
-        if alias[d] >= 0:  # its source comes earlier: already renumbered
-            newreg[d] = newreg[alias[d]]
-            continue
-        newreg[d] = nc2 + j
-        code2[j, 0] = code[r, 0]
-        code2[j, 1] = nc2 + j
-        for q in range(_arity(code[r, 0])):
-            code2[j, 2 + q] = newreg[code[r, 2 + q]]
-        value2[j] = value[r]
-        j += 1
-    return code2, value2, np.arange(nc2), cval2, max(nc2 + k2, 1), newreg[out]
+    safe = np.zeros(nregs, dtype=np.bool_)
+    if sign_mode:
+        _sign_safe(code, nregs, out, np.empty(nregs, dtype=np.bool_),
+                   np.empty(nregs, dtype=np.bool_), safe)
+    code2, value2, cval2 = np.zeros((k, 5), dtype=np.int64), np.empty(k), np.empty(nc)
+    k2, nc2, out2 = _shorten_into(code, value, const_val, nregs, out, choice, col, sign_mode,
+                                  safe, np.empty(nregs, dtype=np.bool_),
+                                  np.empty(nregs, dtype=np.int64),
+                                  np.empty(nregs, dtype=np.int64), np.empty(k, dtype=np.int64),
+                                  code2, value2, cval2)
+    return code2[:k2], value2[:k2], np.arange(nc2), cval2[:nc2], max(nc2 + k2, 1), out2
+
+
+def _workspace(prog, size: int, split: int, boxes: int, points: int) -> tuple:
+    """Buffers the tile tree reuses instead of allocating per tile: per level (a tile's
+    children's programs are needed only while its subtree runs) the shortened program,
+    the children's choices and the program's sign-safe registers; shared, the scratch of
+    :func:`_shorten_into`, the interval registers and the leaves' dense registers."""
+    levels = 1
+    while size > 1:
+        size //= split
+        levels += 1
+    k, nc, nregs = prog.code.shape[0], prog.const_val.shape[0], prog.nregs
+    rows, consts = max(k, 1), max(nc, 1)
+    return (np.zeros((levels, rows, 5), dtype=np.int64), np.zeros((levels, rows)),
+            np.zeros((levels, consts)), np.zeros((levels, rows, boxes), dtype=np.int8),
+            np.zeros((levels, nregs), dtype=np.bool_), np.zeros((3, nregs), dtype=np.bool_),
+            np.zeros((2, nregs), dtype=np.int64), np.zeros(rows, dtype=np.int64),
+            np.zeros((nregs, boxes)), np.zeros((nregs, boxes)),
+            np.zeros((nregs, boxes), dtype=np.bool_), np.empty((nregs, points)),
+            np.zeros((4, points)), np.arange(consts))
+
+
+@njit(cache=True)
+def _shorten_child(code, value, cval, nregs, out, choice, c, sign_mode, level, ws):
+    """Child ``c``'s program, shortened into level ``level``'s buffers of ``ws``:
+    (code, value, const_reg, const_val, nregs, out)."""
+    codes, values, cvals, _, safes, flags, regs, keep = ws[:8]
+    k2, nc2, out2 = _shorten_into(code, value, cval, nregs, out, choice, c, sign_mode,
+                                  safes[level], flags[0], regs[0], regs[1], keep, codes[level],
+                                  values[level], cvals[level])
+    return (codes[level, :k2], values[level, :k2], ws[13][:nc2], cvals[level, :nc2],
+            max(nc2 + k2, 1), out2)
+
+
+@njit(cache=True)
+def _children_bounds(code, value, creg, cval, out, box, level, sign_mode, nregs, ws):
+    """Bounds and choices of the children ``box`` (6, n) with this level's program; in
+    sign mode also its sign-safe registers (:func:`_sign_safe`)."""
+    n = box.shape[1]
+    lo, hi = np.empty(n), np.empty(n)
+    choice = ws[3][level, :code.shape[0]]
+    choice[:, :] = 0
+    run_interval_into(code, value, creg, cval, out, box, lo, hi, choice, ws[8], ws[9], ws[10])
+    if sign_mode:
+        _sign_safe(code, nregs, out, ws[5][1], ws[5][2], ws[4][level])
+    return lo, hi, choice
 
 
 @njit(cache=True, inline="always")
@@ -176,19 +240,19 @@ def _nears(nears, sign_mode: bool) -> np.ndarray:
 
 
 @njit(cache=True)
-def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img, root,
-          near):
+def _leaf(code, value, creg, cval, out, i0, j0, i1, j1, gi0, gj0, pitch, z, img, root, near, ws):
     """Samples ``[i0, i1) x [j0, j1)`` into ``img``. Values of the shortened program with
     magnitude at most ``near`` (or not finite) are taken again from the ``root`` program:
     a sign-shortened program's sign is the root's only away from 0 (rounding)."""
     m = (i1 - i0) * (j1 - j0)
-    x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
+    pts = ws[12]
+    x, y, zz, v = pts[0, :m], pts[1, :m], pts[2, :m], pts[3, :m]
     p = 0
     for j in range(j0, j1):
         for i in range(i0, i1):
-            x[p], y[p] = (gi0 + i) * pitch, (gj0 + j) * pitch
+            x[p], y[p], zz[p] = (gi0 + i) * pitch, (gj0 + j) * pitch, z
             p += 1
-    run_dense(code, value, creg, cval, nregs, out, x, y, zz, v)
+    run_dense_into(code, value, creg, cval, out, x, y, zz, v, ws[11])
     if near >= 0 and code.shape[0] != root[0].shape[0]:
         redo = np.flatnonzero(~(np.abs(v) > near))
         if redo.size:
@@ -207,12 +271,12 @@ def _leaf(code, value, creg, cval, nregs, out, i0, j0, i1, j1, gi0, gj0, pitch, 
 
 
 @njit(cache=True)
-def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z, img,
-          sign_mode, leaf, split, long_leaf, stop, root, near):
+def _tile(code, value, creg, cval, nregs, out, level, i0, j0, size, gi0, gj0, pitch, z, img,
+          sign_mode, leaf, split, long_leaf, stop, root, near, ws):
     ny, nx = img.shape
     if size <= leaf and (code.shape[0] <= long_leaf or size <= split):
-        return _leaf(code, value, creg, cval, nregs, out, i0, j0, min(i0 + size, nx),
-                     min(j0 + size, ny), gi0, gj0, pitch, z, img, root, near)
+        return _leaf(code, value, creg, cval, out, i0, j0, min(i0 + size, nx),
+                     min(j0 + size, ny), gi0, gj0, pitch, z, img, root, near, ws)
     half = size // split
     ci = np.empty(split * split, dtype=np.int64)
     cj = np.empty(split * split, dtype=np.int64)
@@ -230,20 +294,19 @@ def _tile(code, value, creg, cval, nregs, out, i0, j0, size, gi0, gj0, pitch, z,
         box[3, c] = (gj0 + min(cj[c] + half, ny) - 1) * pitch
         box[4, c] = z
         box[5, c] = z
-    lo, hi = np.empty(n), np.empty(n)
-    choice = np.zeros((code.shape[0], n), dtype=np.int8)
-    run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    lo, hi, choice = _children_bounds(code, value, creg, cval, out, box, level, sign_mode, nregs,
+                                      ws)
     found = 0
     for c in range(n):
         if _inside(lo[c], near):
             img[cj[c]:min(cj[c] + half, ny), ci[c]:min(ci[c] + half, nx)] = True
             found = 1
         elif not _outside(hi[c], near):
-            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
-                                                                choice, c, sign_mode)
-            found |= _tile(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half, gi0,
-                           gj0, pitch, z, img, sign_mode, leaf, split, long_leaf, stop, root,
-                           near)
+            code2, value2, creg2, cval2, nregs2, out2 = _shorten_child(
+                code, value, cval, nregs, out, choice, c, sign_mode, level, ws)
+            found |= _tile(code2, value2, creg2, cval2, nregs2, out2, level + 1, ci[c], cj[c],
+                           half, gi0, gj0, pitch, z, img, sign_mode, leaf, split, long_leaf,
+                           stop, root, near, ws)
         if found and stop:
             return found
     return found
@@ -253,18 +316,26 @@ def _root(prog) -> tuple:
     return (prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out)
 
 
+def _run_tile(prog, gi0, gj0, nx, ny, pitch, z, sign_mode, leaf, split, long_leaf, stop,
+              near) -> np.ndarray:
+    """The image of :func:`render_signs` (all False past the first inside with ``stop``)."""
+    img = np.zeros((ny, nx), dtype=np.bool_)
+    size = leaf
+    while size < max(nx, ny):
+        size *= split
+    _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0, 0,
+          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
+          stop, _root(prog), float(near) if sign_mode else -1.0,
+          _workspace(prog, size, split, split * split, leaf * leaf))
+    return img
+
+
 def any_inside(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
                sign_mode: bool, near: float = math.inf) -> bool:
     """Whether any sample of the lattice of :func:`render_signs` is inside; stops at the
     first one found."""
-    img = np.zeros((ny, nx), dtype=np.bool_)
-    size = LEAF
-    while size < max(nx, ny):
-        size *= SPLIT
-    return bool(_tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs,
-                      prog.out, 0, 0, size, gi0, gj0, float(pitch), float(z), img,
-                      bool(sign_mode), LEAF, SPLIT, 1 << 30, True, _root(prog),
-                      float(near) if sign_mode else -1.0))
+    return bool(_run_tile(prog, gi0, gj0, nx, ny, pitch, z, sign_mode, LEAF, SPLIT, 1 << 30,
+                          True, near).any())
 
 
 def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: float,
@@ -283,14 +354,8 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
     -------
     (ny, nx) bool
     """
-    img = np.zeros((ny, nx), dtype=np.bool_)
-    size = leaf
-    while size < max(nx, ny):
-        size *= split
-    _tile(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out, 0, 0,
-          size, gi0, gj0, float(pitch), float(z), img, bool(sign_mode), leaf, split, long_leaf,
-          False, _root(prog), float(near) if sign_mode else -1.0)
-    return img
+    return _run_tile(prog, gi0, gj0, nx, ny, pitch, z, sign_mode, leaf, split, long_leaf,
+                     False, near)
 
 
 @njit(cache=True)
