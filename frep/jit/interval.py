@@ -442,17 +442,26 @@ def run_interval_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray
                         else:
                             choice[k, start + i] = _rfunc_choice(union, x0, x1, N[ra, i],
                                                                  y0, y1, N[rb, i])
-            elif op == MIN or op == MAX:
+            elif op == MIN:
+                # Branch-free: which side wins varies from box to box, so branches on it
+                # would be mispredicted (min and max are most of a large model's rows).
                 for i in range(m):
-                    if op == MIN:
-                        L[rd, i], H[rd, i] = fmin(L[ra, i], L[rb, i]), fmin(H[ra, i], H[rb, i])
-                    else:
-                        L[rd, i], H[rd, i] = fmax(L[ra, i], L[rb, i]), fmax(H[ra, i], H[rb, i])
-                    N[rd, i] = N[ra, i] or N[rb, i]
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    xn, yn = N[ra, i], N[rb, i]
+                    L[rd, i], H[rd, i], N[rd, i] = fmin(x0, y0), fmin(x1, y1), xn | yn
+                    if record:  # the choice of _minmax_choice
+                        ka = (x1 < y0) & (not yn)
+                        kb = (y1 < x0) & (not xn) & (not ka)
+                        choice[k, start + i] = ka * KEEP_A + kb * KEEP_B
+            elif op == MAX:
+                for i in range(m):
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    xn, yn = N[ra, i], N[rb, i]
+                    L[rd, i], H[rd, i], N[rd, i] = fmax(x0, y0), fmax(x1, y1), xn | yn
                     if record:
-                        choice[k, start + i] = _minmax_choice(op == MIN, L[ra, i], H[ra, i],
-                                                              N[ra, i], L[rb, i], H[rb, i],
-                                                              N[rb, i])
+                        ka = (x0 > y1) & (not yn)
+                        kb = (y0 > x1) & (not xn) & (not ka)
+                        choice[k, start + i] = ka * KEEP_A + kb * KEEP_B
             elif op == SQUARE or op == ABS or op == NEG or op == COPY:
                 for i in range(m):
                     x0, x1 = L[ra, i], H[ra, i]
