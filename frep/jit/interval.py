@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from frep.jit import cachedir  # noqa: F401  (before any @njit: where numba caches)
 from frep.jit.dense import fmax, fmin
@@ -61,7 +63,7 @@ from frep.jit.opcodes import (
 )
 from frep.ratios import FORM_SLACK, RATIO_SLACK, TINY_QUOTIENT, TINY_REST, TINY_ROOT
 
-__all__ = ["run_interval", "run_interval_into"]
+__all__ = ["next_down", "next_up", "run_interval", "run_interval_into"]
 
 #: Boxes per block (three rows per register: lo, hi, may-be-NaN).
 BLK = 256
@@ -78,14 +80,42 @@ def _unb(lo: float, hi: float) -> bool:
     return not (math.isfinite(lo) and math.isfinite(hi))
 
 
+@intrinsic
+def _bits(typingctx, v):
+    """The IEEE 754 bits of a float64 as an int64 (no conversion)."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _from_bits(typingctx, b):
+    """The float64 whose IEEE 754 bits are the int64 ``b``."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+# np.nextafter toward -inf and +inf, bit for bit, without its call into libm: sqrt rounds
+# outward with it on every box, and the call cost about a tenth of prospero.vm's bounds.
 @njit(cache=True, inline="always")
 def _down(v: float) -> float:
-    return np.nextafter(v, -_INF)
+    if v != v or v == -_INF:
+        return v
+    if v == 0.0:
+        return -5e-324
+    b = _bits(v)
+    return _from_bits(b - 1 if v > 0 else b + 1)
 
 
 @njit(cache=True, inline="always")
 def _up(v: float) -> float:
-    return np.nextafter(v, _INF)
+    if v != v or v == _INF:
+        return v
+    if v == 0.0:
+        return 5e-324
+    b = _bits(v)
+    return _from_bits(b + 1 if v > 0 else b - 1)
 
 
 @njit(cache=True, inline="always")
@@ -561,3 +591,15 @@ def run_interval_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray
                     hi = _INF
             lo_out[start + i] = lo
             hi_out[start + i] = hi
+
+
+@njit(cache=True)
+def next_down(v: float) -> float:
+    """The float64 before ``v`` (np.nextafter(v, -inf)), as the kernel rounds."""
+    return _down(v)
+
+
+@njit(cache=True)
+def next_up(v: float) -> float:
+    """The float64 after ``v`` (np.nextafter(v, inf)), as the kernel rounds."""
+    return _up(v)

@@ -213,3 +213,18 @@ def test_environment_switch(value: str, expected: bool) -> None:
     out = subprocess.run([sys.executable, "-c", "import frep.jit as j; print(j.enabled())"],
                          env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == str(expected)
+
+
+_TINY, _BIG = np.finfo(np.float64).tiny, np.finfo(np.float64).max
+
+
+@needs_numba
+@pytest.mark.parametrize("v", [0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -5e-324, 1.0, -1.0,
+                               2.0, -2.0, 0.1, -3.7e-310, _TINY, -_TINY, _BIG, -_BIG])
+def test_outward_rounding_is_nextafter_bit_for_bit(v: float) -> None:
+    from frep.jit.interval import next_down, next_up
+
+    with np.errstate(over="ignore"):  # the float after the largest is inf
+        pairs = ((next_down(v), np.nextafter(v, -np.inf)), (next_up(v), np.nextafter(v, np.inf)))
+    for got, want in pairs:
+        assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
