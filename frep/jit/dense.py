@@ -116,142 +116,141 @@ def run_dense_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
         m = min(blk, n - start)
         for k in range(code.shape[0]):
             op = code[k, 0]
-            # Row views cut to the block: loops over them vectorise.
-            d = buf[code[k, 1], :m]
-            a = buf[code[k, 2], :m]
-            b = buf[code[k, 3], :m]
+            # Rows are indexed in place: a view per operand would cost reference counting
+            # per instruction (a fifth of a leaf's time in the tile tree).
+            rd, ra, rb = code[k, 1], code[k, 2], code[k, 3]
             v = value[k]
             if op == VAR:
                 src = x if v == 0.0 else (y if v == 1.0 else z)
                 for i in range(m):
-                    d[i] = src[start + i]
+                    buf[rd, i] = src[start + i]
             elif op == ADDC:
                 for i in range(m):
-                    d[i] = a[i] + v
+                    buf[rd, i] = buf[ra, i] + v
             elif op == SUBC:
                 for i in range(m):
-                    d[i] = a[i] - v
+                    buf[rd, i] = buf[ra, i] - v
             elif op == RSUBC:
                 for i in range(m):
-                    d[i] = v - a[i]
+                    buf[rd, i] = v - buf[ra, i]
             elif op == MULC:
                 for i in range(m):
-                    d[i] = a[i] * v
+                    buf[rd, i] = buf[ra, i] * v
             elif op == DIVC:
                 for i in range(m):
-                    d[i] = a[i] / v
+                    buf[rd, i] = buf[ra, i] / v
             elif op == RDIVC:
                 for i in range(m):
-                    d[i] = v / a[i]
+                    buf[rd, i] = v / buf[ra, i]
             elif op == POWC:
                 for i in range(m):
-                    d[i] = np.power(a[i], v)
+                    buf[rd, i] = np.power(buf[ra, i], v)
             elif op == ADD:
                 for i in range(m):
-                    d[i] = a[i] + b[i]
+                    buf[rd, i] = buf[ra, i] + buf[rb, i]
             elif op == SUB:
                 for i in range(m):
-                    d[i] = a[i] - b[i]
+                    buf[rd, i] = buf[ra, i] - buf[rb, i]
             elif op == MUL:
                 for i in range(m):
-                    d[i] = a[i] * b[i]
+                    buf[rd, i] = buf[ra, i] * buf[rb, i]
             elif op == DIV:
                 for i in range(m):
-                    d[i] = a[i] / b[i]
+                    buf[rd, i] = buf[ra, i] / buf[rb, i]
             elif op == NDIV:
                 cap = abs(v) * RATIO_SLACK
                 for i in range(m):
-                    q = a[i] / b[i]
-                    d[i] = q if abs(q) <= cap else np.nan
+                    q = buf[ra, i] / buf[rb, i]
+                    buf[rd, i] = q if abs(q) <= cap else np.nan
             elif op == SQUARE:
                 for i in range(m):
-                    d[i] = a[i] * a[i]
+                    buf[rd, i] = buf[ra, i] * buf[ra, i]
             elif op == SQRT:
                 for i in range(m):
-                    d[i] = math.sqrt(a[i])
+                    buf[rd, i] = math.sqrt(buf[ra, i])
             elif op == NEG:
                 for i in range(m):
-                    d[i] = -a[i]
+                    buf[rd, i] = -buf[ra, i]
             elif op == ABS:
                 for i in range(m):
-                    d[i] = abs(a[i])
+                    buf[rd, i] = abs(buf[ra, i])
             elif op == MIN:
                 for i in range(m):
-                    d[i] = fmin(a[i], b[i])
+                    buf[rd, i] = fmin(buf[ra, i], buf[rb, i])
             elif op == MAX:
                 for i in range(m):
-                    d[i] = fmax(a[i], b[i])
+                    buf[rd, i] = fmax(buf[ra, i], buf[rb, i])
             elif op == R_UNION or op == R_INTER:
                 s = 1.0 if op == R_UNION else -1.0
                 for i in range(m):
-                    d[i] = _rfunc(a[i], b[i], v, s)
+                    buf[rd, i] = _rfunc(buf[ra, i], buf[rb, i], v, s)
             elif op == COPY:
                 for i in range(m):
-                    d[i] = a[i]
+                    buf[rd, i] = buf[ra, i]
             elif op == SELECT:
-                c = buf[code[k, 4], :m]
+                rc = code[k, 4]
                 for i in range(m):
-                    d[i] = b[i] if a[i] != 0.0 else c[i]
+                    buf[rd, i] = buf[rb, i] if buf[ra, i] != 0.0 else buf[rc, i]
             elif op == SIN:
                 for i in range(m):
-                    d[i] = math.sin(a[i])
+                    buf[rd, i] = math.sin(buf[ra, i])
             elif op == COS:
                 for i in range(m):
-                    d[i] = math.cos(a[i])
+                    buf[rd, i] = math.cos(buf[ra, i])
             elif op == TAN:
                 for i in range(m):
-                    d[i] = math.tan(a[i])
+                    buf[rd, i] = math.tan(buf[ra, i])
             elif op == ASIN:
                 for i in range(m):
-                    d[i] = math.asin(a[i])
+                    buf[rd, i] = math.asin(buf[ra, i])
             elif op == ACOS:
                 for i in range(m):
-                    d[i] = math.acos(a[i])
+                    buf[rd, i] = math.acos(buf[ra, i])
             elif op == ATAN:
                 for i in range(m):
-                    d[i] = math.atan(a[i])
+                    buf[rd, i] = math.atan(buf[ra, i])
             elif op == EXP:
                 for i in range(m):
-                    d[i] = math.exp(a[i])
+                    buf[rd, i] = math.exp(buf[ra, i])
             elif op == LOG:
                 for i in range(m):
-                    d[i] = math.log(a[i])
+                    buf[rd, i] = math.log(buf[ra, i])
             elif op == FLOOR:
                 for i in range(m):
-                    d[i] = np.floor(a[i])
+                    buf[rd, i] = np.floor(buf[ra, i])
             elif op == CEIL:
                 for i in range(m):
-                    d[i] = np.ceil(a[i])
+                    buf[rd, i] = np.ceil(buf[ra, i])
             elif op == SIGN:
                 for i in range(m):
-                    d[i] = np.sign(a[i])
+                    buf[rd, i] = np.sign(buf[ra, i])
             elif op == POW:
                 for i in range(m):
-                    d[i] = np.power(a[i], b[i])
+                    buf[rd, i] = np.power(buf[ra, i], buf[rb, i])
             elif op == ATAN2:
                 for i in range(m):
-                    d[i] = math.atan2(a[i], b[i])
+                    buf[rd, i] = math.atan2(buf[ra, i], buf[rb, i])
             elif op == MOD:
                 for i in range(m):
-                    d[i] = np.fmod(a[i], b[i])
+                    buf[rd, i] = np.fmod(buf[ra, i], buf[rb, i])
             elif op == LT:
                 for i in range(m):
-                    d[i] = 1.0 if a[i] < b[i] else 0.0
+                    buf[rd, i] = 1.0 if buf[ra, i] < buf[rb, i] else 0.0
             elif op == LE:
                 for i in range(m):
-                    d[i] = 1.0 if a[i] <= b[i] else 0.0
+                    buf[rd, i] = 1.0 if buf[ra, i] <= buf[rb, i] else 0.0
             elif op == GT:
                 for i in range(m):
-                    d[i] = 1.0 if a[i] > b[i] else 0.0
+                    buf[rd, i] = 1.0 if buf[ra, i] > buf[rb, i] else 0.0
             elif op == GE:
                 for i in range(m):
-                    d[i] = 1.0 if a[i] >= b[i] else 0.0
+                    buf[rd, i] = 1.0 if buf[ra, i] >= buf[rb, i] else 0.0
             elif op == EQ:
                 for i in range(m):
-                    d[i] = 1.0 if a[i] == b[i] else 0.0
+                    buf[rd, i] = 1.0 if buf[ra, i] == buf[rb, i] else 0.0
             elif op == NE:
                 for i in range(m):
-                    d[i] = 1.0 if a[i] != b[i] else 0.0
+                    buf[rd, i] = 1.0 if buf[ra, i] != buf[rb, i] else 0.0
         o = buf[out_reg]
         for i in range(m):
             out[start + i] = o[i]
