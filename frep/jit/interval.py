@@ -77,7 +77,7 @@ _REL = 8 * np.finfo(np.float64).eps
 
 @njit(cache=True, inline="always")
 def _unb(lo: float, hi: float) -> bool:
-    return not (math.isfinite(lo) and math.isfinite(hi))
+    return not (math.isfinite(lo) & math.isfinite(hi))
 
 
 @intrinsic
@@ -420,32 +420,47 @@ def run_interval_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray
                     H[rd, i] = box[ax + 1, start + i]
                     N[rd, i] = False
             elif op == ADDC or op == SUBC or op == RSUBC or op == MULC or op == DIVC:
+                # One loop per op, without branches: a third of a large model's rows.
                 cinf = not math.isfinite(v)
-                for i in range(m):
-                    x0, x1 = L[ra, i], H[ra, i]
-                    if op == ADDC:
-                        r0, r1 = x0 + v, x1 + v
-                    elif op == SUBC:
-                        r0, r1 = x0 - v, x1 - v
-                    elif op == RSUBC:
-                        r0, r1 = v - x1, v - x0
-                    elif op == MULC:
-                        r0, r1 = (x0 * v, x1 * v) if v >= 0 else (x1 * v, x0 * v)
-                    else:
-                        r0, r1 = (x0 / v, x1 / v) if v > 0 else (x1 / v, x0 / v)
-                    L[rd, i], H[rd, i] = r0, r1
-                    N[rd, i] = N[ra, i] or cinf or _unb(x0, x1)
-            elif op == ADD or op == SUB or op == MUL:
+                if op == ADDC:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        L[rd, i], H[rd, i] = x0 + v, x1 + v
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+                elif op == SUBC:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        L[rd, i], H[rd, i] = x0 - v, x1 - v
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+                elif op == RSUBC:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        L[rd, i], H[rd, i] = v - x1, v - x0
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+                else:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        if op == MULC:
+                            r0, r1 = (x0 * v, x1 * v) if v >= 0 else (x1 * v, x0 * v)
+                        else:
+                            r0, r1 = (x0 / v, x1 / v) if v > 0 else (x1 / v, x0 / v)
+                        L[rd, i], H[rd, i] = r0, r1
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+            elif op == ADD:
                 for i in range(m):
                     x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
-                    if op == ADD:
-                        r0, r1 = x0 + y0, x1 + y1
-                    elif op == SUB:
-                        r0, r1 = x0 - y1, x1 - y0
-                    else:
-                        r0, r1 = _mul(x0, x1, y0, y1)
-                    L[rd, i], H[rd, i] = r0, r1
-                    N[rd, i] = N[ra, i] or N[rb, i] or _unb(x0, x1) or _unb(y0, y1)
+                    L[rd, i], H[rd, i] = x0 + y0, x1 + y1
+                    N[rd, i] = N[ra, i] | N[rb, i] | _unb(x0, x1) | _unb(y0, y1)
+            elif op == SUB:
+                for i in range(m):
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    L[rd, i], H[rd, i] = x0 - y1, x1 - y0
+                    N[rd, i] = N[ra, i] | N[rb, i] | _unb(x0, x1) | _unb(y0, y1)
+            elif op == MUL:
+                for i in range(m):
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    L[rd, i], H[rd, i] = _mul(x0, x1, y0, y1)
+                    N[rd, i] = N[ra, i] | N[rb, i] | _unb(x0, x1) | _unb(y0, y1)
             elif op == R_UNION or op == R_INTER:
                 union = op == R_UNION
                 s = 1.0 if union else -1.0
@@ -492,18 +507,22 @@ def run_interval_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray
                         ka = (x0 > y1) & (not yn)
                         kb = (y0 > x1) & (not xn) & (not ka)
                         choice[k, start + i] = ka * KEEP_A + kb * KEEP_B
-            elif op == SQUARE or op == ABS or op == NEG or op == COPY:
+            elif op == SQUARE:
                 for i in range(m):
                     x0, x1 = L[ra, i], H[ra, i]
-                    if op == SQUARE:
-                        l2, h2 = x0 * x0, x1 * x1
-                        L[rd, i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
-                        H[rd, i] = fmax(l2, h2)
-                    elif op == ABS:
+                    l2, h2 = x0 * x0, x1 * x1
+                    L[rd, i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
+                    H[rd, i] = fmax(l2, h2)
+                    N[rd, i] = N[ra, i]
+            elif op == NEG:
+                for i in range(m):
+                    L[rd, i], H[rd, i], N[rd, i] = -H[ra, i], -L[ra, i], N[ra, i]
+            elif op == ABS or op == COPY:
+                for i in range(m):
+                    x0, x1 = L[ra, i], H[ra, i]
+                    if op == ABS:
                         L[rd, i] = x0 if x0 >= 0 else (-x1 if x1 <= 0 else 0.0)
                         H[rd, i] = fmax(abs(x0), abs(x1))
-                    elif op == NEG:
-                        L[rd, i], H[rd, i] = -x1, -x0
                     else:
                         L[rd, i], H[rd, i] = x0, x1
                     N[rd, i] = N[ra, i]
