@@ -59,6 +59,10 @@ def _arity(op: int) -> int:
     return 2
 
 
+#: Arguments of each opcode (:func:`_arity`), for loops without a branch per row.
+_ARITY = np.array([_arity.py_func(op) for op in range(64)], dtype=np.int64)
+
+
 @njit(cache=True)
 def _sign_safe(code: np.ndarray, nregs: int, out: int, reached: np.ndarray,
                blocked: np.ndarray, safe: np.ndarray) -> None:
@@ -108,8 +112,12 @@ def _shorten_into(code, value, const_val, nregs, out, choice, col, sign_mode, sa
             alias[d] = d
             keep[nk] = r
             nk += 1
-            for q in range(_arity(code[r, 0])):
-                live[code[r, 2 + q]] = True
+            # Unrolled over the three operand slots, unused ones masked: a loop over the
+            # row's arity would mispredict its exit on most rows (the ops are mixed).
+            ar = _ARITY[code[r, 0]]
+            live[code[r, 2]] |= ar > 0
+            live[code[r, 3]] |= ar > 1
+            live[code[r, 4]] |= ar > 2
     nc2 = 0
     for g in range(nc):
         if live[g]:
