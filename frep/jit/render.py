@@ -367,8 +367,8 @@ def render_signs(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
 
 
 @njit(cache=True)
-def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z, ncx, ncy,
-           leaf, split, sign_mode, origins, vals, count, flags, full, nears, block):
+def _cells(code, value, creg, cval, nregs, out, level, ti, tj, size, gi0, gj0, pitch, z, ncx,
+           ncy, leaf, split, sign_mode, origins, vals, count, flags, full, nears, block, ws):
     """The tile of ``size`` cells at cell ``(ti, tj)``: its children bounded, undecided leaves
     sampled on their (leaf + 1)^2 samples into ``vals``, except those whose program is
     still over half of ``full`` rows (marked in ``origins[:, 2]``: they are sampled in one
@@ -390,9 +390,8 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
         box[3, c] = (gj0 + min(cj[c] + half, ncy)) * pitch
         box[4, c] = z
         box[5, c] = z
-    lo, hi = np.empty(n), np.empty(n)
-    choice = np.zeros((code.shape[0], n), dtype=np.int8)
-    run_interval(code, value, creg, cval, nregs, out, box, lo, hi, choice)
+    lo, hi, choice = _children_bounds(code, value, creg, cval, out, box, level, sign_mode, nregs,
+                                      ws)
     side = leaf + 1
     for c in range(n):
         near = _margin(nears, block, ci[c], cj[c], half)
@@ -402,12 +401,12 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
                     or min(cj[c] + half, ncy) == ncy:
                 flags[0] = True
         elif not _outside(hi[c], near):
-            code2, value2, creg2, cval2, nregs2, out2 = shorten(code, value, cval, nregs, out,
-                                                                choice, c, sign_mode)
+            code2, value2, creg2, cval2, nregs2, out2 = _shorten_child(
+                code, value, cval, nregs, out, choice, c, sign_mode, level, ws)
             if half > leaf:
-                if not _cells(code2, value2, creg2, cval2, nregs2, out2, ci[c], cj[c], half,
-                              gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode, origins,
-                              vals, count, flags, full, nears, block):
+                if not _cells(code2, value2, creg2, cval2, nregs2, out2, level + 1, ci[c], cj[c],
+                              half, gi0, gj0, pitch, z, ncx, ncy, leaf, split, sign_mode,
+                              origins, vals, count, flags, full, nears, block, ws):
                     return False
                 continue
             k = count[0]
@@ -418,14 +417,15 @@ def _cells(code, value, creg, cval, nregs, out, ti, tj, size, gi0, gj0, pitch, z
             origins[k, 2] = 2 * code2.shape[0] > full
             if origins[k, 2]:
                 continue
-            m = side * side
-            x, y, zz, v = np.empty(m), np.empty(m), np.full(m, z), np.empty(m)
+            pts = ws[12]
+            x, y, zz, v = pts[0], pts[1], pts[2], pts[3]  # (leaf + 1)^2 points
             p = 0
             for r in range(side):
                 for q in range(side):
                     x[p], y[p] = (gi0 + ci[c] + q) * pitch, (gj0 + cj[c] + r) * pitch
+                    zz[p] = z
                     p += 1
-            run_dense(code2, value2, creg2, cval2, nregs2, out2, x, y, zz, v)
+            run_dense_into(code2, value2, creg2, cval2, out2, x, y, zz, v, ws[11])
             p = 0
             for r in range(side):
                 for q in range(side):
@@ -460,6 +460,7 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
     while size < max(ncx, ncy):
         size *= split
     cap = 1024
+    ws = _workspace(prog, size, split, split * split, (leaf + 1) ** 2)
     while True:
         origins = np.empty((cap, 3), dtype=np.int64)
         vals = np.empty((cap, leaf + 1, leaf + 1))
@@ -468,9 +469,9 @@ def sample_cells(prog, gi0: int, gj0: int, nx: int, ny: int, pitch: float, z: fl
         if size <= leaf:  # a lattice of one leaf: sample it whole
             break
         if _cells(prog.code, prog.value, prog.const_reg, prog.const_val, prog.nregs, prog.out,
-                  0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split,
+                  0, 0, 0, size, gi0, gj0, float(pitch), float(z), ncx, ncy, leaf, split,
                   bool(sign_mode), origins, vals, count, flags, prog.code.shape[0],
-                  _nears(nears, sign_mode), int(block)):
+                  _nears(nears, sign_mode), int(block), ws):
             k = int(count[0])
             return (origins[:k, 0], origins[:k, 1], vals[:k], origins[:k, 2].astype(bool),
                     bool(flags[0]), bool(flags[1]))
