@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from frep.jit import cachedir  # noqa: F401  (before any @njit: where numba caches)
 from frep.jit.dense import fmax, fmin
@@ -61,7 +63,7 @@ from frep.jit.opcodes import (
 )
 from frep.ratios import FORM_SLACK, RATIO_SLACK, TINY_QUOTIENT, TINY_REST, TINY_ROOT
 
-__all__ = ["run_interval"]
+__all__ = ["next_down", "next_up", "run_interval", "run_interval_into"]
 
 #: Boxes per block (three rows per register: lo, hi, may-be-NaN).
 BLK = 256
@@ -75,17 +77,45 @@ _REL = 8 * np.finfo(np.float64).eps
 
 @njit(cache=True, inline="always")
 def _unb(lo: float, hi: float) -> bool:
-    return not (math.isfinite(lo) and math.isfinite(hi))
+    return not (math.isfinite(lo) & math.isfinite(hi))
 
 
+@intrinsic
+def _bits(typingctx, v):
+    """The IEEE 754 bits of a float64 as an int64 (no conversion)."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _from_bits(typingctx, b):
+    """The float64 whose IEEE 754 bits are the int64 ``b``."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+# np.nextafter toward -inf and +inf, bit for bit, without its call into libm: sqrt rounds
+# outward with it on every box, and the call cost about a tenth of prospero.vm's bounds.
 @njit(cache=True, inline="always")
 def _down(v: float) -> float:
-    return np.nextafter(v, -_INF)
+    if v != v or v == -_INF:
+        return v
+    if v == 0.0:
+        return -5e-324
+    b = _bits(v)
+    return _from_bits(b - 1 if v > 0 else b + 1)
 
 
 @njit(cache=True, inline="always")
 def _up(v: float) -> float:
-    return np.nextafter(v, _INF)
+    if v != v or v == _INF:
+        return v
+    if v == 0.0:
+        return 5e-324
+    b = _bits(v)
+    return _from_bits(b + 1 if v > 0 else b - 1)
 
 
 @njit(cache=True, inline="always")
@@ -354,15 +384,27 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
     ``k`` code rows, or (0, 0) to skip: which argument of a min, max, R-function or
     select decides it over each box (the codes of :mod:`frep.simplify`).
     """
+    blk = max(1, min(BLK, box.shape[1]))  # few boxes (a quadtree's children): short rows
+    run_interval_into(code, value, const_reg, const_val, out_reg, box, lo_out, hi_out, choice,
+                      np.empty((nregs, blk)), np.empty((nregs, blk)),
+                      np.empty((nregs, blk), dtype=np.bool_))
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def run_interval_into(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
+                      const_val: np.ndarray, out_reg: int, box: np.ndarray, lo_out: np.ndarray,
+                      hi_out: np.ndarray, choice: np.ndarray, L: np.ndarray, H: np.ndarray,
+                      N: np.ndarray) -> None:
+    """:func:`run_interval` in the registers ``L``, ``H`` (float) and ``N`` (bool), each
+    at least (nregs, block): boxes go in blocks of ``L.shape[1]``. The tile tree passes
+    the same registers to every call."""
     record = choice.shape[0] > 0
     n = box.shape[1]
-    blk = max(1, min(BLK, n))  # few boxes (a quadtree's children): short rows
-    L = np.empty((nregs, blk))
-    H = np.empty((nregs, blk))
-    N = np.zeros((nregs, blk), dtype=np.bool_)
+    blk = L.shape[1]
     for k in range(const_reg.shape[0]):
         L[const_reg[k], :] = const_val[k]
         H[const_reg[k], :] = const_val[k]
+        N[const_reg[k], :] = False
     for start in range(0, n, blk):
         m = min(blk, n - start)
         for k in range(code.shape[0]):
@@ -378,32 +420,47 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                     H[rd, i] = box[ax + 1, start + i]
                     N[rd, i] = False
             elif op == ADDC or op == SUBC or op == RSUBC or op == MULC or op == DIVC:
+                # One loop per op, without branches: a third of a large model's rows.
                 cinf = not math.isfinite(v)
-                for i in range(m):
-                    x0, x1 = L[ra, i], H[ra, i]
-                    if op == ADDC:
-                        r0, r1 = x0 + v, x1 + v
-                    elif op == SUBC:
-                        r0, r1 = x0 - v, x1 - v
-                    elif op == RSUBC:
-                        r0, r1 = v - x1, v - x0
-                    elif op == MULC:
-                        r0, r1 = (x0 * v, x1 * v) if v >= 0 else (x1 * v, x0 * v)
-                    else:
-                        r0, r1 = (x0 / v, x1 / v) if v > 0 else (x1 / v, x0 / v)
-                    L[rd, i], H[rd, i] = r0, r1
-                    N[rd, i] = N[ra, i] or cinf or _unb(x0, x1)
-            elif op == ADD or op == SUB or op == MUL:
+                if op == ADDC:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        L[rd, i], H[rd, i] = x0 + v, x1 + v
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+                elif op == SUBC:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        L[rd, i], H[rd, i] = x0 - v, x1 - v
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+                elif op == RSUBC:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        L[rd, i], H[rd, i] = v - x1, v - x0
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+                else:
+                    for i in range(m):
+                        x0, x1 = L[ra, i], H[ra, i]
+                        if op == MULC:
+                            r0, r1 = (x0 * v, x1 * v) if v >= 0 else (x1 * v, x0 * v)
+                        else:
+                            r0, r1 = (x0 / v, x1 / v) if v > 0 else (x1 / v, x0 / v)
+                        L[rd, i], H[rd, i] = r0, r1
+                        N[rd, i] = N[ra, i] | cinf | _unb(x0, x1)
+            elif op == ADD:
                 for i in range(m):
                     x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
-                    if op == ADD:
-                        r0, r1 = x0 + y0, x1 + y1
-                    elif op == SUB:
-                        r0, r1 = x0 - y1, x1 - y0
-                    else:
-                        r0, r1 = _mul(x0, x1, y0, y1)
-                    L[rd, i], H[rd, i] = r0, r1
-                    N[rd, i] = N[ra, i] or N[rb, i] or _unb(x0, x1) or _unb(y0, y1)
+                    L[rd, i], H[rd, i] = x0 + y0, x1 + y1
+                    N[rd, i] = N[ra, i] | N[rb, i] | _unb(x0, x1) | _unb(y0, y1)
+            elif op == SUB:
+                for i in range(m):
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    L[rd, i], H[rd, i] = x0 - y1, x1 - y0
+                    N[rd, i] = N[ra, i] | N[rb, i] | _unb(x0, x1) | _unb(y0, y1)
+            elif op == MUL:
+                for i in range(m):
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    L[rd, i], H[rd, i] = _mul(x0, x1, y0, y1)
+                    N[rd, i] = N[ra, i] | N[rb, i] | _unb(x0, x1) | _unb(y0, y1)
             elif op == R_UNION or op == R_INTER:
                 union = op == R_UNION
                 s = 1.0 if union else -1.0
@@ -430,28 +487,42 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                         else:
                             choice[k, start + i] = _rfunc_choice(union, x0, x1, N[ra, i],
                                                                  y0, y1, N[rb, i])
-            elif op == MIN or op == MAX:
+            elif op == MIN:
+                # Branch-free: which side wins varies from box to box, so branches on it
+                # would be mispredicted (min and max are most of a large model's rows).
                 for i in range(m):
-                    if op == MIN:
-                        L[rd, i], H[rd, i] = fmin(L[ra, i], L[rb, i]), fmin(H[ra, i], H[rb, i])
-                    else:
-                        L[rd, i], H[rd, i] = fmax(L[ra, i], L[rb, i]), fmax(H[ra, i], H[rb, i])
-                    N[rd, i] = N[ra, i] or N[rb, i]
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    xn, yn = N[ra, i], N[rb, i]
+                    L[rd, i], H[rd, i], N[rd, i] = fmin(x0, y0), fmin(x1, y1), xn | yn
+                    if record:  # the choice of _minmax_choice
+                        ka = (x1 < y0) & (not yn)
+                        kb = (y1 < x0) & (not xn) & (not ka)
+                        choice[k, start + i] = ka * KEEP_A + kb * KEEP_B
+            elif op == MAX:
+                for i in range(m):
+                    x0, x1, y0, y1 = L[ra, i], H[ra, i], L[rb, i], H[rb, i]
+                    xn, yn = N[ra, i], N[rb, i]
+                    L[rd, i], H[rd, i], N[rd, i] = fmax(x0, y0), fmax(x1, y1), xn | yn
                     if record:
-                        choice[k, start + i] = _minmax_choice(op == MIN, L[ra, i], H[ra, i], N[ra, i],
-                                                              L[rb, i], H[rb, i], N[rb, i])
-            elif op == SQUARE or op == ABS or op == NEG or op == COPY:
+                        ka = (x0 > y1) & (not yn)
+                        kb = (y0 > x1) & (not xn) & (not ka)
+                        choice[k, start + i] = ka * KEEP_A + kb * KEEP_B
+            elif op == SQUARE:
                 for i in range(m):
                     x0, x1 = L[ra, i], H[ra, i]
-                    if op == SQUARE:
-                        l2, h2 = x0 * x0, x1 * x1
-                        L[rd, i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
-                        H[rd, i] = fmax(l2, h2)
-                    elif op == ABS:
+                    l2, h2 = x0 * x0, x1 * x1
+                    L[rd, i] = l2 if x0 >= 0 else (h2 if x1 <= 0 else 0.0)
+                    H[rd, i] = fmax(l2, h2)
+                    N[rd, i] = N[ra, i]
+            elif op == NEG:
+                for i in range(m):
+                    L[rd, i], H[rd, i], N[rd, i] = -H[ra, i], -L[ra, i], N[ra, i]
+            elif op == ABS or op == COPY:
+                for i in range(m):
+                    x0, x1 = L[ra, i], H[ra, i]
+                    if op == ABS:
                         L[rd, i] = x0 if x0 >= 0 else (-x1 if x1 <= 0 else 0.0)
                         H[rd, i] = fmax(abs(x0), abs(x1))
-                    elif op == NEG:
-                        L[rd, i], H[rd, i] = -x1, -x0
                     else:
                         L[rd, i], H[rd, i] = x0, x1
                     N[rd, i] = N[ra, i]
@@ -539,3 +610,15 @@ def run_interval(code: np.ndarray, value: np.ndarray, const_reg: np.ndarray,
                     hi = _INF
             lo_out[start + i] = lo
             hi_out[start + i] = hi
+
+
+@njit(cache=True)
+def next_down(v: float) -> float:
+    """The float64 before ``v`` (np.nextafter(v, -inf)), as the kernel rounds."""
+    return _down(v)
+
+
+@njit(cache=True)
+def next_up(v: float) -> float:
+    """The float64 after ``v`` (np.nextafter(v, inf)), as the kernel rounds."""
+    return _up(v)
