@@ -8,7 +8,7 @@ import numpy as np
 
 from frep.eval_array import evaluate_xyz
 from frep.expr import Binary, BinOp, Expr, Remap, RFunc, RKind, Select, Unary, UnOp, Var
-from frep.tape import Extern, compile_expr
+from frep.tape import Extern, children, compile_expr
 
 __all__ = ["Prism", "axes_of", "split_prism"]
 
@@ -80,17 +80,12 @@ class _Axes:
 
 
 def _operands(node: Expr) -> tuple[Expr, ...]:
+    """Every expression ``node`` reads, changes of coordinates' maps included."""
     if isinstance(node, Remap):
         return (node.a, node.x, node.y, node.z)
     if isinstance(node, Extern):
         return tuple(s for s in (node.x, node.y, node.z) if s is not None)
-    if isinstance(node, Unary):
-        return (node.a,)
-    if isinstance(node, Binary | RFunc):
-        return (node.a, node.b)
-    if isinstance(node, Select):
-        return (node.cond, node.a, node.b)
-    return ()
+    return children(node)
 
 
 def axes_of(root: Expr) -> frozenset[int]:

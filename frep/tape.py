@@ -80,7 +80,8 @@ class Tape:
         return max(len(self.instrs), self.origin_length)
 
 
-def _children(node: Expr) -> tuple[Expr, ...]:
+def children(node: Expr) -> tuple[Expr, ...]:
+    """The operands of an operation node (none for leaves, remaps and externs)."""
     if isinstance(node, Unary):
         return (node.a,)
     if isinstance(node, Binary | RFunc):
@@ -152,7 +153,7 @@ class _Compiler:
                             for s, e in zip((node.x, node.y, node.z), env, strict=True)]
                 slot = self.emit(Instr("extern", tuple(args), 0.0, node))
             else:
-                kids = _children(node)
+                kids = children(node)
                 if stage == 0 and kids:
                     stack.append((node, env, 1))
                     for kid in reversed(kids):

@@ -283,7 +283,12 @@ def _normals(shape: Shape, pts: np.ndarray, d: np.ndarray, h: float) -> np.ndarr
         e[k] = h / 2
         a, b = pts + e, pts - e
         g[:, k] = (evaluate_xyz(shape.tape, *a.T) - evaluate_xyz(shape.tape, *b.T)) / h
-    n = -g
+    return facing_unit(-g, d)
+
+
+def facing_unit(n: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The normals ``n`` (k, 3) made unit and turned to face a viewer looking along ``d``
+    (3,); where ``n`` vanishes or is not finite, ``-d``."""
     norm = np.linalg.norm(n, axis=1)
     bad = ~np.isfinite(norm) | (norm < 1e-12)
     n = np.where(bad[:, None], -d, n / np.where(bad, 1.0, norm)[:, None])

@@ -9,6 +9,7 @@ import numpy as np
 from frep.eval_array import evaluate_xyz
 from frep.tape import Tape
 from frep.values import inside
+from slicer.preview.render import facing_unit
 
 __all__ = ["MOVES", "Hits", "depth_normals", "surface_hits", "surface_normals", "window_hits"]
 
@@ -148,14 +149,7 @@ def surface_normals(tape: Tape, pts: _Arr, f: _Arr, frame: tuple[_Arr, _Arr, _Ar
     q = np.concatenate([pts + h * d, pts + h * right, pts + h * up])
     fq = evaluate_xyz(tape, q[:, 0], q[:, 1], q[:, 2]).reshape(3, -1)
     g = sum(((fq[k] - f) / h)[:, None] * axis for k, axis in enumerate((d, right, up)))
-    n_out = -g
-    norm = np.linalg.norm(n_out, axis=1)
-    bad = ~np.isfinite(norm) | (norm < 1e-12)
-    n_out = np.where(bad[:, None], -d, n_out / np.where(bad, 1.0, norm)[:, None])
-    # A normal facing away is a sampling artefact at a crease: face the viewer.
-    flip = n_out @ d > 0
-    n_out[flip] = -n_out[flip]
-    return n_out
+    return facing_unit(-g, d)
 
 def window_hits(tape: Tape, origins: _Arr, d: _Arr, t0: _Arr, t1: _Arr, step: float,
                 tol: float) -> Hits:
